@@ -1,0 +1,173 @@
+"""The free unknowns: which coordinates of r (N x 3) a solver moves, and in what order.
+
+Every variant of the paper is the same force field with some coordinates not free:
+the frozen z of the planar problems, the clamped end regions (Eq. 7), the contact
+hold of the forced pair, the fixed-X condition (Figs. 3, 6b), and the mirror
+symmetry.  A ``DofMap`` is the affine map r = A y + b from the free vector y to the
+full state, plus the selection S of the force rows that are y's own equations, so
+
+    dy/dt = S f(A y + b),      dJ_y = S J A.
+
+Symmetry (``symmetry=``):
+  "quarter"  the default.  States invariant under S1: i -> N+2-i with
+             (x, y, z) -> (x, -y, -z) (the mirror through the forced pair) and
+             S2: i -> N/2+2-i with (x, y, z) -> (-x, y, -z).  The unknowns are the
+             particles i = 1..N/4+1; y_1 = z_1 = 0 and x_{N/4+1} = z_{N/4+1} = 0 follow.
+             This removes every zero mode (translations, rotation) and the
+             rigid-rotation instability of the constricted states (K'' = 0).
+  "half"     only S1 (i = 1..N/2+1): rotation and y-translation removed; the
+             x-translation remains a zero mode when K'' = 0.
+  "none"     the full space (interleaved order 1, N, 2, N-1, ...).  Zero modes stay:
+             fine for time relaxation and spectra, singular for Newton.
+In every case the unknowns are ordered by the interleaved position of their
+particle, so the Jacobian S J A is banded (bandwidths from ``bandwidths``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.sparse as sp
+
+from .forces import full_pattern
+
+SYMMETRIES = ("quarter", "half", "none")
+
+
+def interleaved_position(N: int) -> np.ndarray:
+    """Position of particle m in the order 0, N-1, 1, N-2, ... (1, N, 2, N-1, ... 1-based)."""
+    m = np.arange(N)
+    return np.where(m < N // 2, 2 * m, 2 * (N - m) - 1)
+
+
+def _images(N: int, symmetry: str) -> tuple[np.ndarray, list[tuple[np.ndarray, np.ndarray]]]:
+    """Representative particles and, per symmetry element, (image index, coordinate signs)."""
+    m = np.arange(N)
+    ident = (m, np.ones(3))
+    s1 = ((N - m) % N, np.array([1.0, -1.0, -1.0]))
+    s2 = ((N // 2 - m) % N, np.array([-1.0, 1.0, -1.0]))
+    s12 = ((N // 2 + m) % N, np.array([-1.0, -1.0, 1.0]))
+    if symmetry == "none":
+        return m, [ident]
+    if symmetry == "half":
+        return np.arange(N // 2 + 1), [ident, s1]
+    if symmetry == "quarter":
+        if N % 4:
+            raise ValueError(f"symmetry 'quarter' needs N divisible by 4, got N={N}")
+        return np.arange(N // 4 + 1), [ident, s1, s2, s12]
+    raise ValueError(f"symmetry must be one of {SYMMETRIES}, got {symmetry!r}")
+
+
+@dataclass
+class DofMap:
+    """Free unknowns y of the full state r (N x 3): r = A y + b, dy/dt = S f.
+
+    Build with ``DofMap.build(N, symmetry, pin_mask, pin_values)``: ``pin_mask``
+    (N, 3) marks coordinates held at ``pin_values``; pins must respect the symmetry
+    (they are read at the representative particle and mirrored).
+    """
+
+    N: int
+    symmetry: str
+    rows: np.ndarray  # flat index 3m + c of each unknown's own coordinate (S)
+    A: sp.csr_matrix  # (3N, n) with entries +/-1
+    b: np.ndarray  # (3N,)
+    col_of: np.ndarray  # (3N,) unknown that each full coordinate follows, -1 if fixed
+    sign_of: np.ndarray  # (3N,) its sign
+    _jac_map: sp.csr_matrix = field(repr=False, default=None)
+    pattern: sp.csc_matrix = field(repr=False, default=None)
+
+    @property
+    def n(self) -> int:
+        return self.rows.size
+
+    @classmethod
+    def build(
+        cls,
+        N: int,
+        symmetry: str = "quarter",
+        pin_mask: np.ndarray | None = None,
+        pin_values: np.ndarray | None = None,
+    ) -> DofMap:
+        reps, group = _images(N, symmetry)
+        pin_mask = np.zeros((N, 3), bool) if pin_mask is None else np.asarray(pin_mask, bool)
+        pin_values = np.zeros((N, 3)) if pin_values is None else np.asarray(pin_values, float)
+        # A representative coordinate is fixed at 0 if a symmetry maps its particle
+        # to itself with a sign flip on that coordinate.
+        forced_zero = np.zeros((reps.size, 3), bool)
+        for img, sgn in group[1:]:
+            self_map = img[reps] == reps
+            forced_zero |= self_map[:, None] & (sgn[None, :] < 0)
+        fixed = pin_mask[reps] | forced_zero
+        value = np.where(forced_zero, 0.0, pin_values[reps])
+        free_rc = np.argwhere(~fixed)  # (n, 2): rep index, component
+        pos = interleaved_position(N)[reps[free_rc[:, 0]]]
+        order = np.lexsort((free_rc[:, 1], pos))
+        free_rc = free_rc[order]
+        n = free_rc.shape[0]
+        col_index = -np.ones((reps.size, 3), int)
+        col_index[free_rc[:, 0], free_rc[:, 1]] = np.arange(n)
+
+        col_of = -np.ones(3 * N, int)
+        sign_of = np.zeros(3 * N)
+        b = np.zeros(3 * N)
+        for img, sgn in group:
+            flat = 3 * img[reps][:, None] + np.arange(3)[None, :]
+            col_of[flat] = col_index
+            sign_of[flat] = np.where(col_index >= 0, sgn[None, :], 0.0)
+            b[flat] = np.where(col_index >= 0, 0.0, sgn[None, :] * value)
+        if np.any(sign_of == 0) and np.any(col_of[sign_of == 0] >= 0):
+            raise AssertionError("inconsistent symmetry images")
+        keep = col_of >= 0
+        A = sp.csr_matrix(
+            (sign_of[keep], (np.flatnonzero(keep), col_of[keep])), shape=(3 * N, n)
+        )
+        rows = 3 * reps[free_rc[:, 0]] + free_rc[:, 1]
+        dm = cls(N, symmetry, rows, A, b, col_of, sign_of)
+        dm._build_jac_map()
+        return dm
+
+    def _build_jac_map(self) -> None:
+        """Precompute the sparse map from the full Jacobian blocks to S J A in CSC order."""
+        N, n = self.N, self.n
+        frow, fcol = full_pattern(N)
+        row_inv = -np.ones(3 * N, int)
+        row_inv[self.rows] = np.arange(n)
+        k = row_inv[frow]
+        l = self.col_of[fcol]
+        ok = (k >= 0) & (l >= 0)
+        src = np.flatnonzero(ok)
+        k, l, w = k[ok], l[ok], self.sign_of[fcol[ok]]
+        # Unique (k, l) pairs in CSC order (column-major, rows sorted).
+        key = l * n + k
+        ukey, slot = np.unique(key, return_inverse=True)
+        self._jac_map = sp.csr_matrix((w, (slot, src)), shape=(ukey.size, frow.size))
+        pr, pc = ukey % n, ukey // n
+        indptr = np.searchsorted(pc, np.arange(n + 1))
+        self.pattern = sp.csc_matrix(
+            (np.ones(ukey.size), pr.astype(np.int32), indptr.astype(np.int32)), shape=(n, n)
+        )
+
+    # --- maps -------------------------------------------------------------------
+    def full(self, y: np.ndarray) -> np.ndarray:
+        """The full state r (N, 3) of the free vector y."""
+        return (self.A @ y + self.b).reshape(self.N, 3)
+
+    def free(self, r: np.ndarray) -> np.ndarray:
+        """The free vector y read off a full state r (its representative coordinates)."""
+        return np.asarray(r, float).reshape(-1)[self.rows].copy()
+
+    def reduce_forces(self, f: np.ndarray) -> np.ndarray:
+        """dy/dt = S f: the free unknowns' own force components."""
+        return f.reshape(-1)[self.rows]
+
+    def reduce_jacobian(self, blocks: np.ndarray) -> np.ndarray:
+        """The CSC data of S J A (pattern ``self.pattern``) from ``jacobian_blocks``."""
+        return self._jac_map @ blocks.reshape(-1)
+
+    def bandwidths(self) -> tuple[int, int]:
+        """Lower and upper bandwidth (ml, mu) of S J A in this ordering."""
+        coo = self.pattern.tocoo()
+        d = coo.row - coo.col
+        return int(max(d.max(), 0)), int(max(-d.min(), 0))

@@ -1,0 +1,71 @@
+"""Initial states and observables: circle, clamp regions, R, r, X, area, profile, energy."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .params import RingChain
+
+
+def circle(N: int, R: float) -> np.ndarray:
+    """N particles on a circle of radius R in z = 0, particle m at theta = 2 pi m / N."""
+    th = 2.0 * np.pi * np.arange(N) / N
+    return np.stack([R * np.cos(th), R * np.sin(th), np.zeros(N)], axis=1)
+
+
+def clamp_mask(N: int) -> np.ndarray:
+    """Particles clamped by Eq. (7): 3N/16 < i-1 < 5N/16 and 11N/16 < i-1 < 13N/16.
+
+    The paper writes the bounds on i; we put them on m = i - 1 (the angle
+    2 pi m / N), which centres the regions on the top and bottom particles
+    i = N/4 + 1 and 3N/4 + 1 and keeps both mirror symmetries exact.  With the
+    paper's literal bounds the regions are shifted by one particle against the
+    symmetry axis (for N = 1000: i = 188..312 around i = 250, not 251).
+    """
+    m16 = 16 * np.arange(N)
+    return ((m16 > 3 * N) & (m16 < 5 * N)) | ((m16 > 11 * N) & (m16 < 13 * N))
+
+
+def clamp_positions(r0: np.ndarray, phi0: float) -> np.ndarray:
+    """Eq. (7): x = x0 cos(phi0), z = +/- x0 sin(phi0), y = y0 (+ at the top, - at the bottom)."""
+    N = r0.shape[0]
+    r = np.array(r0, float)
+    top = np.arange(N) < N // 2
+    sgn = np.where(top, 1.0, -1.0)
+    r[:, 0] = r0[:, 0] * np.cos(phi0)
+    r[:, 2] = sgn * r0[:, 0] * np.sin(phi0)
+    return r
+
+
+def neck_radius(r: np.ndarray) -> float:
+    """X = sqrt(x_1^2 + z_1^2), the distance of particle i = 1 from the y axis."""
+    return float(np.hypot(r[0, 0], r[0, 2]))
+
+
+def half_distance(r: np.ndarray) -> float:
+    """r = |r_1 - r_{N/2+1}| / 2, half the distance of the forced pair (Fig. 2b)."""
+    N = r.shape[0]
+    return float(0.5 * np.linalg.norm(r[0] - r[N // 2]))
+
+
+def mean_radius(r: np.ndarray) -> float:
+    """Mean distance of the particles from their centroid (R of Fig. 1b)."""
+    c = r.mean(axis=0)
+    return float(np.linalg.norm(r - c, axis=1).mean())
+
+
+def enclosed_area(r: np.ndarray) -> float:
+    """V of Eq. (2): the shoelace area of the (x, y) polygon."""
+    x, y = r[:, 0], r[:, 1]
+    return float(0.5 * np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y))
+
+
+def profile(r: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The profile (r_i, y_i) with r_i = sqrt(x_i^2 + z_i^2) (Figs. 5, 7)."""
+    return np.hypot(r[:, 0], r[:, 2]), r[:, 1].copy()
+
+
+def energy(model: RingChain, r: np.ndarray) -> float:
+    """E = K/2 sum |r_{i+1} - r_i|^2 - P V, Eq. (2) (planar area V)."""
+    d = np.roll(r, -1, axis=0) - r
+    return float(0.5 * model.K * np.sum(d * d) - model.P * enclosed_area(r))

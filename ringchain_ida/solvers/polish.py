@@ -1,0 +1,124 @@
+"""Newton polish: KINSOL (sundials4py) on S f(A y + b) = 0 with the analytic band Jacobian.
+
+The Jacobian's CSC data (``Problem.jac``) is scattered into SUNDIALS band storage
+through a precomputed index (column j, row i -> j * ldim + i - j + smu), so each
+Newton step costs one vectorised fill and one band LU.  The function norm is
+scaled by 1 / force_scale, so ``ftol`` bounds max|dy/dt| / force_scale.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+from sundials4py import core, kinsol
+
+from ..model.problem import Problem
+from .errors import SolverError
+
+
+@dataclass
+class PolishResult:
+    y: np.ndarray
+    residual: float
+    stats: dict = field(default_factory=dict)
+
+
+class NewtonPolisher:
+    """A reusable KINSOL setup for one ``Problem`` (all SUNDIALS objects kept alive)."""
+
+    def __init__(self, problem: Problem, *, ftol: float = 1e-10, max_iters: int = 50,
+                 line_search: bool = True) -> None:
+        self.problem = problem
+        self.ftol = ftol
+        n = problem.dofs.n
+        self.n = n
+        flag, self.ctx = core.SUNContext_Create(core.SUN_COMM_NULL)
+        if flag:
+            raise SolverError("polish (KINSOL)", flag, "SUNContext_Create failed")
+        ml, mu = problem.dofs.bandwidths()
+        self.u = core.N_VNew_Serial(n, self.ctx)
+        self.A = core.SUNBandMatrix(n, mu, ml, self.ctx)
+        self.LS = core.SUNLinSol_Band(self.u, self.A, self.ctx)
+        ldim = core.SUNBandMatrix_LDim(self.A)
+        smu = core.SUNBandMatrix_StoredUpperBandwidth(self.A)
+        pat = problem.dofs.pattern
+        cols = np.repeat(np.arange(n), np.diff(pat.indptr))
+        self._band_index = cols * ldim + (pat.indices - cols + smu)
+        self.njev = 0
+        self.nfev = 0
+
+        def sysfn(uv, fv, _):
+            self.nfev += 1
+            core.N_VGetArrayPointer(fv)[:] = self.problem.rhs(core.N_VGetArrayPointer(uv))
+            return 0
+
+        def jacfn(uv, fv, J, _ud, _t1, _t2):
+            self.njev += 1
+            data = core.SUNBandMatrix_Data(J)
+            data[:] = 0.0
+            data[self._band_index] = self.problem.jac(core.N_VGetArrayPointer(uv))
+            return 0
+
+        self._sysfn, self._jacfn = sysfn, jacfn
+        self.kin = kinsol.KINCreate(self.ctx)
+        self.mem = self.kin.get()
+        for name, flag in (
+            ("KINInit", kinsol.KINInit(self.mem, sysfn, self.u)),
+            ("KINSetLinearSolver", kinsol.KINSetLinearSolver(self.mem, self.LS, self.A)),
+            ("KINSetJacFn", kinsol.KINSetJacFn(self.mem, jacfn)),
+            ("KINSetFuncNormTol", kinsol.KINSetFuncNormTol(self.mem, ftol)),
+            ("KINSetScaledStepTol", kinsol.KINSetScaledStepTol(self.mem, 1e-15)),
+            ("KINSetMaxSetupCalls", kinsol.KINSetMaxSetupCalls(self.mem, 1)),
+            ("KINSetNumMaxIters", kinsol.KINSetNumMaxIters(self.mem, max_iters)),
+        ):
+            if flag < 0:
+                raise SolverError("polish (KINSOL)", flag, f"{name} failed")
+        self.strategy = kinsol.KIN_LINESEARCH if line_search else kinsol.KIN_NONE
+        self.uscale = core.N_VNew_Serial(n, self.ctx)
+        self.fscale = core.N_VNew_Serial(n, self.ctx)
+        self._set_scales()
+
+    def _set_scales(self) -> None:
+        model = self.problem.model
+        core.N_VConst(1.0 / max(model.circle_radius, 1e-12), self.uscale)
+        core.N_VConst(1.0 / model.force_scale, self.fscale)
+
+    def retarget(self, problem: Problem) -> bool:
+        """Point this polisher at another problem with the same unknowns; False if it can't."""
+        a, b = self.problem.dofs.pattern, problem.dofs.pattern
+        if a.shape != b.shape or a.nnz != b.nnz or not (
+            np.array_equal(a.indptr, b.indptr) and np.array_equal(a.indices, b.indices)
+        ):
+            return False
+        self.problem = problem
+        self._set_scales()
+        return True
+
+    def solve(self, y0: np.ndarray) -> PolishResult:
+        """Newton from y0; raises ``SolverError`` with KINSOL's flag name on failure."""
+        wall0 = time.perf_counter()
+        problem = self.problem
+        if self.n == 0:
+            return PolishResult(np.zeros(0), 0.0, {"newton_iters": 0})
+        nj0, nf0 = self.njev, self.nfev
+        ua = core.N_VGetArrayPointer(self.u)
+        ua[:] = y0
+        if problem.residual(ua) <= 1e-13:
+            return PolishResult(ua.copy(), problem.residual(ua), {"newton_iters": 0})
+        flag = kinsol.KINSol(self.mem, self.u, self.strategy, self.uscale, self.fscale)
+        y = core.N_VGetArrayPointer(self.u).copy()
+        res = problem.residual(y)
+        _, iters = kinsol.KINGetNumNonlinSolvIters(self.mem)
+        stats = {"newton_iters": int(iters), "nfev": self.nfev - nf0, "njev": self.njev - nj0,
+                 "flag": int(flag), "wall": time.perf_counter() - wall0}
+        if flag < 0 or res > 10.0 * self.ftol:
+            raise SolverError("polish (KINSOL)", int(flag), kinsol.KINGetReturnFlagName(flag)
+                              + f": residual {res:.2e} x force scale, asked {self.ftol:.0e}")
+        return PolishResult(y, res, stats)
+
+
+def polish(problem: Problem, y0: np.ndarray, *, ftol: float = 1e-10, **kw) -> PolishResult:
+    """One Newton polish of y0 (builds a ``NewtonPolisher``; reuse one for sweeps)."""
+    return NewtonPolisher(problem, ftol=ftol, **kw).solve(y0)
