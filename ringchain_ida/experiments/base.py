@@ -1,0 +1,79 @@
+"""What every experiment returns: named results, tables for CSV, solver statistics."""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass, field
+from typing import Any, Protocol
+
+import numpy as np
+
+
+@dataclass
+class Table:
+    """A CSV table: ``columns`` with ``units`` (one per column) and rows of numbers."""
+
+    name: str
+    columns: list[str]
+    units: list[str]
+    rows: list[list[float]] = field(default_factory=list)
+
+    def add(self, *values: float) -> None:
+        self.rows.append([float(v) for v in values])
+
+    def array(self) -> np.ndarray:
+        return np.asarray(self.rows, float).reshape(-1, len(self.columns))
+
+
+@dataclass
+class ExperimentResult:
+    """Named summary ``results`` (JSON-serialisable), ``tables``, ``stats``, and plot data.
+
+    ``partial`` marks a result cut short (Ctrl-C or a solver failure); ``reason`` says why.
+    """
+
+    results: dict[str, Any] = field(default_factory=dict)
+    tables: list[Table] = field(default_factory=list)
+    stats: dict[str, Any] = field(default_factory=dict)
+    plot_data: dict[str, Any] = field(default_factory=dict)
+    partial: bool = False
+    reason: str | None = None
+
+    def merge(self, other: ExperimentResult, key: str | None = None) -> None:
+        """Add another panel's result (its results nested under ``key`` if given)."""
+        if key:
+            self.results.setdefault(key, {}).update(other.results)
+        else:
+            self.results.update(other.results)
+        self.tables.extend(other.tables)
+        for k, v in other.stats.items():
+            if isinstance(v, (int, float)) and isinstance(self.stats.get(k, 0), (int, float)):
+                self.stats[k] = self.stats.get(k, 0) + v
+            else:
+                self.stats[k] = v
+        self.plot_data.update(other.plot_data)
+        if other.partial:
+            self.partial, self.reason = True, other.reason
+
+
+class ExperimentAborted(Exception):
+    """A run stopped early; ``result`` holds what was computed so far (``partial`` set)."""
+
+    def __init__(self, reason: str, result: ExperimentResult) -> None:
+        super().__init__(reason)
+        self.reason = reason
+        result.partial, result.reason = True, reason
+        self.result = result
+
+
+class Progress(Protocol):
+    """A progress reporter: ``progress(iterable, total, desc)`` yields the items."""
+
+    def __call__(self, items: Iterable, total: int | None = None, desc: str = "") -> Iterable: ...
+
+
+def no_progress(items: Iterable, total: int | None = None, desc: str = "") -> Iterable:
+    return items
+
+
+ProgressFactory = Callable[..., Iterable]

@@ -1,0 +1,224 @@
+"""The config schema: every key, its type, unit and default (pydantic, extra keys forbidden).
+
+A config file is one experiment: ``model`` (the paper's parameters), ``solver``,
+a list of ``panels`` (each a kind of computation, the panels of one figure), the
+paper's values in ``expect``, and ``output`` options.  Field descriptions double as
+the reference documentation of the config format.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from typing import Annotated, Any, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+
+MAX_POINTS = 100_000
+_NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")
+
+
+class Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", validate_assignment=True)
+
+
+class ModelSection(Strict):
+    """The ring chain's parameters, named as in the paper (Eqs. 1-8)."""
+
+    N: int = Field(1000, description="number of particles (>= 16, divisible by 4 for the symmetric states)")
+    K: float = Field(64.0, gt=0, description="spring constant K of Eq. (1)")
+    P: float = Field(0.01, ge=0, description="pressure-like force P of Eq. (1)")
+    K_prime: float = Field(0.0, ge=0, description="K' of the virtual chain; K'' = 4 K' sin^2(pi/N), Eq. (6)")
+    F: float = Field(0.0, ge=0, description="ring-constriction force F on i = 1, N/2+1, Eq. (4)")
+    phi0: float = Field(0.0, description="twist angle phi0 of the clamped end regions, Eq. (7) [rad]")
+    twist: bool = Field(False, description="the 3D twist problem of Eq. (8) instead of the planar Eq. (6)")
+
+    @field_validator("N")
+    @classmethod
+    def _n(cls, v: int) -> int:
+        if v < 16:
+            raise ValueError(f"N must be at least 16, got {v}")
+        if v % 4:
+            raise ValueError(f"N must be divisible by 4 (forced pair i=1, N/2+1 and the mirror symmetry), got {v}")
+        return v
+
+    @field_validator("K", "P", "K_prime", "F", "phi0")
+    @classmethod
+    def _finite(cls, v: float) -> float:
+        if not math.isfinite(v):
+            raise ValueError("must be finite")
+        return v
+
+
+class SolverSection(Strict):
+    """How steady states are computed (CVODE relaxation, then KINSOL Newton)."""
+
+    symmetry: Literal["quarter", "half", "none"] = Field(
+        "quarter", description="unknowns: the mirror-symmetric quarter (default), half, or the full ring")
+    relax_tol: float = Field(1e-7, gt=0, lt=1, description="CVODE stops at max|dr/dt| <= relax_tol x force scale")
+    tol: float = Field(1e-10, gt=0, lt=1, description="KINSOL polishes to max|dr/dt| <= tol x force scale")
+    rtol: float = Field(1e-8, gt=0, lt=1e-2, description="CVODE relative tolerance")
+    linsolver: Literal["sparse", "band"] = Field(
+        "sparse", description="CVODE linear solver: sparse with the analytic Jacobian, or band by difference quotients")
+
+
+Overrides = dict[str, float]
+
+
+def _check_overrides(v: dict[str, Any]) -> dict[str, Any]:
+    allowed = set(ModelSection.model_fields)
+    for k in v:
+        if k not in allowed:
+            raise ValueError(f"unknown model parameter {k!r} (allowed: {', '.join(sorted(allowed))})")
+    ModelSection(**v)  # types and ranges
+    return v
+
+
+class PanelBase(Strict):
+    id: str = Field(..., description="panel name, used in file names and plot titles")
+    key: str | None = Field(None, description="nest this panel's results under this key")
+    model: dict[str, Any] = Field(default_factory=dict, description="model parameters that differ in this panel")
+
+    @field_validator("model")
+    @classmethod
+    def _model(cls, v: dict[str, Any]) -> dict[str, Any]:
+        return _check_overrides(v)
+
+    @field_validator("id")
+    @classmethod
+    def _id(cls, v: str) -> str:
+        if not _NAME.match(v):
+            raise ValueError(f"must be a plain name (letters, digits, _ . -), got {v!r}")
+        return v
+
+
+class RadiusPanel(PanelBase):
+    """Fig. 1: circle radius R versus P against Eq. (3)."""
+
+    kind: Literal["radius_vs_P"]
+    P: list[float] = Field(..., min_length=1, description="pressures P to relax the circle at")
+
+    @field_validator("P")
+    @classmethod
+    def _p(cls, v: list[float]) -> list[float]:
+        if any(p <= 0 for p in v):
+            raise ValueError("every P must be positive")
+        return v
+
+
+class ProfilesPanel(PanelBase):
+    """Steady profiles at a few values of one parameter (each continued from the last)."""
+
+    kind: Literal["profiles"]
+    parameter: Literal["F", "phi0", "P", "K_prime"]
+    values: list[float] = Field(..., min_length=1)
+
+
+def _n_points(start: float, stop: float, step: float, what: str) -> int:
+    if step == 0:
+        raise ValueError(f"{what}: step must not be 0")
+    n = (stop - start) / step
+    if n < 0:
+        raise ValueError(f"{what}: step {step} has the wrong sign for {start} -> {stop}")
+    if n > MAX_POINTS:
+        raise ValueError(f"{what}: {n:.0f} points, more than {MAX_POINTS}")
+    return int(math.floor(n + 1e-9)) + 1
+
+
+class SweepPanel(PanelBase):
+    """Quasi-static sweep: start -> stop in steps (signed), optionally back to ``back_to``.
+
+    At each step the previous state relaxes by the dynamics (CVODE, with contact and
+    release events) and is then polished (KINSOL).
+    """
+
+    kind: Literal["sweep"]
+    parameter: Literal["F", "phi0"]
+    start: float
+    stop: float
+    step: float = Field(..., description="signed step; its sign must lead from start to stop")
+    back_to: float | None = Field(None, description="if set, sweep back from stop to here (a hysteresis loop)")
+    stability: bool = Field(False, description="label each point by the leading eigenvalues (symmetric and full space)")
+
+    @model_validator(mode="after")
+    def _steps(self) -> SweepPanel:
+        _n_points(self.start, self.stop, self.step, "sweep")
+        if self.back_to is not None:
+            _n_points(self.stop, self.back_to, -self.step, "sweep back")
+        return self
+
+
+class FixedXPanel(PanelBase):
+    """The fixed-X condition (Figs. 3, 6b): v(X) curves, the stationary branches, the fold."""
+
+    kind: Literal["fixed_x"]
+    parameter: Literal["F", "phi0"]
+    curves: list[float] = Field(default_factory=list, description="parameter values of the v(X) curves")
+    X_min: float = Field(..., gt=0, description="smallest X of the scans")
+    X_max: float = Field(..., gt=0, description="largest X of the scans")
+    X_points: int = Field(41, ge=3, le=2000)
+    branch: list[float] = Field(default_factory=list, description="parameter values of the stationary branches")
+    fold: bool = Field(True, description="locate the fold (maximum of the parameter along the branch) exactly")
+    release: bool = Field(True, description="locate the exact release threshold of the held (split/necked) state")
+
+    @model_validator(mode="after")
+    def _range(self) -> FixedXPanel:
+        if self.X_max <= self.X_min:
+            raise ValueError(f"X_max ({self.X_max}) must exceed X_min ({self.X_min})")
+        return self
+
+
+class CriticalPanel(PanelBase):
+    """Exact upper (fold) and lower (release) critical values versus a second parameter."""
+
+    kind: Literal["critical_vs"]
+    parameter: Literal["P", "K_prime"]
+    values: list[float] = Field(..., min_length=1)
+    driven: Literal["F", "phi0"] = Field("F", description="the parameter whose critical values are found")
+
+
+Panel = Annotated[
+    RadiusPanel | ProfilesPanel | SweepPanel | FixedXPanel | CriticalPanel, Field(discriminator="kind")
+]
+
+
+class Expect(Strict):
+    """One reproduction check: |measured - value| <= tol."""
+
+    quantity: str = Field(..., description="dotted path into the summary's results")
+    value: float | str = Field(..., description="the reference value, or the dotted path of another result")
+    tol: float = Field(..., ge=0, description="allowed absolute difference")
+    source: str = Field(..., min_length=1, description="where the value comes from (paper sentence, figure, theory)")
+    tol_reason: str = Field("", description="why this tolerance")
+    deviation: str | None = Field(
+        None, description="a known deviation from the paper: the reason; reported, not failed")
+
+
+class OutputSection(Strict):
+    pdf: bool = Field(False, description="also write the figure as PDF")
+    dpi: int = Field(120, ge=50, le=600)
+
+
+class Config(Strict):
+    name: str = Field(..., description="results folder name: results/<name>/")
+    title: str = Field("", description="what this config reproduces")
+    model: ModelSection = Field(default_factory=ModelSection)
+    solver: SolverSection = Field(default_factory=SolverSection)
+    panels: list[Panel] = Field(..., min_length=1)
+    expect: list[Expect] = Field(default_factory=list)
+    output: OutputSection = Field(default_factory=OutputSection)
+
+    @field_validator("name")
+    @classmethod
+    def _name(cls, v: str) -> str:
+        if not _NAME.match(v) or ".." in v:
+            raise ValueError(f"must be a plain folder name (no '/' or '..'), got {v!r}")
+        return v
+
+    @model_validator(mode="after")
+    def _ids(self) -> Config:
+        ids = [p.id for p in self.panels]
+        dup = {i for i in ids if ids.count(i) > 1}
+        if dup:
+            raise ValueError(f"panel ids must be unique, repeated: {', '.join(sorted(dup))}")
+        return self
