@@ -157,7 +157,6 @@ class FixedXPanel(PanelBase):
     X_min: float = Field(..., gt=0, description="smallest X of the scans")
     X_max: float = Field(..., gt=0, description="largest X of the scans")
     X_points: int = Field(41, ge=3, le=2000)
-    branch: list[float] = Field(default_factory=list, description="parameter values of the stationary branches")
     fold: bool = Field(True, description="locate the fold (maximum of the parameter along the branch) exactly")
     release: bool = Field(True, description="locate the exact release threshold of the held (split/necked) state")
 

@@ -37,6 +37,8 @@ class NewtonPolisher:
         flag, self.ctx = core.SUNContext_Create(core.SUN_COMM_NULL)
         if flag:
             raise SolverError("polish (KINSOL)", flag, "SUNContext_Create failed")
+        # Failures are reported through the returned flag (SolverError), not printed.
+        core.SUNContext_ClearErrHandlers(self.ctx)
         ml, mu = problem.dofs.bandwidths()
         self.u = core.N_VNew_Serial(n, self.ctx)
         self.A = core.SUNBandMatrix(n, mu, ml, self.ctx)

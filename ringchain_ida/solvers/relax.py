@@ -112,7 +112,10 @@ def relax(
     if g is not None:
         g0 = g(y0)
         held = problem.constraints.hold
-        if (held and g0 > 0) or (not held and g0 <= 0):
+        # On the axis with no hold (just released), contact only if pushed inward.
+        inward = (not held and g0 == 0.0
+                  and release_force(problem, problem.full(y0)) <= 0.0)
+        if (held and g0 > 0) or (not held and g0 < 0) or inward:
             return RelaxResult(y0.copy(), 0.0, problem.residual(y0),
                                "release" if held else "contact", {"steps": 0})
 

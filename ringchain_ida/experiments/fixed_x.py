@@ -1,0 +1,112 @@
+"""The fixed-X condition (Figs. 3, 6b): v(X) curves, stationary branches, exact fold and release.
+
+With x_1 = -x_{N/2+1} = X and y = z = 0 on the forced pair, everything else relaxes
+and v = dx_1/dt is the full force on i = 1 (Eq. 4).  A state with v = 0 is a
+stationary state of the free problem, stable or unstable: so the stationary
+branches are p*(X), the parameter value at which v(X, p) = 0, traced in X.
+
+* The fold (upper critical value) is the maximum of p*(X), located by bounded
+  Brent minimisation to ``xtol`` in X (the parameter converges quadratically).
+* The release threshold (lower critical value) is p with v(0, p) = 0: the held
+  state is the fixed-X state at X = 0, and it is released when v turns outward.
+* For p = F the fixed-X states do not depend on F (F acts on the pinned pair
+  only), so v(X, F) = v(X, 0) - F exactly and p*(X) = v(X, 0).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.optimize import brentq, minimize_scalar
+
+from ..model.params import RingChain
+from ..model.problem import Constraints, Problem
+from ..solvers.errors import SolverError
+from ..solvers.stability import stability
+from ..solvers.steady import SteadySolver, SteadyState
+
+
+@dataclass
+class FixedXScanner:
+    """Fixed-X steady states with warm starts from the nearest state solved so far."""
+
+    model: RingChain
+    parameter: str
+    base: Constraints
+    solver: SteadySolver
+    seed: np.ndarray
+    _cache: list[tuple[float, float, np.ndarray]] = field(default_factory=list)
+    evaluations: int = 0
+
+    def _guess(self, X: float, p: float) -> np.ndarray:
+        if not self._cache:
+            return self.seed
+        best = min(self._cache, key=lambda e: abs(e[0] - X) + abs(e[1] - p))
+        return best[2]
+
+    def state(self, X: float, p: float) -> SteadyState:
+        """The fixed-X steady state at neck radius X and parameter value p."""
+        m = self.model.with_(**{self.parameter: p}) if self.parameter != "F" else self.model.with_(F=0.0)
+        c = self.base.with_(fixed_X=float(X), hold=False)
+        guess = self._guess(X, p)
+        self.evaluations += 1
+        try:
+            st = self.solver.polish_only(m, guess, c)
+        except SolverError:
+            st = self.solver.solve(m, guess, c)
+        self._cache.append((X, p, st.r))
+        if len(self._cache) > 64:
+            self._cache.pop(0)
+        return st
+
+    def v(self, X: float, p: float) -> float:
+        """v = dx_1/dt at (X, p) (Eq. 4, including -F for the constriction)."""
+        st = self.state(X, p)
+        return st.pair_force - (p if self.parameter == "F" else 0.0)
+
+    def p_star(self, X: float, bracket: tuple[float, float]) -> float:
+        """The parameter value at which X is stationary (v(X, p) = 0)."""
+        if self.parameter == "F":
+            return self.v(X, 0.0)
+        lo, hi = bracket
+        vlo, vhi = self.v(X, lo), self.v(X, hi)
+        if vlo * vhi > 0:
+            return float("nan")
+        return float(brentq(lambda p: self.v(X, p), lo, hi, xtol=1e-12, rtol=1e-13))
+
+    def zeros(self, p: float, Xs: np.ndarray, vs: np.ndarray) -> list[float]:
+        """The roots of v(X) at parameter p, bracketed on the scan and refined by Brent."""
+        out = []
+        for a, b, va, vb in zip(Xs[:-1], Xs[1:], vs[:-1], vs[1:], strict=True):
+            if va == 0:
+                out.append(float(a))
+            elif va * vb < 0:
+                out.append(float(brentq(lambda X: self.v(X, p), a, b, xtol=1e-12, rtol=1e-13)))
+        return sorted(out)
+
+    def fold(self, Xs: np.ndarray, ps: np.ndarray, bracket: tuple[float, float],
+             xtol: float = 1e-8) -> tuple[float, float]:
+        """(X_fold, p_fold): the maximum of p*(X), refined from the best scan point."""
+        ok = np.isfinite(ps)
+        Xs, ps = Xs[ok], ps[ok]
+        i = int(np.argmax(ps))
+        lo = Xs[max(i - 1, 0)]
+        hi = Xs[min(i + 1, Xs.size - 1)]
+        res = minimize_scalar(lambda X: -self.p_star(X, bracket), bounds=(min(lo, hi), max(lo, hi)),
+                              method="bounded", options={"xatol": xtol})
+        return float(res.x), float(-res.fun)
+
+    def release(self, bracket: tuple[float, float]) -> float:
+        """The exact threshold p at which the held state (X = 0) is released: v(0, p) = 0."""
+        return self.p_star(0.0, bracket)
+
+    def label(self, X: float, p: float) -> dict:
+        """Stability of the stationary state (X, p) as a state of the free problem."""
+        st = self.state(X, p)
+        m = self.model.with_(**{self.parameter: p})
+        free = Problem(m, self.base.with_(fixed_X=None, hold=False))
+        sym = stability(free, st.r, k=2)
+        full = stability(Problem(m, free.constraints.with_(symmetry="none")), st.r, k=2)
+        return {"stable": sym.stable, "leading": sym.leading.real,
+                "stable_full": full.stable, "leading_full": full.leading.real}

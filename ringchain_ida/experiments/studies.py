@@ -1,0 +1,232 @@
+"""The computations a figure is made of, each returning an ``ExperimentResult``.
+
+radius_vs_P      Fig. 1(b): circle radius against Eq. (3)
+profiles         steady profiles at a few parameter values (Figs. 1a, 2a, 4b, 5b/c, 7a/c)
+sweep_study      quasi-static sweeps up and back, with jumps (Figs. 2b, 4c, 5, 6a/c, 7b/d)
+fixed_x_study    v(X) curves, stationary branches, exact fold and release (Figs. 3, 6a/b)
+critical_study   exact critical values against a second parameter (Fig. 2c)
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..model import geometry
+from ..model.params import RingChain
+from ..model.problem import Constraints
+from ..solvers.steady import SteadySolver, SteadyState
+from . import theory
+from .base import ExperimentAborted, ExperimentResult, Table, no_progress
+from .fixed_x import FixedXScanner
+from .states import start_state
+from .sweep import LegAborted, critical_from_legs, grid, instability_onset, leg_table, run_leg
+
+UNITS = {"F": "force", "phi0": "rad", "P": "force", "K_prime": "force/length"}
+
+
+def _key(v: float) -> str:
+    return f"{v:g}"
+
+
+def _ramp(model: RingChain, parameter: str, target: float, solver: SteadySolver, symmetry: str,
+          step: float) -> tuple[SteadyState, Constraints]:
+    """The steady state at ``parameter = target``, reached quasi-statically from 0."""
+    r0, c = start_state(model, solver, symmetry)
+    m0 = model.with_(**{parameter: 0.0})
+    st = solver.solve(m0, r0, c)
+    if target != 0.0:
+        leg = run_leg(model, parameter, grid(0.0, target, abs(step) * np.sign(target)), st, solver)
+        st = leg.last
+    return st, c
+
+
+def radius_vs_P(model: RingChain, Ps: list[float], solver: SteadySolver, symmetry: str) -> ExperimentResult:
+    """Fig. 1(b): the relaxed circle radius R(P) against Eq. (3), from a circle of 0.7 R."""
+    out = ExperimentResult()
+    t = Table("radius", ["P", "R", "R_theory", "R_continuum", "relative_error"],
+              ["force", "length", "length", "length", "1"])
+    radius, theo, err = {}, {}, []
+    for P in Ps:
+        m = model.with_(P=P, F=0.0)
+        R_th = theory.circle_radius(m.N, m.K, P)
+        st = solver.solve(m, geometry.circle(m.N, 0.7 * R_th), Constraints(symmetry=symmetry))
+        R = geometry.mean_radius(st.r)
+        e = abs(R - R_th) / R_th
+        t.add(P, R, R_th, theory.circle_radius_continuum(m.N, m.K, P), e)
+        radius[_key(P)], theo[_key(P)] = R, R_th
+        err.append(e)
+        out.plot_data.setdefault("radius_profiles", {})[_key(P)] = st.r[:, :2].tolist()
+    out.results = {"radius": radius, "radius_theory": theo, "max_relative_error": max(err),
+                   "radius_continuum": {_key(P): theory.circle_radius_continuum(model.N, model.K, P)
+                                        for P in Ps}}
+    out.tables.append(t)
+    out.plot_data["radius_table"] = t.rows
+    return out
+
+
+def profiles(model: RingChain, parameter: str, values: list[float], solver: SteadySolver,
+             symmetry: str, step: float = 0.01) -> ExperimentResult:
+    """Steady profiles at the given values, each continued quasi-statically from the last."""
+    out = ExperimentResult()
+    st, _ = _ramp(model, parameter, 0.0, solver, symmetry, step)
+    prev = 0.0
+    t = Table("profiles", [parameter, "i", "x", "y", "z", "r_i"],
+              [UNITS.get(parameter, "1"), "1", "length", "length", "length", "length"])
+    summary = {}
+    for v in values:
+        if v != prev:
+            sgn = 1.0 if v > prev else -1.0
+            leg = run_leg(model, parameter, grid(prev, v, sgn * step)[1:], st, solver)
+            st = leg.last if leg.points else st
+        prev = v
+        rr = st.r
+        rho = np.hypot(rr[:, 0], rr[:, 2])
+        for i in range(model.N):
+            t.add(v, i + 1, rr[i, 0], rr[i, 1], rr[i, 2], rho[i])
+        summary[_key(v)] = {"X": st.X, "r": st.half_distance, "held": st.held,
+                            "area": geometry.enclosed_area(rr),
+                            "aspect_ratio": float(np.ptp(rr[:, 1]) / (2.0 * rho.max()))}
+        out.plot_data.setdefault("profiles", {})[_key(v)] = rr.tolist()
+    out.results = {"profiles": summary}
+    out.tables.append(t)
+    return out
+
+
+def sweep_study(model: RingChain, parameter: str, start: float, stop: float, step: float,
+                back_to: float | None, solver: SteadySolver, symmetry: str, *,
+                with_stability: bool = False, accelerate: bool = True, progress=no_progress,
+                ramp_step: float | None = None) -> ExperimentResult:
+    """Quasi-static sweep start -> stop (-> back_to): the branch, its jumps, grid critical values."""
+    out = ExperimentResult()
+    st, _ = _ramp(model, parameter, start, solver, symmetry, ramp_step or abs(step))
+    legs: dict[str, object] = {}
+    try:
+        up = run_leg(model, parameter, grid(start, stop, step), st, solver, accelerate=accelerate,
+                     with_stability=with_stability, progress=progress, desc=f"{parameter} sweep")
+        legs["up"] = up
+        down = None
+        if back_to is not None:
+            down = run_leg(model, parameter, grid(stop, back_to, -step), up.last, solver,
+                           accelerate=accelerate, with_stability=with_stability, progress=progress,
+                           desc=f"{parameter} sweep back")
+            legs["down"] = down
+    except LegAborted as exc:
+        legs["aborted"] = exc.leg
+        _sweep_tables(out, legs, parameter)
+        raise ExperimentAborted(exc.reason, out) from exc
+    _sweep_tables(out, legs, parameter)
+    inc, dec = (up, down) if step > 0 else (down, up)
+    res = critical_from_legs(inc, dec, parameter)
+    held = [p.value for p in up.points if p.held]
+    res[f"X_zero_{parameter}"] = held[0] if held else None
+    res["jumps"] = [dict(j, leg=name) for name, leg in legs.items() for j in leg.jumps]
+    res["newton_accepted"] = sum(p.method == "newton" for leg in legs.values() for p in leg.points)
+    res["points"] = sum(len(leg.points) for leg in legs.values())
+    if with_stability:
+        res["full_space_instability"] = instability_onset(up)
+    out.results = res
+    return out
+
+
+def _sweep_tables(out: ExperimentResult, legs: dict, parameter: str) -> None:
+    for name, leg in legs.items():
+        direction = "up" if name != "down" else "down"
+        out.tables.append(leg_table(f"sweep_{name}", leg, direction))
+        out.plot_data[f"sweep_{name}"] = [[p.value, p.X, p.r, p.held, p.leading_full if p.leading_full
+                                           is not None else np.nan] for p in leg.points]
+
+
+def fixed_x_study(model: RingChain, parameter: str, curves: list[float], X_min: float, X_max: float,
+                  X_points: int, solver: SteadySolver, symmetry: str, *,
+                  fold: bool = True, release: bool = True, labels: bool = True,
+                  progress=no_progress) -> ExperimentResult:
+    """v(X) curves, their zeros, the stationary branch p*(X) with stability, fold and release."""
+    out = ExperimentResult()
+    r0, c = start_state(model, solver, symmetry)
+    sc = FixedXScanner(model, parameter, c, solver, r0)
+    Xs = np.linspace(X_max, X_min, X_points)
+    hi = {"F": 4.0 * model.force_scale, "phi0": np.pi}.get(parameter, 10.0)
+    bracket = (0.0, float(hi))
+    # Warm the cache along the branch from the untwisted / unforced state.
+    if parameter == "phi0":
+        for p in np.linspace(0.0, max([*curves, 1.0]), 8):
+            sc.v(X_max, float(p))
+    vt = Table("v_of_X", [parameter, "X", "v"], [UNITS[parameter], "length", "length/time"])
+    zeros = {}
+    for p in progress(curves, total=len(curves), desc="v(X) curves"):
+        vs = np.array([sc.v(float(X), float(p)) for X in Xs])
+        for X, v in zip(Xs, vs, strict=True):
+            vt.add(p, X, v)
+        zeros[_key(p)] = sc.zeros(float(p), Xs, vs)
+        out.plot_data.setdefault("v_curves", {})[_key(p)] = [Xs.tolist(), vs.tolist()]
+    bt = Table("stationary_branch", ["X", parameter, "stable", "leading", "stable_full", "leading_full"],
+               ["length", UNITS[parameter], "bool", "1/time", "bool", "1/time"])
+    ps = np.array([sc.p_star(float(X), bracket) for X in progress(Xs, total=Xs.size, desc="branch")])
+    rows = []
+    for X, p in zip(Xs, ps, strict=True):
+        if not np.isfinite(p):
+            continue
+        lab = sc.label(float(X), float(p)) if labels else {"stable": np.nan, "leading": np.nan,
+                                                            "stable_full": np.nan, "leading_full": np.nan}
+        bt.add(X, p, lab["stable"], lab["leading"], lab["stable_full"], lab["leading_full"])
+        rows.append([float(X), float(p), lab["stable"], lab["stable_full"]])
+    out.plot_data["branch"] = rows
+    res: dict = {"zeros": zeros}
+    if fold:
+        interior = np.argmax(np.where(np.isfinite(ps), ps, -np.inf))
+        if 0 < interior < Xs.size - 1:
+            fX, fp = sc.fold(Xs, ps, bracket)
+            res[f"fold_{parameter}"], res["fold_X"] = fp, fX
+            res["subcritical"] = True
+        else:
+            res[f"fold_{parameter}"], res["fold_X"], res["subcritical"] = None, None, False
+    if release:
+        rp = sc.release(bracket)
+        res[f"release_{parameter}"] = rp
+        if res.get(f"fold_{parameter}") is not None:
+            res["hysteresis_width"] = res[f"fold_{parameter}"] - rp
+        res.update(_release_theory(model, parameter, sc, rp))
+    out.results = res
+    out.tables += [vt, bt]
+    out.stats["fixed_x_solves"] = sc.evaluations
+    return out
+
+
+def _release_theory(model: RingChain, parameter: str, sc: FixedXScanner, rp: float) -> dict:
+    """The independent closed-form release threshold (``theory``) next to the computed one."""
+    if parameter == "F" and model.K2 == 0.0:
+        return {"release_theory": theory.release_force_estimate(model.N, model.P),
+                "remerging_eq5": theory.remerging_force_eq5(model.N, model.P),
+                "remerging_continuum": theory.remerging_force_continuum(model.N, model.P)}
+    if parameter == "phi0":
+        held = sc.state(0.0, 0.0)
+        x2, y2 = float(held.r[1, 0]), float(held.r[1, 1])
+        return {"release_theory": theory.twist_release_angle(model.K, model.P, x2, y2)}
+    return {}
+
+
+def critical_study(model: RingChain, parameter: str, values: list[float], driven: str,
+                   solver: SteadySolver, symmetry: str, progress=no_progress) -> ExperimentResult:
+    """Exact fold and release of ``driven`` for each value of ``parameter`` (Fig. 2c done exactly)."""
+    out = ExperimentResult()
+    t = Table(f"critical_vs_{parameter}", [parameter, f"upper_{driven}", f"lower_{driven}", "fold_X",
+                                           "theory_NP_2pi", "eq5_lattice", "release_theory"],
+              [UNITS[parameter], UNITS[driven], UNITS[driven], "length", UNITS[driven], UNITS[driven],
+               UNITS[driven]])
+    rows = []
+    for v in progress(values, total=len(values), desc=f"critical vs {parameter}"):
+        m = model.with_(**{parameter: float(v)})
+        R = max(m.circle_radius, 1e-6)
+        sub = fixed_x_study(m, driven, [], 0.01 * R, 0.95 * R, 40, solver, symmetry, labels=False)
+        r = sub.results
+        row = {parameter: float(v), "upper": r.get(f"fold_{driven}"), "lower": r.get(f"release_{driven}"),
+               "fold_X": r.get("fold_X"),
+               "theory_NP_2pi": theory.remerging_force_continuum(m.N, m.P) if driven == "F" else None,
+               "eq5_lattice": theory.remerging_force_eq5(m.N, m.P) if driven == "F" else None,
+               "release_theory": r.get("release_theory")}
+        rows.append(row)
+        t.add(*[np.nan if x is None else x for x in row.values()])
+    out.results = {f"critical_vs_{parameter}": rows}
+    out.tables.append(t)
+    out.plot_data[f"critical_vs_{parameter}"] = rows
+    return out

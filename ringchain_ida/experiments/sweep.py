@@ -1,0 +1,183 @@
+"""Quasi-static sweeps of F or phi0, and the jumps they pass (Figs. 2b, 4c, 5, 6a/c, 7).
+
+At each step the previous state evolves by the dynamics at the new parameter value
+(CVODE relaxation with contact and release events) and is then polished (KINSOL).
+With ``accelerate=True`` a Newton step from the previous state is tried first and
+accepted only when it provably stays on the branch the dynamics follow at this
+resolution: KINSOL converged from the previous state, the new state obeys the
+contact rule, and it is linearly stable in the same unknowns (so the previous
+state, a small step away, relaxes to it).  Anything else falls back to relaxation.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..model.params import RingChain
+from ..model.problem import Problem
+from ..solvers.errors import SolverError
+from ..solvers.relax import contact_gap, release_force
+from ..solvers.stability import stability
+from ..solvers.steady import SteadySolver, SteadyState
+from .base import Table, no_progress
+
+
+@dataclass
+class SweepPoint:
+    value: float
+    X: float
+    r: float
+    held: bool
+    residual: float
+    method: str
+    leading: float | None = None
+    leading_full: float | None = None
+
+
+@dataclass
+class SweepLeg:
+    """One monotone leg of a sweep: its points, the final state, the jumps seen."""
+
+    parameter: str
+    points: list[SweepPoint] = field(default_factory=list)
+    states: list[np.ndarray] = field(default_factory=list)
+    jumps: list[dict] = field(default_factory=list)
+    last: SteadyState | None = None
+
+
+class LegAborted(Exception):
+    """A sweep leg stopped by a solver failure or Ctrl-C; ``leg`` holds the points so far."""
+
+    def __init__(self, reason: str, leg: SweepLeg) -> None:
+        super().__init__(reason)
+        self.reason, self.leg = reason, leg
+
+
+def _newton_step(solver: SteadySolver, model: RingChain, prev: SteadyState) -> SteadyState | None:
+    """Newton from the previous state; None unless the result is a stable, rule-abiding state."""
+    c = prev.problem.constraints
+    try:
+        st = solver.polish_only(model, prev.r, c)
+    except SolverError:
+        return None
+    if st.stages[-1].get("newton_iters", 99) > 6:
+        return None
+    if c.fixed_X is None:
+        if not c.hold and contact_gap(st.problem, st.r) <= 0:
+            return None
+        if c.hold and release_force(st.problem, st.r) > 0:
+            return None
+    if not stability(st.problem, st.r, k=2).stable:
+        return None
+    return st
+
+
+def _classify(prev: SweepPoint, cur: SweepPoint) -> str | None:
+    if prev.held != cur.held:
+        return "contact" if cur.held else "release"
+    scale = max(abs(prev.X), abs(cur.X), 1e-12)
+    if abs(cur.X - prev.X) > 0.25 * scale:
+        return "jump"
+    return None
+
+
+def run_leg(
+    model: RingChain,
+    parameter: str,
+    values: Sequence[float],
+    start: SteadyState,
+    solver: SteadySolver,
+    *,
+    accelerate: bool = True,
+    with_stability: bool = False,
+    keep_states: bool = False,
+    progress=no_progress,
+    desc: str = "sweep",
+) -> SweepLeg:
+    """Step ``parameter`` through ``values`` from the steady state ``start``."""
+    leg = SweepLeg(parameter)
+    prev = start
+    prev_pt: SweepPoint | None = None
+    for v in progress(values, total=len(values), desc=desc):
+        m = model.with_(**{parameter: float(v)})
+        st = _newton_step(solver, m, prev) if accelerate else None
+        method = "newton"
+        if st is None:
+            method = "relax"
+            try:
+                st = solver.solve(m, prev.r, prev.problem.constraints)
+            except SolverError as exc:
+                leg.last = prev
+                raise LegAborted(f"{parameter} = {v:g}: {exc}", leg) from exc
+            except KeyboardInterrupt as exc:
+                leg.last = prev
+                raise LegAborted(f"interrupted at {parameter} = {v:g}", leg) from exc
+        pt = SweepPoint(float(v), st.X, st.half_distance, st.held, st.residual, method)
+        if with_stability:
+            pt.leading = stability(st.problem, st.r, k=2).leading.real
+            full = Problem(m, st.problem.constraints.with_(symmetry="none"))
+            pt.leading_full = stability(full, st.r, k=2).leading.real
+        if prev_pt is not None:
+            kind = _classify(prev_pt, pt)
+            if kind:
+                leg.jumps.append({"kind": kind, "from": prev_pt.value, "to": pt.value,
+                                  "X_before": prev_pt.X, "X_after": pt.X,
+                                  "r_before": prev_pt.r, "r_after": pt.r})
+        leg.points.append(pt)
+        if keep_states:
+            leg.states.append(st.r.copy())
+        prev, prev_pt = st, pt
+    leg.last = prev
+    return leg
+
+
+def grid(start: float, stop: float, step: float) -> np.ndarray:
+    """start, start + step, ... up to stop (inclusive within 1e-9 of a step), signed step."""
+    n = int(np.floor((stop - start) / step + 1e-9))
+    return start + step * np.arange(n + 1)
+
+
+def leg_table(name: str, leg: SweepLeg, direction: str) -> Table:
+    unit = "rad" if leg.parameter == "phi0" else "force"
+    t = Table(name, [leg.parameter, "X", "r", "held", "residual", "newton", "leading", "leading_full",
+                     "direction"],
+              [unit, "length", "length", "bool", "force_scale", "bool", "1/time", "1/time", "+1 up/-1 down"])
+    sgn = 1.0 if direction == "up" else -1.0
+    for p in leg.points:
+        t.add(p.value, p.X, p.r, p.held, p.residual, p.method == "newton",
+              np.nan if p.leading is None else p.leading,
+              np.nan if p.leading_full is None else p.leading_full, sgn)
+    return t
+
+
+def critical_from_legs(up: SweepLeg | None, down: SweepLeg | None, parameter: str) -> dict:
+    """Grid critical values, reported on the open side of the jump as the paper does.
+
+    Upper: the last value of the up leg before the contact (the paper's "becomes
+    unstable at F = 1.685 and r jumps from r = 0.503"); lower: the first value of the
+    down leg after the release ("becomes unstable at F = 1.595 and r jumps from 0 to
+    r = 0.978").  Both are grid values, within one step of the exact thresholds.
+    """
+    out: dict = {}
+    if up is not None:
+        j = next((j for j in up.jumps if j["kind"] == "contact"), None)
+        out[f"upper_critical_{parameter}"] = j["from"] if j else None
+        out["r_before_split"] = j["r_before"] if j else None
+        out["X_before_split"] = j["X_before"] if j else None
+    if down is not None:
+        j = next((j for j in down.jumps if j["kind"] == "release"), None)
+        out[f"lower_critical_{parameter}"] = j["to"] if j else None
+        out["r_after_merge"] = j["r_after"] if j else None
+        out["X_after_merge"] = j["X_after"] if j else None
+    return out
+
+
+def instability_onset(leg: SweepLeg) -> dict | None:
+    """The first point of a leg whose full-space leading eigenvalue is positive (open branch)."""
+    for p in leg.points:
+        if p.leading_full is not None and not p.held and p.leading_full > 0:
+            return {"value": p.value, "X": p.X, "leading_full": p.leading_full}
+    return None

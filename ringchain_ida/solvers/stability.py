@@ -1,0 +1,88 @@
+"""Linear stability of a steady state: the leading eigenvalues of S J A (sparse shift-invert).
+
+Stable means every eigenvalue, after the exact zero modes are removed, has a
+negative real part.  Zero modes are detected, not assumed: a rigid translation
+or rotation of the state that the constraints allow and that J maps to (nearly)
+zero.  The rates are in units of 1/time; ``rate_scale`` = 4 K sin^2(pi/N) is the
+slowest relaxation rate of the free circle (its breathing mode).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse.linalg as spla
+
+from ..model.problem import Problem
+
+
+@dataclass
+class Stability:
+    """Leading eigenvalues (largest real part first) with the zero modes removed."""
+
+    eigenvalues: np.ndarray
+    zero_modes: list[str]
+    rate_scale: float
+
+    @property
+    def leading(self) -> complex:
+        return complex(self.eigenvalues[0]) if self.eigenvalues.size else complex("nan")
+
+    @property
+    def stable(self) -> bool:
+        return bool(self.eigenvalues.size) and self.leading.real < -1e-9 * self.rate_scale
+
+    def summary(self) -> dict:
+        return {"stable": self.stable, "leading_eigenvalue": self.leading.real,
+                "leading_imag": self.leading.imag, "zero_modes": self.zero_modes}
+
+
+def rigid_modes(problem: Problem, r: np.ndarray) -> dict[str, np.ndarray]:
+    """Rigid motions of r that the unknowns can represent exactly, as vectors in y."""
+    N = problem.model.N
+    cand = {}
+    for c, name in enumerate("xyz"):
+        t = np.zeros((N, 3))
+        t[:, c] = 1.0
+        cand[f"translation_{name}"] = t
+    x, y, z = r[:, 0], r[:, 1], r[:, 2]
+    zero = np.zeros(N)
+    cand["rotation_z"] = np.stack([-y, x, zero], axis=1)
+    cand["rotation_y"] = np.stack([z, zero, -x], axis=1)
+    cand["rotation_x"] = np.stack([zero, -z, y], axis=1)
+    out = {}
+    A = problem.dofs.A
+    for name, v in cand.items():
+        vy = problem.free(v)
+        full = (A @ vy).reshape(N, 3)
+        if np.linalg.norm(vy) > 0 and np.allclose(full, v, atol=1e-12 * (1 + np.abs(v).max())):
+            out[name] = vy
+    return out
+
+
+def stability(problem: Problem, r: np.ndarray, k: int = 8) -> Stability:
+    """The k leading eigenvalues of the Jacobian at the steady state r, zero modes removed."""
+    model = problem.model
+    y = problem.free(r)
+    J = problem.jac_matrix(y).tocsc()
+    n = J.shape[0]
+    scale = 4.0 * model.K * math.sin(math.pi / model.N) ** 2
+    jnorm = float(abs(J).sum(axis=0).max())
+    zero = [name for name, v in rigid_modes(problem, r).items()
+            if np.linalg.norm(J @ v) <= 1e-9 * jnorm * np.linalg.norm(v)]
+    kk = min(k + len(zero), n - 2)
+    if n <= 400:
+        vals = np.linalg.eigvals(J.toarray())
+    else:
+        sigma = 0.0137 * scale  # off every exact eigenvalue, near the slow end
+        vals = spla.eigs(J, k=kk, sigma=sigma, which="LM", return_eigenvectors=False,
+                         tol=1e-10, maxiter=5000)
+    vals = np.asarray(vals, complex)
+    # Remove as many eigenvalues nearest 0 as there are exact zero modes.
+    if zero:
+        order = np.argsort(np.abs(vals))
+        vals = np.delete(vals, order[: len(zero)])
+    vals = vals[np.argsort(-vals.real)][:k]
+    return Stability(vals, zero, scale)
