@@ -120,6 +120,8 @@ def sweep_study(model: RingChain, parameter: str, start: float, stop: float, ste
     held = [p.value for p in up.points if p.held]
     res[f"X_zero_{parameter}"] = held[0] if held else None
     res["jumps"] = [dict(j, leg=name) for name, leg in legs.items() for j in leg.jumps]
+    for name, leg in legs.items():
+        res[f"X_{name}"] = {_key(round(p.value, 12)): p.X for p in leg.points}
     res["newton_accepted"] = sum(p.method == "newton" for leg in legs.values() for p in leg.points)
     res["points"] = sum(len(leg.points) for leg in legs.values())
     if with_stability:
@@ -162,6 +164,7 @@ def fixed_x_study(model: RingChain, parameter: str, curves: list[float], X_min: 
     bt = Table("stationary_branch", ["X", parameter, "stable", "leading", "stable_full", "leading_full"],
                ["length", UNITS[parameter], "bool", "1/time", "bool", "1/time"])
     ps = np.array([sc.p_star(float(X), bracket) for X in progress(Xs, total=Xs.size, desc="branch")])
+    ps[ps < 0] = np.nan  # stationary only under a pulling force (F < 0), outside the model
     rows = []
     for X, p in zip(Xs, ps, strict=True):
         if not np.isfinite(p):

@@ -137,7 +137,7 @@ def run_leg(
 def grid(start: float, stop: float, step: float) -> np.ndarray:
     """start, start + step, ... up to stop (inclusive within 1e-9 of a step), signed step."""
     n = int(np.floor((stop - start) / step + 1e-9))
-    return start + step * np.arange(n + 1)
+    return np.round(start + step * np.arange(n + 1), 12)
 
 
 def leg_table(name: str, leg: SweepLeg, direction: str) -> Table:

@@ -31,7 +31,8 @@ def _normal_field(model: RingChain, r: np.ndarray) -> tuple[np.ndarray, np.ndarr
 
     Planar problems use e = e_z (Eq. 1).  The twist problem uses
     e_t = s_i (-z_i, 0, x_i) / rho_i, rho_i = sqrt(x_i^2 + z_i^2) (Eq. 8); on the axis
-    (rho_i = 0) we take its limit in the z = 0 plane, s_i e_z, with zero derivative.
+    (rho_i = 0) we take its limit in the z = 0 plane, e_z, from either side (s_i = sign
+    of x_i there), with zero derivative.
     """
     N = r.shape[0]
     e = np.zeros((N, 3))
@@ -46,7 +47,7 @@ def _normal_field(model: RingChain, r: np.ndarray) -> tuple[np.ndarray, np.ndarr
     e[:, 0] = -s * z / rho
     e[:, 2] = s * x / rho
     e[on_axis] = 0.0
-    e[on_axis, 2] = s[on_axis]
+    e[on_axis, 2] = 1.0
     # de/dx = s (z x, 0, z^2) / rho^3 ; de/dz = s (-x^2, 0, -x z) / rho^3
     de = np.zeros((N, 3, 3))
     r3 = rho**3

@@ -5,7 +5,7 @@ as numbers, ``fold.F.0`` or ``fold.F[0]``; a key that itself contains dots, e.g.
 is matched too), a reference ``value`` (a number, or the dotted path of another result) and
 an absolute ``tol``.  Status of a row:
 
-``pass``             |measured - expected| <= tol
+``pass``             |measured - expected| <= tol (up to 1e-9 relative rounding slack)
 ``fail``             otherwise (also when measured is not finite)
 ``known deviation``  would fail, but the entry's ``deviation`` gives the reason; not a failure
 ``missing``          the quantity (or the reference path) is not in the results, or not a number
@@ -128,7 +128,8 @@ def evaluate(config: Config, results: dict[str, Any]) -> list[dict[str, Any]]:
             continue
         diff = measured - expected
         row["difference"] = diff
-        ok = math.isfinite(diff) and abs(diff) <= e.tol
+        # Slack of 1e-9 relative: grid values such as 1.6 - 1.595 are one step only up to rounding.
+        ok = math.isfinite(diff) and abs(diff) <= e.tol * (1 + 1e-9) + 1e-15 * abs(expected)
         if ok:
             row["status"] = PASS
             if e.deviation:

@@ -91,6 +91,16 @@ def _save_partial(outdir: Path, config: Config, result: ExperimentResult, reason
         return None
 
 
+def _causes(exc: BaseException) -> list[BaseException]:
+    """``exc`` and its chain of causes (``raise ... from``) and contexts."""
+    out: list[BaseException] = []
+    e: BaseException | None = exc
+    while e is not None and e not in out:
+        out.append(e)
+        e = e.__cause__ or e.__context__
+    return out
+
+
 def _failure(message: str, folder: Path | None) -> None:
     where = f"; partial result in {folder}" if folder is not None else ""
     _err(f"{message}{where}")
@@ -109,11 +119,16 @@ def run_one(config: Config, out_root: Path, quiet: bool | None) -> Outcome:
         _err(f"{config.name}: {e}")
         return Outcome(EXIT_CONFIG)
     except ExperimentAborted as e:
-        cause = e.__cause__ or e.__context__
-        interrupted = isinstance(cause, KeyboardInterrupt) or e.reason == "interrupted"
-        message = str(cause) if isinstance(cause, SolverError) else e.reason
+        chain = _causes(e)
+        solver_err = next((c for c in chain if isinstance(c, SolverError)), None)
+        message = e.reason
+        if solver_err is not None and str(solver_err) not in message:
+            message = f"{message}: {solver_err}"
         folder = _save_partial(outdir, config, e.result, message, start)
         _failure(message, folder)
+        if any(isinstance(c, ParameterError) for c in chain):
+            return Outcome(EXIT_CONFIG, folder)
+        interrupted = e.reason == "interrupted" or any(isinstance(c, KeyboardInterrupt) for c in chain)
         return Outcome(EXIT_INTERRUPT if interrupted else EXIT_FAIL, folder)
     except SolverError as e:
         folder = _save_partial(outdir, config, ExperimentResult(), str(e), start)

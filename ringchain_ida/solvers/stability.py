@@ -1,7 +1,10 @@
 """Linear stability of a steady state: the leading eigenvalues of S J A (sparse shift-invert).
 
-Stable means every eigenvalue, after the exact zero modes are removed, has a
-negative real part.  Zero modes are detected, not assumed: a rigid translation
+Stable means no eigenvalue, after the exact zero modes are removed, has a
+detectably positive real part (> 1e-9 rate_scale).  The pressure term is not
+momentum-conserving, so in the full space a translation can come with a Jordan
+partner (a shape change that drives a drift): a second, defective zero eigenvalue,
+which is counted as ``marginal``, not unstable.  Zero modes are detected, not assumed: a rigid translation
 or rotation of the state that the constraints allow and that J maps to (nearly)
 zero.  The rates are in units of 1/time; ``rate_scale`` = 4 K sin^2(pi/N) is the
 slowest relaxation rate of the free circle (its breathing mode).
@@ -32,11 +35,18 @@ class Stability:
 
     @property
     def stable(self) -> bool:
-        return bool(self.eigenvalues.size) and self.leading.real < -1e-9 * self.rate_scale
+        """No eigenvalue with a detectably positive real part (|Re| <= 1e-9 rate_scale is neutral)."""
+        return bool(self.eigenvalues.size) and self.leading.real <= 1e-9 * self.rate_scale
+
+    @property
+    def marginal(self) -> int:
+        """Eigenvalues left within 1e-9 rate_scale of zero (e.g. the Jordan partner of a drift mode)."""
+        return int(np.sum(np.abs(self.eigenvalues) <= 1e-9 * self.rate_scale))
 
     def summary(self) -> dict:
         return {"stable": self.stable, "leading_eigenvalue": self.leading.real,
-                "leading_imag": self.leading.imag, "zero_modes": self.zero_modes}
+                "leading_imag": self.leading.imag, "zero_modes": self.zero_modes,
+                "marginal": self.marginal}
 
 
 def rigid_modes(problem: Problem, r: np.ndarray) -> dict[str, np.ndarray]:

@@ -1,0 +1,188 @@
+"""Benchmark 2 (issue 6): time per steady state vs N, the fitted exponent, and peak memory.
+
+One steady state from a nearby state (the F = 0.98 state -> F = 1.0) for N = 1000 ...
+100 000, K = 64.  P is scaled as P = 10 / N (P = 0.01 at N = 1000): the circle's
+tension K a = P / (2 sin(pi/N)) ~ P N / (2 pi) and the spacing a = 2 pi R / N then
+stay fixed, so F / tension, the shape (X / R) and the conditioning per particle are
+the same at every N and only the size grows.  With P fixed (``--fixed-P``) the radius
+grows like N^2, the tension like N, and F = 1 becomes a vanishing perturbation.
+
+Rows: KINSOL Newton (reused polisher), the pipeline ``SteadySolver().solve`` (CVODE +
+KINSOL), CVODE relaxation alone on the symmetric unknowns and on the full ring.  The
+peak memory is measured in subprocesses that run one case each (tracemalloc peak of
+Python/numpy allocations, and ru_maxrss of the whole process), at N/2 and N.
+
+    python benchmarks/scaling.py                 # about 3 minutes
+    python benchmarks/scaling.py --quick         # tiny, for the test suite
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import resource
+import subprocess
+import sys
+import time
+import tracemalloc
+
+import numpy as np
+from _common import Clock, fmt_time, interleaved, machine_line, med, nearby_states, table
+
+from ringchain_ida import Constraints, Problem, SteadySolver
+from ringchain_ida.solvers.polish import NewtonPolisher
+from ringchain_ida.solvers.relax import relax
+
+STEADY_TOL = 1e-7
+
+
+def p_of(N: int, fixed_P: bool) -> float:
+    """The pressure at N: 10 / N (same shape at every N), or 0.01."""
+    return 0.01 if fixed_P else 10.0 / N
+
+
+def fit_exponent(Ns: list[int], ts: list[float]) -> tuple[float, float]:
+    """Least-squares slope of log t vs log N, and the end-to-end slope (first to last N)."""
+    x, y = np.log(np.asarray(Ns, float)), np.log(np.asarray(ts, float))
+    slope = float(np.polyfit(x, y, 1)[0]) if len(Ns) > 1 else float("nan")
+    ends = float((y[-1] - y[0]) / (x[-1] - x[0])) if len(Ns) > 1 else float("nan")
+    return slope, ends
+
+
+# --- memory: one case per subprocess ----------------------------------------------------
+def memory_child(N: int, case: str, fixed_P: bool) -> dict:
+    """Run one case at N and report the tracemalloc peaks and ru_maxrss (MB)."""
+    out: dict = {"N": N, "case": case}
+    if case != "imports":
+        tracemalloc.start()
+        m1, _, r098, _ = nearby_states(N, p_of(N, fixed_P))
+        sym = "none" if case == "cvode-full" else "quarter"
+        p = Problem(m1, Constraints(symmetry=sym))
+        y0 = p.free(r098)
+        out["setup_peak_MB"] = tracemalloc.get_traced_memory()[1] / 2**20
+        tracemalloc.reset_peak()
+        base = tracemalloc.get_traced_memory()[0]
+        if case == "newton":
+            NewtonPolisher(p).solve(y0)
+        elif case == "pipeline":
+            SteadySolver().solve(m1, r098)
+        elif case in ("cvode", "cvode-full"):
+            relax(p, y0, tol=STEADY_TOL, t_max=1e9)
+        else:
+            raise ValueError(case)
+        cur, peak = tracemalloc.get_traced_memory()
+        out["case_peak_MB"] = (peak - base) / 2**20
+        out["n"] = p.dofs.n
+        tracemalloc.stop()
+    out["ru_maxrss_MB"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    return out
+
+
+def run_child(N: int, case: str, fixed_P: bool) -> dict:
+    """``memory_child`` in a fresh interpreter (so ru_maxrss is that case's alone)."""
+    cmd = [sys.executable, __file__, "--child", str(N), case] + (["--fixed-P"] if fixed_P else [])
+    res = subprocess.run(cmd, capture_output=True, text=True, check=True)
+    return json.loads(res.stdout.strip().splitlines()[-1])
+
+
+# --- main --------------------------------------------------------------------------------
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--N", type=int, nargs="+", default=[1000, 4000, 16000, 64000, 100000])
+    ap.add_argument("--rounds", type=int, default=5, help="interleaved repeats (3 above N = 20000)")
+    ap.add_argument("--full-ring-max", type=int, default=100000, help="largest N for full-ring CVODE")
+    ap.add_argument("--fixed-P", action="store_true", help="P = 0.01 at every N")
+    ap.add_argument("--no-memory", action="store_true", help="skip the memory subprocesses")
+    ap.add_argument("--quick", action="store_true", help="tiny sizes for the test suite")
+    ap.add_argument("--child", nargs=2, metavar=("N", "CASE"), help=argparse.SUPPRESS)
+    a = ap.parse_args(argv)
+    if a.child:
+        print(json.dumps(memory_child(int(a.child[0]), a.child[1], a.fixed_P)))
+        return 0
+    if a.quick:
+        a.N, a.rounds, a.full_ring_max = [64, 128, 256], 2, 256
+    clock = Clock()
+    print(machine_line())
+    print(f"K = 64, F: 0.98 -> 1.0, P = {'0.01' if a.fixed_P else '10/N'}; quarter symmetry unless "
+          f"'full ring'; medians of interleaved rounds\n")
+
+    res: dict[int, dict] = {}
+    for N in a.N:
+        P = p_of(N, a.fixed_P)
+        m1, _, r098, _ = nearby_states(N, P)
+        pq = Problem(m1)
+        yq = pq.free(r098)
+        pol = NewtonPolisher(pq)
+        nr = pol.solve(yq)
+        st = SteadySolver().solve(m1, r098).stats()
+        rr = relax(pq, yq, tol=STEADY_TOL, t_max=1e9)
+        cases = {"newton": lambda pol=pol, yq=yq: pol.solve(yq),
+                 "pipeline": lambda m1=m1, r=r098: SteadySolver().solve(m1, r),
+                 "cvode": lambda pq=pq, yq=yq: relax(pq, yq, tol=STEADY_TOL, t_max=1e9)}
+        d = {"n": pq.dofs.n, "iters": nr.stats["newton_iters"], "pipe_steps": st["relax_steps"],
+             "pipe_iters": st["newton_iters"], "cvode_steps": rr.stats["steps"], "X/R": r098[0, 0] / m1.circle_radius}
+        if N <= a.full_ring_max:
+            pf = Problem(m1, Constraints(symmetry="none"))
+            yf = pf.free(r098)
+            d["full_steps"] = relax(pf, yf, tol=STEADY_TOL, t_max=1e9).stats["steps"]
+            d["n_full"] = pf.dofs.n
+            cases["cvode full"] = lambda pf=pf, yf=yf: relax(pf, yf, tol=STEADY_TOL, t_max=1e9)
+        rounds = a.rounds if N <= 20000 else min(a.rounds, 3)
+        t0 = time.perf_counter()
+        times = interleaved(cases, rounds, {"newton": 5 if N <= 20000 else 1})
+        d.update({k: med(v) for k, v in times.items()})
+        res[N] = d
+        print(f"  N = {N}: done in {time.perf_counter() - t0:.1f} s", flush=True)
+
+    rows = []
+    for N, d in res.items():
+        rows.append([N, d["n"], f"{d['X/R']:.4f}", fmt_time(d["newton"]), d["iters"],
+                     f"{d['newton'] / d['n'] / max(d['iters'], 1) * 1e9:.0f}",
+                     fmt_time(d["pipeline"]), f"{d['pipe_steps']} + {d['pipe_iters']}",
+                     fmt_time(d["cvode"]), d["cvode_steps"],
+                     fmt_time(d.get("cvode full", math.nan)), d.get("full_steps", "")])
+    print("\n" + table(["N", "n", "X/R (F=.98)", "Newton", "it.", "ns/(unknown it.)", "pipeline",
+                        "steps + it.", "CVODE", "steps", "CVODE full ring", "steps"], rows))
+
+    Ns = list(res)
+    fits = []
+    for key, name in (("newton", "KINSOL Newton"), ("pipeline", "pipeline (CVODE + KINSOL)"),
+                      ("cvode", "CVODE relax (quarter)"), ("cvode full", "CVODE relax (full ring)")):
+        pts = [(N, res[N][key]) for N in Ns if key in res[N]]
+        if len(pts) < 2:
+            continue
+        slope, ends = fit_exponent([p[0] for p in pts], [p[1] for p in pts])
+        fits.append([name, f"{pts[0][0]}-{pts[-1][0]}", f"{slope:.3f}", f"{ends:.3f}", "<= 1.1",
+                     "met" if max(slope, ends) <= 1.1 else "NOT met"])
+    print("\nExponent of time vs N:")
+    print(table(["method", "N range", "LSQ fit", "end to end", "target", ""], fits))
+
+    print("\ntimings: " + clock.line())
+    if not a.no_memory:
+        big = max(Ns)
+        half = big // 2 - (big // 2) % 4
+        mem_rows: list[list[object]] = []
+        n_big = 0
+        base = run_child(big, "imports", a.fixed_P)
+        mem_rows.append(["(imports only)", "", "", "", "", f"{base['ru_maxrss_MB']:.0f}"])
+        for case in ("newton", "pipeline", "cvode-full"):
+            if case == "cvode-full" and big > a.full_ring_max:
+                continue
+            for N in (half, big):
+                m = run_child(N, case, a.fixed_P)
+                n_big = max(n_big, m["n"] if case != "cvode-full" else 0)
+                mem_rows.append([case, N, m["n"], f"{m['setup_peak_MB']:.1f}", f"{m['case_peak_MB']:.1f}",
+                                 f"{m['ru_maxrss_MB']:.0f}"])
+        print(f"\nPeak memory (one case per subprocess; tracemalloc = Python/numpy allocations, "
+              f"ru_maxrss = whole process incl. SUNDIALS; a dense n x n double matrix would be "
+              f"{n_big**2 * 8 / 2**30:.3g} GiB at N = {big} quarter (n = {n_big}), "
+              f"(3N)^2 {(3 * big) ** 2 * 8 / 2**30:.3g} GiB):")
+        print(table(["case", "N", "n", "tracemalloc setup [MB]", "tracemalloc case [MB]",
+                     "ru_maxrss [MB]"], mem_rows))
+    print(f"\ntotal wall {time.perf_counter() - clock.wall0:.1f} s")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,182 @@
+"""DofMap: the free unknowns y of the full state r = A y + b, their order and bandwidths."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from ringchain_ida.model.dofs import DofMap, interleaved_position
+from ringchain_ida.model.forces import full_jacobian
+from ringchain_ida.model.params import ParameterError, RingChain
+from ringchain_ida.model.problem import Constraints, Problem
+
+
+def group(N: int, symmetry: str):
+    """The mirror images written out from the DofMap docstring (independent of dofs._images).
+
+    S1: i -> N + 2 - i, (x, y, z) -> (x, -y, -z);  S2: i -> N/2 + 2 - i, (x, y, z) -> (-x, y, -z).
+    With m = i - 1: S1 m -> -m, S2 m -> N/2 - m (mod N).
+    """
+    m = np.arange(N)
+    s1 = ((N - m) % N, np.array([1.0, -1.0, -1.0]))
+    s2 = ((N // 2 - m) % N, np.array([-1.0, 1.0, -1.0]))
+    s12 = ((N // 2 + m) % N, np.array([-1.0, -1.0, 1.0]))
+    return {"none": [], "half": [s1], "quarter": [s1, s2, s12]}[symmetry]
+
+
+def symmetrize(r: np.ndarray, symmetry: str) -> np.ndarray:
+    """Average of r over the symmetry group: a state invariant under every element."""
+    els = group(r.shape[0], symmetry)
+    out = r.copy()
+    for img, sgn in els:
+        out[img] += r * sgn
+    return out / (1 + len(els))
+
+
+@pytest.mark.parametrize("N", [16, 64, 1000])
+def test_interleaved_order_bandwidth_full_3d(N):
+    """Full 3D ring, no symmetry: neighbours are at most 2 interleaved positions apart.
+
+    So an unknown couples only to unknowns of particles within 2 positions, 3 per
+    particle: |row - col| <= 2 * 3 + 2 = 8, independent of N (the natural order
+    1..N would give N - 1 particles apart through the periodic link).
+    """
+    dm = DofMap.build(N, "none")
+    assert dm.n == 3 * N
+    ml, mu = dm.bandwidths()
+    assert ml <= 8 and mu <= 8
+    # The pattern must hold every nonzero of S J A (else the banded solvers drop entries).
+    r = np.random.default_rng(N).standard_normal((N, 3))
+    J = full_jacobian(RingChain(N=N, K=1.0, P=0.5, K_prime=25.0, twist=True), r)
+    Jy = (J[dm.rows] @ dm.A).tocoo()
+    pat = dm.pattern.tocsr()
+    assert np.all(pat[Jy.row, Jy.col] != 0)
+    d = Jy.row - Jy.col
+    assert d.max() <= ml and -d.min() <= mu
+
+
+@pytest.mark.parametrize("symmetry,planar,bound", [
+    # quarter (m = 0..N/4) and half (m = 0..N/2): the representatives are consecutive
+    # in the interleaved order and each couples only to its chain neighbours (the
+    # periodic neighbour of m = 0 is the image of m = 1, that of m = N/4 or N/2 the
+    # image of its other neighbour), so with c unknowns per particle
+    # |row - col| <= 2c - 1: 5 in 3D, 3 planar.  The planar full ring: 2 * 2 + 1 = 5.
+    ("quarter", False, 5), ("quarter", True, 3),
+    ("half", False, 5), ("half", True, 3),
+    ("none", True, 5),
+])
+def test_symmetric_bandwidths_small(symmetry, planar, bound):
+    N = 64
+    mask = np.zeros((N, 3), bool)
+    if planar:
+        mask[:, 2] = True
+    dm = DofMap.build(N, symmetry, mask)
+    ml, mu = dm.bandwidths()
+    assert max(ml, mu) <= bound
+
+
+def test_unknowns_in_interleaved_order():
+    N = 64
+    pos = interleaved_position(N)
+    # 1, N, 2, N-1, ... (1-based)  ->  0, N-1, 1, N-2, ... (0-based) at positions 0, 1, 2, 3, ...
+    order = np.argsort(pos)
+    assert np.array_equal(order[:6], [0, N - 1, 1, N - 2, 2, N - 3])
+    assert np.array_equal(np.sort(pos), np.arange(N))
+    for symmetry in ("quarter", "half", "none"):
+        dm = DofMap.build(N, symmetry)
+        p = pos[dm.rows // 3]
+        assert np.all(np.diff(p) >= 0)
+
+
+@pytest.mark.parametrize("symmetry", ["quarter", "half", "none"])
+def test_full_free_roundtrip(symmetry):
+    N = 64
+    rng = np.random.default_rng(7)
+    dm = DofMap.build(N, symmetry)
+    r = symmetrize(rng.standard_normal((N, 3)), symmetry)
+    assert np.allclose(dm.full(dm.free(r)), r, rtol=0, atol=1e-15)
+    y = rng.standard_normal(dm.n)
+    assert np.array_equal(dm.free(dm.full(y)), y)
+    # A state without the symmetry is NOT reproduced (the map really is a restriction).
+    if symmetry != "none":
+        r_bad = rng.standard_normal((N, 3))
+        assert not np.allclose(dm.full(dm.free(r_bad)), r_bad)
+
+
+@pytest.mark.parametrize("symmetry", ["quarter", "half"])
+def test_mirror_images_signs(symmetry):
+    N = 64
+    dm = DofMap.build(N, symmetry)
+    y = np.arange(1.0, dm.n + 1.0)  # all distinct, nonzero
+    r = dm.full(y)
+    for img, sgn in group(N, symmetry):
+        assert np.array_equal(r[img], r * sgn)
+    # Coordinates a symmetry maps to minus themselves vanish: y_1 = z_1 = 0 and
+    # y_{N/2+1} = z_{N/2+1} = 0 (S1), x and z of i = N/4 + 1, 3N/4 + 1 (S2, quarter).
+    assert r[0, 1] == r[0, 2] == 0.0
+    assert r[N // 2, 1] == r[N // 2, 2] == 0.0
+    assert r[0, 0] != 0.0 and r[N // 2, 0] != 0.0
+    if symmetry == "quarter":
+        assert r[N // 4, 0] == r[N // 4, 2] == 0.0
+        assert r[3 * N // 4, 0] == r[3 * N // 4, 2] == 0.0
+        assert r[N // 2, 0] == -r[0, 0]
+        # Unknowns: i = 1..N/4+1 with 3, 3, ..., 3 minus the forced zeros.
+        assert dm.n == 3 * (N // 4 + 1) - 4
+    else:
+        assert dm.n == 3 * (N // 2 + 1) - 4
+
+
+@pytest.mark.parametrize("symmetry", ["quarter", "half", "none"])
+def test_pins_hold_their_values(symmetry):
+    N = 64
+    rng = np.random.default_rng(3)
+    mask = np.zeros((N, 3), bool)
+    vals = np.zeros((N, 3))
+    mask[:, 2] = True  # planar
+    vals[:, 2] = 0.0
+    mask[5] = True
+    vals[5] = [0.3, 0.4, 0.0]
+    mask[0, 0] = True
+    vals[0, 0] = 0.25
+    # Pins must respect the symmetry: write the images' values too.
+    for img, sgn in group(N, symmetry):
+        mask[img[[0, 5]]] |= mask[[0, 5]]
+        vals[img[[0, 5]]] = vals[[0, 5]] * sgn
+    dm = DofMap.build(N, symmetry, mask, vals)
+    for _ in range(3):
+        r = dm.full(rng.standard_normal(dm.n))
+        assert np.array_equal(r[mask], vals[mask])
+    # No pinned coordinate is an unknown.
+    assert not np.any(mask.reshape(-1)[dm.rows])
+
+
+def test_reduce_jacobian_is_S_J_A():
+    """The precomputed CSC scatter equals the dense product S J A."""
+    N = 32
+    rng = np.random.default_rng(11)
+    model = RingChain(N=N, K=1.0, P=0.5, K_prime=25.0, twist=True)
+    r = rng.standard_normal((N, 3))
+    from ringchain_ida.model.forces import jacobian_blocks
+
+    for symmetry in ("quarter", "half", "none"):
+        dm = DofMap.build(N, symmetry)
+        J = full_jacobian(model, r).toarray()
+        dense = J[dm.rows] @ dm.A.toarray()
+        M = dm.pattern.copy()
+        M.data = dm.reduce_jacobian(jacobian_blocks(model, r))
+        assert np.abs(M.toarray() - dense).max() < 1e-14 * np.abs(dense).max()
+
+
+def test_quarter_needs_N_divisible_by_4():
+    with pytest.raises(ValueError, match="divisible by 4"):
+        DofMap.build(18, "quarter")
+    with pytest.raises(ParameterError, match="divisible by 4"):
+        Problem(RingChain(N=18), Constraints())
+    # half and none are fine with N = 18
+    assert DofMap.build(18, "half").n > 0
+    assert Problem(RingChain(N=18), Constraints(symmetry="none")).dofs.n == 2 * 18
+
+
+def test_unknown_symmetry_rejected():
+    with pytest.raises(ValueError, match="symmetry"):
+        DofMap.build(16, "octant")
