@@ -79,6 +79,8 @@ def fmt_time(s: float) -> str:
         return "n/a"
     if s >= 10.0:
         return f"{s:.1f} s"
+    if s >= 1.0:
+        return f"{s:.2f} s"
     if s >= 1e-3:
         return f"{s * 1e3:.3g} ms"
     return f"{s * 1e3:.3f} ms"

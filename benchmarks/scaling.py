@@ -22,6 +22,7 @@ import argparse
 import json
 import math
 import resource
+import shlex
 import subprocess
 import sys
 import time
@@ -29,6 +30,7 @@ import tracemalloc
 
 import numpy as np
 from _common import Clock, fmt_time, interleaved, machine_line, med, nearby_states, table
+from profile_kernels import FastProblem, LeanPolisher
 
 from ringchain_ida import Constraints, Problem, SteadySolver
 from ringchain_ida.solvers.polish import NewtonPolisher
@@ -76,13 +78,22 @@ def memory_child(N: int, case: str, fixed_P: bool) -> dict:
         out["n"] = p.dofs.n
         tracemalloc.stop()
     out["ru_maxrss_MB"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    with open("/proc/self/status") as fh:
+        hwm = [line.split()[1] for line in fh if line.startswith("VmHWM")]
+    out["VmHWM_MB"] = int(hwm[0]) / 1024 if hwm else float("nan")
     return out
 
 
 def run_child(N: int, case: str, fixed_P: bool) -> dict:
-    """``memory_child`` in a fresh interpreter (so ru_maxrss is that case's alone)."""
+    """``memory_child`` in a fresh interpreter, started through /bin/sh.
+
+    On Linux ru_maxrss survives fork + exec: a child spawned directly reports at least
+    the parent's peak.  The intermediate shell (which forks, not execs, the command
+    because of the trailing ``exit``) gives the case a fresh account.
+    """
     cmd = [sys.executable, __file__, "--child", str(N), case] + (["--fixed-P"] if fixed_P else [])
-    res = subprocess.run(cmd, capture_output=True, text=True, check=True)
+    line = " ".join(shlex.quote(c) for c in cmd) + "; exit $?"
+    res = subprocess.run(["/bin/sh", "-c", line], capture_output=True, text=True, check=True)
     return json.loads(res.stdout.strip().splitlines()[-1])
 
 
@@ -111,52 +122,71 @@ def main(argv: list[str] | None = None) -> int:
     for N in a.N:
         P = p_of(N, a.fixed_P)
         m1, _, r098, _ = nearby_states(N, P)
-        pq = Problem(m1)
+        pq, fq = Problem(m1), FastProblem(m1)
         yq = pq.free(r098)
-        pol = NewtonPolisher(pq)
+        pol, fpol = NewtonPolisher(pq), LeanPolisher(fq)
         nr = pol.solve(yq)
+        fpol.solve(yq)
         st = SteadySolver().solve(m1, r098).stats()
-        rr = relax(pq, yq, tol=STEADY_TOL, t_max=1e9)
+        d: dict = {"n": pq.dofs.n, "iters": nr.stats["newton_iters"], "pipeline steps": st["relax_steps"],
+                   "pipe_iters": st["newton_iters"], "X/R": r098[0, 0] / m1.circle_radius}
         cases = {"newton": lambda pol=pol, yq=yq: pol.solve(yq),
-                 "pipeline": lambda m1=m1, r=r098: SteadySolver().solve(m1, r),
-                 "cvode": lambda pq=pq, yq=yq: relax(pq, yq, tol=STEADY_TOL, t_max=1e9)}
-        d = {"n": pq.dofs.n, "iters": nr.stats["newton_iters"], "pipe_steps": st["relax_steps"],
-             "pipe_iters": st["newton_iters"], "cvode_steps": rr.stats["steps"], "X/R": r098[0, 0] / m1.circle_radius}
+                 "newton local+lean": lambda fpol=fpol, yq=yq: fpol.solve(yq),
+                 "pipeline": lambda m1=m1, r=r098: SteadySolver().solve(m1, r)}
+        problems = {"": (pq, yq)}
         if N <= a.full_ring_max:
             pf = Problem(m1, Constraints(symmetry="none"))
-            yf = pf.free(r098)
-            d["full_steps"] = relax(pf, yf, tol=STEADY_TOL, t_max=1e9).stats["steps"]
+            problems[" full"] = (pf, pf.free(r098))
             d["n_full"] = pf.dofs.n
-            cases["cvode full"] = lambda pf=pf, yf=yf: relax(pf, yf, tol=STEADY_TOL, t_max=1e9)
+        for tag, (p, y) in problems.items():
+            for ls in ("sparse", "band"):
+                key = f"cvode{tag} {ls}"
+                d[key + " steps"] = relax(p, y, tol=STEADY_TOL, t_max=1e9, linsolver=ls).stats["steps"]
+                cases[key] = lambda p=p, y=y, ls=ls: relax(p, y, tol=STEADY_TOL, t_max=1e9, linsolver=ls)
         rounds = a.rounds if N <= 20000 else min(a.rounds, 3)
         t0 = time.perf_counter()
-        times = interleaved(cases, rounds, {"newton": 5 if N <= 20000 else 1})
+        times = interleaved(cases, rounds, {"newton": 5 if N <= 20000 else 1,
+                                            "newton local+lean": 5 if N <= 20000 else 1})
         d.update({k: med(v) for k, v in times.items()})
         res[N] = d
         print(f"  N = {N}: done in {time.perf_counter() - t0:.1f} s", flush=True)
 
+    def cell(d: dict, key: str) -> str:
+        if key not in d:
+            return "n/a"
+        steps = d.get(key + " steps")
+        return fmt_time(d[key]) + (f" ({steps})" if steps is not None else "")
+
     rows = []
     for N, d in res.items():
-        rows.append([N, d["n"], f"{d['X/R']:.4f}", fmt_time(d["newton"]), d["iters"],
+        rows.append([N, d["n"], f"{d['X/R']:.4f}", f"{fmt_time(d['newton'])} ({d['iters']})",
                      f"{d['newton'] / d['n'] / max(d['iters'], 1) * 1e9:.0f}",
-                     fmt_time(d["pipeline"]), f"{d['pipe_steps']} + {d['pipe_iters']}",
-                     fmt_time(d["cvode"]), d["cvode_steps"],
-                     fmt_time(d.get("cvode full", math.nan)), d.get("full_steps", "")])
-    print("\n" + table(["N", "n", "X/R (F=.98)", "Newton", "it.", "ns/(unknown it.)", "pipeline",
-                        "steps + it.", "CVODE", "steps", "CVODE full ring", "steps"], rows))
+                     fmt_time(d["newton local+lean"]),
+                     f"{fmt_time(d['pipeline'])} ({d['pipeline steps']} + {d['pipe_iters']})",
+                     cell(d, "cvode sparse"), cell(d, "cvode band"),
+                     cell(d, "cvode full sparse"), cell(d, "cvode full band")])
+    print("\n" + table(["N", "n", "X/R (F=.98)", "Newton (it.)", "ns/(unknown it.)",
+                        "Newton local+lean [proposal]", "pipeline (steps + it.)", "CVODE sparse (steps)",
+                        "CVODE band DQ", "full ring CVODE sparse", "full ring CVODE band DQ"], rows))
 
     Ns = list(res)
     fits = []
-    for key, name in (("newton", "KINSOL Newton"), ("pipeline", "pipeline (CVODE + KINSOL)"),
-                      ("cvode", "CVODE relax (quarter)"), ("cvode full", "CVODE relax (full ring)")):
+    for key, name in (("newton", "KINSOL Newton"), ("newton local+lean", "Newton, local kernels + lean [proposal]"),
+                      ("pipeline", "pipeline (CVODE + KINSOL)"), ("cvode sparse", "CVODE sparse (quarter)"),
+                      ("cvode band", "CVODE band DQ (quarter)"), ("cvode full sparse", "CVODE sparse (full ring)"),
+                      ("cvode full band", "CVODE band DQ (full ring)")):
         pts = [(N, res[N][key]) for N in Ns if key in res[N]]
         if len(pts) < 2:
             continue
         slope, ends = fit_exponent([p[0] for p in pts], [p[1] for p in pts])
-        fits.append([name, f"{pts[0][0]}-{pts[-1][0]}", f"{slope:.3f}", f"{ends:.3f}", "<= 1.1",
+        big = [p for p in pts if p[0] >= pts[-1][0] / 8] if len(pts) > 2 else pts
+        tail = fit_exponent([p[0] for p in big], [p[1] for p in big])[0] if len(big) > 1 else math.nan
+        fits.append([name, f"{pts[0][0]}-{pts[-1][0]}", f"{slope:.3f}", f"{ends:.3f}",
+                     f"{tail:.3f} ({big[0][0]}-{big[-1][0]})", "<= 1.1",
                      "met" if max(slope, ends) <= 1.1 else "NOT met"])
-    print("\nExponent of time vs N:")
-    print(table(["method", "N range", "LSQ fit", "end to end", "target", ""], fits))
+    print("\nExponent of time vs N (LSQ fit of log t on log N; end to end = first to last N; "
+          "large N = the last N/8 .. N):")
+    print(table(["method", "N range", "LSQ fit", "end to end", "large N", "target", ""], fits))
 
     print("\ntimings: " + clock.line())
     if not a.no_memory:
@@ -165,21 +195,30 @@ def main(argv: list[str] | None = None) -> int:
         mem_rows: list[list[object]] = []
         n_big = 0
         base = run_child(big, "imports", a.fixed_P)
-        mem_rows.append(["(imports only)", "", "", "", "", f"{base['ru_maxrss_MB']:.0f}"])
+        mem_rows.append(["(imports only)", "", "", "", "", f"{base['ru_maxrss_MB']:.0f}",
+                         f"{base['VmHWM_MB']:.0f}"])
+        ratios = []
         for case in ("newton", "pipeline", "cvode-full"):
             if case == "cvode-full" and big > a.full_ring_max:
                 continue
+            pair = []
             for N in (half, big):
                 m = run_child(N, case, a.fixed_P)
+                pair.append(m)
                 n_big = max(n_big, m["n"] if case != "cvode-full" else 0)
                 mem_rows.append([case, N, m["n"], f"{m['setup_peak_MB']:.1f}", f"{m['case_peak_MB']:.1f}",
-                                 f"{m['ru_maxrss_MB']:.0f}"])
+                                 f"{m['ru_maxrss_MB']:.0f}", f"{m['VmHWM_MB']:.0f}"])
+            lo, hi = pair
+            ratios.append(f"{case}: tracemalloc {hi['case_peak_MB'] / max(lo['case_peak_MB'], 1e-9):.2f}, "
+                          f"RSS above imports {(hi['VmHWM_MB'] - base['VmHWM_MB'])
+                                               / max(lo['VmHWM_MB'] - base['VmHWM_MB'], 1e-9):.2f}")
         print(f"\nPeak memory (one case per subprocess; tracemalloc = Python/numpy allocations, "
               f"ru_maxrss = whole process incl. SUNDIALS; a dense n x n double matrix would be "
               f"{n_big**2 * 8 / 2**30:.3g} GiB at N = {big} quarter (n = {n_big}), "
               f"(3N)^2 {(3 * big) ** 2 * 8 / 2**30:.3g} GiB):")
         print(table(["case", "N", "n", "tracemalloc setup [MB]", "tracemalloc case [MB]",
-                     "ru_maxrss [MB]"], mem_rows))
+                     "ru_maxrss [MB]", "VmHWM [MB]"], mem_rows))
+        print(f"peak(N = {big}) / peak(N = {half}) (2.00 = linear): " + "; ".join(ratios))
     print(f"\ntotal wall {time.perf_counter() - clock.wall0:.1f} s")
     return 0
 

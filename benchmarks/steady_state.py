@@ -24,6 +24,7 @@ from collections.abc import Callable
 import numpy as np
 import scipy.sparse.linalg as spla
 from _common import Clock, fmt_time, interleaved, machine_line, med, nearby_states, table
+from profile_kernels import FastProblem, LeanPolisher
 from scipy.integrate import solve_ivp
 from sundials4py import core, kinsol
 
@@ -219,6 +220,8 @@ def main(argv: list[str] | None = None) -> int:
     problems = {"quarter": Problem(m1), "none": Problem(m1, Constraints(symmetry="none"))}
     starts = {"F=0.98": r098, "circle": rcirc}
     polisher = NewtonPolisher(problems["quarter"])
+    fq = FastProblem(m1)
+    fast = (fq, LeanPolisher(fq))
     cases: dict[str, Callable[[], object]] = {}
     info: dict[str, dict] = {}
     lus: dict[str, BandLU] = {}
@@ -242,6 +245,19 @@ def main(argv: list[str] | None = None) -> int:
                 st = SteadySolver(relax_tol=1e-3).solve(m1, starts[s]).stats()
                 info[key + "|pipeline relax_tol=1e-3"] = {"steps": st["relax_steps"],
                                                           "iters": st["newton_iters"]}
+                # Proposals (benchmarks/profile_kernels.py): local kernels + lean polisher, and
+                # the pipeline emulated as relax(tol=1e-3) + Newton on those kernels.
+                fp, lean = fast[0], fast[1]
+                cases[key + "|newton local+lean"] = lambda y0=y0, lean=lean: lean.solve(y0)
+                info[key + "|newton local+lean"] = {"iters": lean.solve(y0).stats["newton_iters"]}
+
+                def proposed(y0=y0, fp=fp, lean=lean):
+                    return lean.solve(relax(fp, y0, tol=1e-3, t_max=1e9).y)
+
+                cases[key + "|proposed pipeline"] = proposed
+                info[key + "|proposed pipeline"] = {
+                    "steps": relax(fp, y0, tol=1e-3, t_max=1e9).stats["steps"],
+                    "iters": proposed().stats["newton_iters"]}
                 lus[key] = BandLU(p, y0)
                 cases[key + "|floor"] = lus[key].lu_solve
             for ls in ("sparse", "band"):
@@ -259,7 +275,7 @@ def main(argv: list[str] | None = None) -> int:
             info[f"{key}|euler"] = {"steps_est": est}
             cases[f"{key}|euler block"] = euler_block(p, y0, dts[sym], min(a.euler_block, est))
     number = {k: 200 for k in cases if k.endswith("|floor")}
-    number.update({k: 5 for k in cases if k.endswith("|newton") or k.endswith("|newton+setup")})
+    number.update({k: 5 for k in cases if k.rsplit("|", 1)[1] in ("newton", "newton+setup", "newton local+lean")})
     times = interleaved(cases, a.rounds, number)
     T = {k: med(v) for k, v in times.items()}
     for k, lu in lus.items():
@@ -287,7 +303,8 @@ def main(argv: list[str] | None = None) -> int:
         for s in starts:
             key = f"{sym}|{s}"
             ref_new = T.get(f"quarter|{s}|newton")
-            methods = (["newton", "newton+setup", "pipeline", "pipeline relax_tol=1e-3"] if sym == "quarter"
+            methods = (["newton", "newton+setup", "pipeline", "newton local+lean", "pipeline relax_tol=1e-3",
+                        "proposed pipeline"] if sym == "quarter"
                        else []) + ["cvode sparse", "cvode band", "scipy BDF", "euler"]
             for m in methods:
                 k = f"{key}|{m}"
@@ -299,6 +316,8 @@ def main(argv: list[str] | None = None) -> int:
                          "newton+setup": "KINSOL Newton incl. NewtonPolisher()",
                          "pipeline": "SteadySolver().solve (CVODE + KINSOL)",
                          "pipeline relax_tol=1e-3": "SteadySolver(relax_tol=1e-3) [proposal]",
+                         "newton local+lean": "Newton, local kernels + lean polisher [proposal]",
+                         "proposed pipeline": "relax(tol=1e-3) + Newton, local kernels [proposal]",
                          "cvode sparse": "CVODE relax, sparse (analytic J)",
                          "cvode band": "CVODE relax, band (DQ J)",
                          "scipy BDF": "scipy solve_ivp BDF, sparse J, event",
@@ -331,13 +350,17 @@ def main(argv: list[str] | None = None) -> int:
         fl = T[q + "|floor"] * it
         e_key = q + "|euler"
         e_time = euler_once[q][0] if q in euler_once else T[e_key]
-        tr.append([s, "Newton / floor", f"{T[q + '|newton'] / fl:.1f}", "<= 2",
-                   "met" if T[q + "|newton"] / fl <= 2 else "NOT met"])
+        for ours, name in ((q + "|newton", "Newton"), (q + "|newton local+lean", "Newton local+lean [prop.]")):
+            r = T[ours] / fl
+            tr.append([s, f"{name} / floor", f"{r:.1f}", "<= 2", "met" if r <= 2 else "NOT met"])
         for ours, name in ((q + "|newton", "Newton"), (q + "|pipeline", "pipeline"),
-                           (q + "|cvode sparse", "CVODE sparse")):
+                           (q + "|cvode sparse", "CVODE sparse"),
+                           (q + "|newton local+lean", "Newton local+lean [prop.]"),
+                           (q + "|proposed pipeline", "proposed pipeline")):
             r = T[q + "|scipy BDF"] / T[ours]
             tr.append([s, f"scipy BDF / {name}", f"{r:.3g}", ">= 50", "met" if r >= 50 else "NOT met"])
-        for ours, name in ((q + "|newton", "Newton"), (q + "|pipeline", "pipeline")):
+        for ours, name in ((q + "|newton", "Newton"), (q + "|pipeline", "pipeline"),
+                           (q + "|proposed pipeline", "proposed pipeline")):
             r = e_time / T[ours]
             tr.append([s, f"Euler / {name}", f"{r:.3g}", ">= 10000", "met" if r >= 1e4 else "NOT met"])
         f_ = f"none|{s}"

@@ -41,10 +41,7 @@ class ExperimentResult:
 
     def merge(self, other: ExperimentResult, key: str | None = None) -> None:
         """Add another panel's result (its results nested under ``key`` if given)."""
-        if key:
-            self.results.setdefault(key, {}).update(other.results)
-        else:
-            self.results.update(other.results)
+        _deep_update(self.results.setdefault(key, {}) if key else self.results, other.results)
         self.tables.extend(other.tables)
         for k, v in other.stats.items():
             if isinstance(v, (int, float)) and isinstance(self.stats.get(k, 0), (int, float)):
@@ -54,6 +51,15 @@ class ExperimentResult:
         self.plot_data.update(other.plot_data)
         if other.partial:
             self.partial, self.reason = True, other.reason
+
+
+def _deep_update(into: dict, new: dict) -> None:
+    """Merge nested dicts (two panels may both add profiles); other values are replaced."""
+    for k, v in new.items():
+        if isinstance(v, dict) and isinstance(into.get(k), dict):
+            _deep_update(into[k], v)
+        else:
+            into[k] = v
 
 
 class ExperimentAborted(Exception):

@@ -65,15 +65,41 @@ class FixedXScanner:
         st = self.state(X, p)
         return st.pair_force - (p if self.parameter == "F" else 0.0)
 
-    def p_star(self, X: float, bracket: tuple[float, float]) -> float:
-        """The parameter value at which X is stationary (v(X, p) = 0)."""
+    def p_star(self, X: float, bracket: tuple[float, float], guess: float | None = None) -> float:
+        """The parameter value at which X is stationary (v(X, p) = 0), NaN if none in ``bracket``.
+
+        With a ``guess`` (the neighbouring branch point) the root is bracketed locally,
+        stepping outward from the guess, so the branch is followed continuously even where
+        v(X, p) has further roots far away in p (states twisted past another turn).
+        """
         if self.parameter == "F":
             return self.v(X, 0.0)
         lo, hi = bracket
-        vlo, vhi = self.v(X, lo), self.v(X, hi)
-        if vlo * vhi > 0:
+        f = lambda p: self.v(X, p)  # noqa: E731
+        if guess is not None and lo <= guess <= hi:
+            h = 0.02 * (hi - lo)
+            a, fa = guess, f(guess)
+            for _ in range(12):
+                for b in (min(a + h, hi), max(a - h, lo)):
+                    fb = f(b)
+                    if fa * fb <= 0:
+                        return float(brentq(f, min(a, b), max(a, b), xtol=1e-12, rtol=1e-13))
+                h *= 2.0
+        flo, fhi = f(lo), f(hi)
+        if flo * fhi > 0:
             return float("nan")
-        return float(brentq(lambda p: self.v(X, p), lo, hi, xtol=1e-12, rtol=1e-13))
+        return float(brentq(f, lo, hi, xtol=1e-12, rtol=1e-13))
+
+    def branch(self, Xs: np.ndarray, bracket: tuple[float, float], progress=None) -> np.ndarray:
+        """p*(X) along Xs, each root sought next to the previous one (continuation in X)."""
+        out = np.full(Xs.size, np.nan)
+        guess = bracket[0]  # the untwisted (unforced) state: p* = 0 at its own X
+        items = progress(range(Xs.size), total=Xs.size, desc="branch") if progress else range(Xs.size)
+        for k in items:
+            out[k] = self.p_star(float(Xs[k]), bracket, guess)
+            if np.isfinite(out[k]):
+                guess = out[k]
+        return out
 
     def zeros(self, p: float, Xs: np.ndarray, vs: np.ndarray) -> list[float]:
         """The roots of v(X) at parameter p, bracketed on the scan and refined by Brent."""
@@ -93,13 +119,13 @@ class FixedXScanner:
         i = int(np.argmax(ps))
         lo = Xs[max(i - 1, 0)]
         hi = Xs[min(i + 1, Xs.size - 1)]
-        res = minimize_scalar(lambda X: -self.p_star(X, bracket), bounds=(min(lo, hi), max(lo, hi)),
+        res = minimize_scalar(lambda X: -self.p_star(X, bracket, float(ps[i])), bounds=(min(lo, hi), max(lo, hi)),
                               method="bounded", options={"xatol": xtol})
         return float(res.x), float(-res.fun)
 
-    def release(self, bracket: tuple[float, float]) -> float:
+    def release(self, bracket: tuple[float, float], guess: float | None = None) -> float:
         """The exact threshold p at which the held state (X = 0) is released: v(0, p) = 0."""
-        return self.p_star(0.0, bracket)
+        return self.p_star(0.0, bracket, guess)
 
     def label(self, X: float, p: float) -> dict:
         """Stability of the stationary state (X, p) as a state of the free problem."""

@@ -84,7 +84,7 @@ def profiles(model: RingChain, parameter: str, values: list[float], solver: Stea
         for i in range(model.N):
             t.add(v, i + 1, rr[i, 0], rr[i, 1], rr[i, 2], rho[i])
         summary[_key(v)] = {"X": st.X, "r": st.half_distance, "held": st.held,
-                            "area": geometry.enclosed_area(rr),
+                            "area": geometry.profile_area(rr),
                             "aspect_ratio": float(np.ptp(rr[:, 1]) / (2.0 * rho.max()))}
         out.plot_data.setdefault("profiles", {})[_key(v)] = rr.tolist()
     out.results = {"profiles": summary}
@@ -141,13 +141,13 @@ def _sweep_tables(out: ExperimentResult, legs: dict, parameter: str) -> None:
 def fixed_x_study(model: RingChain, parameter: str, curves: list[float], X_min: float, X_max: float,
                   X_points: int, solver: SteadySolver, symmetry: str, *,
                   fold: bool = True, release: bool = True, labels: bool = True,
-                  progress=no_progress) -> ExperimentResult:
+                  p_max: float | None = None, progress=no_progress) -> ExperimentResult:
     """v(X) curves, their zeros, the stationary branch p*(X) with stability, fold and release."""
     out = ExperimentResult()
     r0, c = start_state(model, solver, symmetry)
     sc = FixedXScanner(model, parameter, c, solver, r0)
     Xs = np.linspace(X_max, X_min, X_points)
-    hi = {"F": 4.0 * model.force_scale, "phi0": np.pi}.get(parameter, 10.0)
+    hi = p_max or {"F": 4.0 * model.force_scale, "phi0": np.pi}.get(parameter, 10.0)
     bracket = (0.0, float(hi))
     # Warm the cache along the branch from the untwisted / unforced state.
     if parameter == "phi0":
@@ -163,7 +163,7 @@ def fixed_x_study(model: RingChain, parameter: str, curves: list[float], X_min: 
         out.plot_data.setdefault("v_curves", {})[_key(p)] = [Xs.tolist(), vs.tolist()]
     bt = Table("stationary_branch", ["X", parameter, "stable", "leading", "stable_full", "leading_full"],
                ["length", UNITS[parameter], "bool", "1/time", "bool", "1/time"])
-    ps = np.array([sc.p_star(float(X), bracket) for X in progress(Xs, total=Xs.size, desc="branch")])
+    ps = sc.branch(Xs, bracket, progress)
     ps[ps < 0] = np.nan  # stationary only under a pulling force (F < 0), outside the model
     rows = []
     for X, p in zip(Xs, ps, strict=True):
@@ -184,7 +184,8 @@ def fixed_x_study(model: RingChain, parameter: str, curves: list[float], X_min: 
         else:
             res[f"fold_{parameter}"], res["fold_X"], res["subcritical"] = None, None, False
     if release:
-        rp = sc.release(bracket)
+        last = ps[np.isfinite(ps)]
+        rp = sc.release(bracket, float(last[-1]) if last.size else None)
         res[f"release_{parameter}"] = rp
         if res.get(f"fold_{parameter}") is not None:
             res["hysteresis_width"] = res[f"fold_{parameter}"] - rp

@@ -79,7 +79,7 @@ def _classify(prev: SweepPoint, cur: SweepPoint) -> str | None:
     if prev.held != cur.held:
         return "contact" if cur.held else "release"
     scale = max(abs(prev.X), abs(cur.X), 1e-12)
-    if abs(cur.X - prev.X) > 0.25 * scale:
+    if abs(cur.X - prev.X) > 0.5 * scale:
         return "jump"
     return None
 

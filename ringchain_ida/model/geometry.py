@@ -60,6 +60,20 @@ def enclosed_area(r: np.ndarray) -> float:
     return float(0.5 * np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y))
 
 
+def profile_area(r: np.ndarray) -> float:
+    """Area enclosed by the profile (s_i r_i, y_i), s_i = +1 on the right half, -1 on the left.
+
+    In the z = 0 plane it is ``enclosed_area``; for twisted states it is the area of the
+    meridian section of the surface of revolution that the profile describes.
+    """
+    N = r.shape[0]
+    m = np.arange(N)
+    s = np.where((4 * m < N) | (4 * m >= 3 * N), 1.0, -1.0)
+    rho = np.hypot(r[:, 0], r[:, 2]) * s
+    y = r[:, 1]
+    return float(0.5 * np.sum(rho * np.roll(y, -1) - np.roll(rho, -1) * y))
+
+
 def profile(r: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The profile (r_i, y_i) with r_i = sqrt(x_i^2 + z_i^2) (Figs. 5, 7)."""
     return np.hypot(r[:, 0], r[:, 2]), r[:, 1].copy()

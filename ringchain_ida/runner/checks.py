@@ -5,7 +5,8 @@ as numbers, ``fold.F.0`` or ``fold.F[0]``; a key that itself contains dots, e.g.
 is matched too), a reference ``value`` (a number, or the dotted path of another result) and
 an absolute ``tol``.  Status of a row:
 
-``pass``             |measured - expected| <= tol (up to 1e-9 relative rounding slack)
+``pass``             |measured - expected| <= tol (up to 1e-9 relative rounding slack); with
+                     ``relation: greater`` measured > expected + tol, ``less`` measured < expected - tol
 ``fail``             otherwise (also when measured is not finite)
 ``known deviation``  would fail, but the entry's ``deviation`` gives the reason; not a failure
 ``missing``          the quantity (or the reference path) is not in the results, or not a number
@@ -105,7 +106,8 @@ def evaluate(config: Config, results: dict[str, Any]) -> list[dict[str, Any]]:
     rows = []
     for e in config.expect:
         row: dict[str, Any] = {
-            "quantity": e.quantity, "expected": None, "reference": None, "tol": e.tol, "measured": None,
+            "quantity": e.quantity, "expected": None, "reference": None, "tol": e.tol, "relation": e.relation,
+            "measured": None,
             "difference": None, "status": MISSING, "source": e.source, "tol_reason": e.tol_reason,
             "deviation": e.deviation, "note": None,
         }
@@ -129,7 +131,12 @@ def evaluate(config: Config, results: dict[str, Any]) -> list[dict[str, Any]]:
         diff = measured - expected
         row["difference"] = diff
         # Slack of 1e-9 relative: grid values such as 1.6 - 1.595 are one step only up to rounding.
-        ok = math.isfinite(diff) and abs(diff) <= e.tol * (1 + 1e-9) + 1e-15 * abs(expected)
+        if e.relation == "greater":
+            ok = math.isfinite(diff) and diff > e.tol
+        elif e.relation == "less":
+            ok = math.isfinite(diff) and -diff > e.tol
+        else:
+            ok = math.isfinite(diff) and abs(diff) <= e.tol * (1 + 1e-9) + 1e-15 * abs(expected)
         if ok:
             row["status"] = PASS
             if e.deviation:
@@ -172,7 +179,8 @@ def format_table(rows: list[dict[str, Any]]) -> str:
         if r.get("note"):
             notes.append(r["note"])
             status += f" [{len(notes)}]"
-        body.append([r["quantity"], expected, f"±{_fmt(r['tol'])}", _fmt(r["measured"]), status])
+        rel = {"greater": "> +", "less": "< -"}.get(r.get("relation", "equal"), "±")
+        body.append([r["quantity"], expected, f"{rel}{_fmt(r['tol'])}", _fmt(r["measured"]), status])
     widths = [max(len(x[i]) for x in [head, *body]) for i in range(len(head))]
     right = {1, 2, 3}
 

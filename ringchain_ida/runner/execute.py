@@ -30,7 +30,7 @@ def run_panel(config: Config, panel, solver: SteadySolver, progress=no_progress)
                                    solver, sym, with_stability=panel.stability, progress=progress)
     if isinstance(panel, FixedXPanel):
         return studies.fixed_x_study(m, panel.parameter, panel.curves, panel.X_min, panel.X_max,
-                                     panel.X_points, solver, sym, fold=panel.fold,
+                                     panel.X_points, solver, sym, fold=panel.fold, p_max=panel.p_max,
                                      release=panel.release, progress=progress)
     if isinstance(panel, CriticalPanel):
         return studies.critical_study(m, panel.parameter, panel.values, panel.driven, solver, sym,

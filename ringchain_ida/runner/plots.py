@@ -19,8 +19,8 @@ LABEL = {"F": "$F$", "phi0": r"$\phi_0$", "P": "$P$", "K_prime": "$K'$"}
 
 def _n_axes(config: Config, panel) -> int:
     twist = config.model.model_copy(update=panel.model).twist
-    return {"radius_vs_P": 2, "profiles": 2 if twist else 1, "sweep": 1, "fixed_x": 2,
-            "critical_vs": 1}[panel.kind]
+    return {"radius_vs_P": 2, "profiles": 2 if twist else 1, "sweep": 1,
+            "fixed_x": 2 if getattr(panel, "curves", None) else 1, "critical_vs": 1}[panel.kind]
 
 
 def _profile_axes(ax, states: dict, twist: bool, parameter: str) -> None:
@@ -39,22 +39,25 @@ def _profile_axes(ax, states: dict, twist: bool, parameter: str) -> None:
 
 
 def _twist_3d(fig, spec, states: dict) -> None:
+    """The chains in 3D, and the last one's membrane as the surface of revolution of its profile."""
     ax = fig.add_subplot(spec, projection="3d")
+    last = np.asarray(list(states.values())[-1])
+    N = last.shape[0]
+    meridian = np.roll(np.arange(N), N // 4)[: N // 2 + 1]  # i = 3N/4+1 .. N, 1 .. N/4+1: bottom to top
+    rho, y = np.hypot(last[meridian, 0], last[meridian, 2]), last[meridian, 1]
+    th = np.linspace(0, 2 * np.pi, 48)
+    R, T = np.meshgrid(rho, th)
+    Y, _ = np.meshgrid(y, th)
+    ax.plot_surface(R * np.cos(T), R * np.sin(T), Y, alpha=0.15, color="tab:blue", linewidth=0)
     for key, r in states.items():
         r = np.asarray(r)
         ax.plot(r[:, 0], r[:, 2], r[:, 1], lw=1.0, label=rf"$\phi_0$ = {key}")
-        # The surface of revolution swept by the profile, faint.
-    last = np.asarray(list(states.values())[-1])
-    rho, y = np.hypot(last[:, 0], last[:, 2]), last[:, 1]
-    half = slice(0, last.shape[0] // 2 + 1)
-    th = np.linspace(0, 2 * np.pi, 40)
-    R, T = np.meshgrid(rho[half], th)
-    Y, _ = np.meshgrid(y[half], th)
-    ax.plot_surface(R * np.cos(T), R * np.sin(T), Y, alpha=0.12, color="tab:blue", linewidth=0)
+    ext = max(float(np.abs(last[:, [0, 2]]).max()), 1e-9)
+    ax.set_box_aspect((1.0, 1.0, float(np.ptp(last[:, 1])) / (2 * ext)))
     ax.set_xlabel("x")
     ax.set_ylabel("z")
     ax.set_zlabel("y")
-    ax.set_title("3D chain (last profile: surface of revolution)", fontsize=8)
+    ax.set_title("3D chain; membrane of the last profile", fontsize=8)
     ax.legend(fontsize=6)
 
 
@@ -80,6 +83,12 @@ def _sweep_axes(ax, data: dict, parameter: str, res: dict) -> None:
 
 
 def _fixed_x_axes(ax1, ax2, data: dict, parameter: str, res: dict) -> None:
+    if ax1 is not None:
+        _v_axes(ax1, data, parameter, res)
+    _branch_axes(ax2, data, parameter, res)
+
+
+def _v_axes(ax1, data: dict, parameter: str, res: dict) -> None:
     for key, (Xs, vs) in data.get("v_curves", {}).items():
         ax1.plot(Xs, vs, lw=1.2, label=f"{LABEL[parameter]} = {key}")
         for z in res.get("zeros", {}).get(key, []):
@@ -88,6 +97,9 @@ def _fixed_x_axes(ax1, ax2, data: dict, parameter: str, res: dict) -> None:
     ax1.set_xlabel("$X$")
     ax1.set_ylabel("$v = dx_1/dt$")
     ax1.legend(fontsize=7)
+
+
+def _branch_axes(ax2, data: dict, parameter: str, res: dict) -> None:
     b = np.asarray(data.get("branch", []), float)
     if b.size:
         st = b[:, 2] == 1
@@ -101,6 +113,8 @@ def _fixed_x_axes(ax1, ax2, data: dict, parameter: str, res: dict) -> None:
         ax2.plot([fp], [res["fold_X"]], "k*", ms=8, label=f"fold {fp:.5f}")
     rp = res.get(f"release_{parameter}")
     if rp is not None:
+        right = max([rp * 1.02, *(b[:, 1] if b.size else [])])
+        ax2.plot([rp, right], [0.0, 0.0], "-", color="tab:purple", lw=2.0, label="held (contact)")
         ax2.plot([rp], [0.0], "ks", ms=5, mfc="none", label=f"release {rp:.5f}")
     ax2.set_xlabel(LABEL[parameter])
     ax2.set_ylabel("stationary $X$")
@@ -165,9 +179,11 @@ def render(config: Config, result: ExperimentResult, outdir: Path) -> list[Path]
             _sweep_axes(ax, data, panel.parameter, res)
             ax.set_title(f"{panel.id}: quasi-static sweep{tag}", fontsize=9)
         elif panel.kind == "fixed_x":
-            a1, a2 = fig.add_subplot(next_spec()), fig.add_subplot(next_spec())
+            a1 = fig.add_subplot(next_spec()) if panel.curves else None
+            a2 = fig.add_subplot(next_spec())
             _fixed_x_axes(a1, a2, data, panel.parameter, res)
-            a1.set_title(f"{panel.id}: v(X), fixed-X condition{tag}", fontsize=9)
+            if a1 is not None:
+                a1.set_title(f"{panel.id}: v(X), fixed-X condition{tag}", fontsize=9)
             a2.set_title(f"{panel.id}: stationary branches{tag}", fontsize=9)
         elif panel.kind == "critical_vs":
             ax = fig.add_subplot(next_spec())

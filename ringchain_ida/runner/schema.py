@@ -157,6 +157,8 @@ class FixedXPanel(PanelBase):
     X_min: float = Field(..., gt=0, description="smallest X of the scans")
     X_max: float = Field(..., gt=0, description="largest X of the scans")
     X_points: int = Field(41, ge=3, le=2000)
+    p_max: float | None = Field(None, gt=0, description="largest parameter value searched for stationary states "
+                                "(default: pi for phi0, 4 x force scale for F)")
     fold: bool = Field(True, description="locate the fold (maximum of the parameter along the branch) exactly")
     release: bool = Field(True, description="locate the exact release threshold of the held (split/necked) state")
 
@@ -186,7 +188,10 @@ class Expect(Strict):
 
     quantity: str = Field(..., description="dotted path into the summary's results")
     value: float | str = Field(..., description="the reference value, or the dotted path of another result")
-    tol: float = Field(..., ge=0, description="allowed absolute difference")
+    tol: float = Field(..., ge=0, description="allowed absolute difference (for 'equal')")
+    relation: Literal["equal", "greater", "less"] = Field(
+        "equal", description="equal: |measured - value| <= tol; greater: measured > value + tol; "
+        "less: measured < value - tol")
     source: str = Field(..., min_length=1, description="where the value comes from (paper sentence, figure, theory)")
     tol_reason: str = Field("", description="why this tolerance")
     deviation: str | None = Field(
