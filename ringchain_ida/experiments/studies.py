@@ -98,7 +98,7 @@ def sweep_study(model: RingChain, parameter: str, start: float, stop: float, ste
                 ramp_step: float | None = None) -> ExperimentResult:
     """Quasi-static sweep start -> stop (-> back_to): the branch, its jumps, grid critical values."""
     out = ExperimentResult()
-    st, _ = _ramp(model, parameter, start, solver, symmetry, ramp_step or abs(step))
+    st, _ = _ramp(model, parameter, start, solver, symmetry, ramp_step or 5.0 * abs(step))
     legs: dict[str, object] = {}
     try:
         up = run_leg(model, parameter, grid(start, stop, step), st, solver, accelerate=accelerate,

@@ -20,7 +20,7 @@ from ..model.params import RingChain
 from ..model.problem import Problem
 from ..solvers.errors import SolverError
 from ..solvers.relax import contact_gap, release_force
-from ..solvers.stability import stability
+from ..solvers.stability import Stability, stability
 from ..solvers.steady import SteadySolver, SteadyState
 from .base import Table, no_progress
 
@@ -56,7 +56,7 @@ class LegAborted(Exception):
         self.reason, self.leg = reason, leg
 
 
-def _newton_step(solver: SteadySolver, model: RingChain, prev: SteadyState) -> SteadyState | None:
+def _newton_step(solver: SteadySolver, model: RingChain, prev: SteadyState) -> tuple[SteadyState, Stability] | None:
     """Newton from the previous state; None unless the result is a stable, rule-abiding state."""
     c = prev.problem.constraints
     try:
@@ -70,9 +70,8 @@ def _newton_step(solver: SteadySolver, model: RingChain, prev: SteadyState) -> S
             return None
         if c.hold and release_force(st.problem, st.r) > 0:
             return None
-    if not stability(st.problem, st.r, k=2).stable:
-        return None
-    return st
+    stab = stability(st.problem, st.r, k=2)
+    return (st, stab) if stab.stable else None
 
 
 def _classify(prev: SweepPoint, cur: SweepPoint) -> str | None:
@@ -103,8 +102,9 @@ def run_leg(
     prev_pt: SweepPoint | None = None
     for v in progress(values, total=len(values), desc=desc):
         m = model.with_(**{parameter: float(v)})
-        st = _newton_step(solver, m, prev) if accelerate else None
+        accepted = _newton_step(solver, m, prev) if accelerate else None
         method = "newton"
+        st, stab = accepted if accepted is not None else (None, None)
         if st is None:
             method = "relax"
             try:
@@ -117,7 +117,7 @@ def run_leg(
                 raise LegAborted(f"interrupted at {parameter} = {v:g}", leg) from exc
         pt = SweepPoint(float(v), st.X, st.half_distance, st.held, st.residual, method)
         if with_stability:
-            pt.leading = stability(st.problem, st.r, k=2).leading.real
+            pt.leading = (stab or stability(st.problem, st.r, k=2)).leading.real
             full = Problem(m, st.problem.constraints.with_(symmetry="none"))
             pt.leading_full = stability(full, st.r, k=2).leading.real
         if prev_pt is not None:

@@ -59,13 +59,68 @@ def _images(N: int, symmetry: str) -> tuple[np.ndarray, list[tuple[np.ndarray, n
     raise ValueError(f"symmetry must be one of {SYMMETRIES}, got {symmetry!r}")
 
 
+_STRUCTURES: dict[tuple, dict] = {}
+_MAX_CACHED = 32
+
+
+def _structure(N: int, symmetry: str, pin_mask: np.ndarray) -> dict:
+    """Everything of a DofMap that depends on which coordinates are free, not on pin values."""
+    reps, group = _images(N, symmetry)
+    # A representative coordinate is fixed at 0 if a symmetry maps its particle
+    # to itself with a sign flip on that coordinate.
+    forced_zero = np.zeros((reps.size, 3), bool)
+    for img, sgn in group[1:]:
+        self_map = img[reps] == reps
+        forced_zero |= self_map[:, None] & (sgn[None, :] < 0)
+    fixed = pin_mask[reps] | forced_zero
+    free_rc = np.argwhere(~fixed)  # (n, 2): rep index, component
+    pos = interleaved_position(N)[reps[free_rc[:, 0]]]
+    free_rc = free_rc[np.lexsort((free_rc[:, 1], pos))]
+    n = free_rc.shape[0]
+    col_index = -np.ones((reps.size, 3), int)
+    col_index[free_rc[:, 0], free_rc[:, 1]] = np.arange(n)
+    col_of = -np.ones(3 * N, int)
+    sign_of = np.zeros(3 * N)
+    b_src = -np.ones(3 * N, int)  # flat (rep, c) index whose pin value fills b, -1: none
+    b_sign = np.zeros(3 * N)
+    rc = np.arange(reps.size * 3).reshape(reps.size, 3)
+    for img, sgn in group:
+        flat = 3 * img[reps][:, None] + np.arange(3)[None, :]
+        col_of[flat] = col_index
+        sign_of[flat] = np.where(col_index >= 0, sgn[None, :], 0.0)
+        b_src[flat] = np.where(fixed & ~forced_zero, rc, -1)
+        b_sign[flat] = np.where(fixed & ~forced_zero, sgn[None, :], 0.0)
+    keep = col_of >= 0
+    A = sp.csr_matrix((sign_of[keep], (np.flatnonzero(keep), col_of[keep])), shape=(3 * N, n))
+    rows = 3 * reps[free_rc[:, 0]] + free_rc[:, 1]
+    particles = np.unique(rows // 3)
+    local = np.searchsorted(particles, rows // 3) * 3 + rows % 3
+    # The sparse map from the Jacobian blocks of the active particles to S J A (CSC order).
+    frow, fcol = full_pattern(N, particles)
+    row_inv = -np.ones(3 * N, int)
+    row_inv[rows] = np.arange(n)
+    k, l = row_inv[frow], col_of[fcol]
+    ok = (k >= 0) & (l >= 0)
+    src = np.flatnonzero(ok)
+    k, l, w = k[ok], l[ok], sign_of[fcol[ok]]
+    ukey, slot = np.unique(l * n + k, return_inverse=True)
+    jac_map = sp.csr_matrix((w, (slot, src)), shape=(ukey.size, frow.size))
+    pr, pc = ukey % n, ukey // n
+    indptr = np.searchsorted(pc, np.arange(n + 1))
+    pattern = sp.csc_matrix((np.ones(ukey.size), pr.astype(np.int32), indptr.astype(np.int32)), shape=(n, n))
+    return dict(rows=rows, A=A, col_of=col_of, sign_of=sign_of, particles=particles, local=local,
+                jac_map=jac_map, pattern=pattern, reps=reps, b_src=b_src, b_sign=b_sign)
+
+
 @dataclass
 class DofMap:
     """Free unknowns y of the full state r (N x 3): r = A y + b, dy/dt = S f.
 
     Build with ``DofMap.build(N, symmetry, pin_mask, pin_values)``: ``pin_mask``
     (N, 3) marks coordinates held at ``pin_values``; pins must respect the symmetry
-    (they are read at the representative particle and mirrored).
+    (they are read at the representative particle and mirrored).  Only the forces on
+    ``particles`` (those owning an unknown) are ever needed; the structure is cached
+    per (N, symmetry, mask), so a new pin value (a new phi0, a new X) costs O(N).
     """
 
     N: int
@@ -75,8 +130,10 @@ class DofMap:
     b: np.ndarray  # (3N,)
     col_of: np.ndarray  # (3N,) unknown that each full coordinate follows, -1 if fixed
     sign_of: np.ndarray  # (3N,) its sign
-    _jac_map: sp.csr_matrix = field(repr=False, default=None)
-    pattern: sp.csc_matrix = field(repr=False, default=None)
+    particles: np.ndarray  # the particles owning an unknown (sorted)
+    local: np.ndarray  # position of each unknown in forces(..., rows=particles).ravel()
+    _jac_map: sp.csr_matrix = field(repr=False)
+    pattern: sp.csc_matrix = field(repr=False)
 
     @property
     def n(self) -> int:
@@ -90,64 +147,20 @@ class DofMap:
         pin_mask: np.ndarray | None = None,
         pin_values: np.ndarray | None = None,
     ) -> DofMap:
-        reps, group = _images(N, symmetry)
         pin_mask = np.zeros((N, 3), bool) if pin_mask is None else np.asarray(pin_mask, bool)
         pin_values = np.zeros((N, 3)) if pin_values is None else np.asarray(pin_values, float)
-        # A representative coordinate is fixed at 0 if a symmetry maps its particle
-        # to itself with a sign flip on that coordinate.
-        forced_zero = np.zeros((reps.size, 3), bool)
-        for img, sgn in group[1:]:
-            self_map = img[reps] == reps
-            forced_zero |= self_map[:, None] & (sgn[None, :] < 0)
-        fixed = pin_mask[reps] | forced_zero
-        value = np.where(forced_zero, 0.0, pin_values[reps])
-        free_rc = np.argwhere(~fixed)  # (n, 2): rep index, component
-        pos = interleaved_position(N)[reps[free_rc[:, 0]]]
-        order = np.lexsort((free_rc[:, 1], pos))
-        free_rc = free_rc[order]
-        n = free_rc.shape[0]
-        col_index = -np.ones((reps.size, 3), int)
-        col_index[free_rc[:, 0], free_rc[:, 1]] = np.arange(n)
-
-        col_of = -np.ones(3 * N, int)
-        sign_of = np.zeros(3 * N)
-        b = np.zeros(3 * N)
-        for img, sgn in group:
-            flat = 3 * img[reps][:, None] + np.arange(3)[None, :]
-            col_of[flat] = col_index
-            sign_of[flat] = np.where(col_index >= 0, sgn[None, :], 0.0)
-            b[flat] = np.where(col_index >= 0, 0.0, sgn[None, :] * value)
-        if np.any(sign_of == 0) and np.any(col_of[sign_of == 0] >= 0):
-            raise AssertionError("inconsistent symmetry images")
-        keep = col_of >= 0
-        A = sp.csr_matrix(
-            (sign_of[keep], (np.flatnonzero(keep), col_of[keep])), shape=(3 * N, n)
-        )
-        rows = 3 * reps[free_rc[:, 0]] + free_rc[:, 1]
-        dm = cls(N, symmetry, rows, A, b, col_of, sign_of)
-        dm._build_jac_map()
-        return dm
-
-    def _build_jac_map(self) -> None:
-        """Precompute the sparse map from the full Jacobian blocks to S J A in CSC order."""
-        N, n = self.N, self.n
-        frow, fcol = full_pattern(N)
-        row_inv = -np.ones(3 * N, int)
-        row_inv[self.rows] = np.arange(n)
-        k = row_inv[frow]
-        l = self.col_of[fcol]
-        ok = (k >= 0) & (l >= 0)
-        src = np.flatnonzero(ok)
-        k, l, w = k[ok], l[ok], self.sign_of[fcol[ok]]
-        # Unique (k, l) pairs in CSC order (column-major, rows sorted).
-        key = l * n + k
-        ukey, slot = np.unique(key, return_inverse=True)
-        self._jac_map = sp.csr_matrix((w, (slot, src)), shape=(ukey.size, frow.size))
-        pr, pc = ukey % n, ukey // n
-        indptr = np.searchsorted(pc, np.arange(n + 1))
-        self.pattern = sp.csc_matrix(
-            (np.ones(ukey.size), pr.astype(np.int32), indptr.astype(np.int32)), shape=(n, n)
-        )
+        key = (N, symmetry, pin_mask.tobytes())
+        st = _STRUCTURES.get(key)
+        if st is None:
+            st = _structure(N, symmetry, pin_mask)
+            if len(_STRUCTURES) >= _MAX_CACHED:
+                _STRUCTURES.pop(next(iter(_STRUCTURES)))
+            _STRUCTURES[key] = st
+        vals = pin_values[st["reps"]].reshape(-1)
+        src = st["b_src"]
+        b = np.where(src >= 0, st["b_sign"] * vals[np.maximum(src, 0)], 0.0)
+        return cls(N, symmetry, st["rows"], st["A"], b, st["col_of"], st["sign_of"], st["particles"],
+                   st["local"], st["jac_map"], st["pattern"])
 
     # --- maps -------------------------------------------------------------------
     def full(self, y: np.ndarray) -> np.ndarray:
@@ -159,11 +172,17 @@ class DofMap:
         return np.asarray(r, float).reshape(-1)[self.rows].copy()
 
     def reduce_forces(self, f: np.ndarray) -> np.ndarray:
-        """dy/dt = S f: the free unknowns' own force components."""
-        return f.reshape(-1)[self.rows]
+        """dy/dt = S f: the unknowns' own force components, from forces at all particles
+        (shape (N, 3)) or at ``particles`` only."""
+        if f.shape[0] == self.N and self.particles.size != self.N:
+            return f.reshape(-1)[self.rows]
+        return f.reshape(-1)[self.local]
 
     def reduce_jacobian(self, blocks: np.ndarray) -> np.ndarray:
-        """The CSC data of S J A (pattern ``self.pattern``) from ``jacobian_blocks``."""
+        """The CSC data of S J A (pattern ``self.pattern``) from ``jacobian_blocks`` at all
+        particles or at ``particles`` only."""
+        if blocks.shape[1] == self.N and self.particles.size != self.N:
+            blocks = blocks[:, self.particles]
         return self._jac_map @ blocks.reshape(-1)
 
     def bandwidths(self) -> tuple[int, int]:

@@ -81,11 +81,11 @@ class Problem:
 
     def rhs(self, y: np.ndarray) -> np.ndarray:
         """dy/dt = S f(A y + b)."""
-        return self.dofs.reduce_forces(forces(self.model, self.full(y)))
+        return self.dofs.reduce_forces(forces(self.model, self.full(y), self.dofs.particles))
 
     def jac(self, y: np.ndarray) -> np.ndarray:
         """CSC data of d(dy/dt)/dy = S J A on ``self.dofs.pattern``."""
-        return self.dofs.reduce_jacobian(jacobian_blocks(self.model, self.full(y)))
+        return self.dofs.reduce_jacobian(jacobian_blocks(self.model, self.full(y), self.dofs.particles))
 
     def jac_matrix(self, y: np.ndarray):
         """S J A as a scipy CSC matrix."""
