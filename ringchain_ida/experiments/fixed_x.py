@@ -127,6 +127,19 @@ class FixedXScanner:
         """The exact threshold p at which the held state (X = 0) is released: v(0, p) = 0."""
         return self.p_star(0.0, bracket, guess)
 
+    def contact_slope(self, X0: float, bracket: tuple[float, float], guess: float | None = None) -> float:
+        """dp*/dX at X = 0 (Richardson from steps 1e-4 X0 and 2e-4 X0).
+
+        Positive: p* rises above the release value as the neck opens, so the open branch
+        has a fold above the release threshold (subcritical, hysteresis); negative: it
+        reaches X = 0 monotonically (supercritical).  Its zero is where the hysteresis closes.
+        """
+        p0 = self.release(bracket, guess)
+        d = 1e-4 * X0
+        s1 = (self.p_star(d, bracket, p0) - p0) / d
+        s2 = (self.p_star(2 * d, bracket, p0) - p0) / (2 * d)
+        return 2 * s1 - s2
+
     def label(self, X: float, p: float) -> dict:
         """Stability of the stationary state (X, p) as a state of the free problem."""
         st = self.state(X, p)

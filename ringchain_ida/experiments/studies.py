@@ -10,6 +10,7 @@ critical_study   exact critical values against a second parameter (Fig. 2c)
 from __future__ import annotations
 
 import numpy as np
+from scipy.optimize import brentq
 
 from ..model import geometry
 from ..model.params import RingChain
@@ -138,7 +139,7 @@ def _sweep_tables(out: ExperimentResult, legs: dict, parameter: str) -> None:
                                            is not None else np.nan] for p in leg.points]
 
 
-def fixed_x_study(model: RingChain, parameter: str, curves: list[float], X_min: float, X_max: float,
+def fixed_x_study(model: RingChain, parameter: str, curves: list[float], X_min: float | None, X_max: float | None,
                   X_points: int, solver: SteadySolver, symmetry: str, *,
                   fold: bool = True, release: bool = True, labels: bool = True,
                   p_max: float | None = None, progress=no_progress) -> ExperimentResult:
@@ -146,6 +147,9 @@ def fixed_x_study(model: RingChain, parameter: str, curves: list[float], X_min: 
     out = ExperimentResult()
     r0, c = start_state(model, solver, symmetry)
     sc = FixedXScanner(model, parameter, c, solver, r0)
+    X0 = float(np.hypot(r0[0, 0], r0[0, 2]))  # the neck radius of the untwisted, unforced state
+    X_max = 0.98 * X0 if X_max is None else X_max
+    X_min = 0.005 * X0 if X_min is None else X_min
     Xs = np.linspace(X_max, X_min, X_points)
     hi = p_max or {"F": 4.0 * model.force_scale, "phi0": np.pi}.get(parameter, 10.0)
     bracket = (0.0, float(hi))
@@ -175,21 +179,29 @@ def fixed_x_study(model: RingChain, parameter: str, curves: list[float], X_min: 
         rows.append([float(X), float(p), lab["stable"], lab["stable_full"]])
     out.plot_data["branch"] = rows
     res: dict = {"zeros": zeros}
-    if fold:
-        interior = np.argmax(np.where(np.isfinite(ps), ps, -np.inf))
-        if 0 < interior < Xs.size - 1:
-            fX, fp = sc.fold(Xs, ps, bracket)
-            res[f"fold_{parameter}"], res["fold_X"] = fp, fX
-            res["subcritical"] = True
-        else:
-            res[f"fold_{parameter}"], res["fold_X"], res["subcritical"] = None, None, False
-    if release:
+    if release or fold:
         last = ps[np.isfinite(ps)]
         rp = sc.release(bracket, float(last[-1]) if last.size else None)
+        slope = sc.contact_slope(X0, bracket, rp)
+    if release:
         res[f"release_{parameter}"] = rp
-        if res.get(f"fold_{parameter}") is not None:
-            res["hysteresis_width"] = res[f"fold_{parameter}"] - rp
         res.update(_release_theory(model, parameter, sc, rp))
+        res["contact_slope"] = slope
+    if fold:
+        finite = np.where(np.isfinite(ps), ps, -np.inf)
+        i = int(np.argmax(finite))
+        if 0 < i < Xs.size - 1:
+            fX, fp = sc.fold(Xs, ps, bracket)
+        elif i == Xs.size - 1 and slope > 0:
+            # The fold lies between X = 0 and the smallest scanned X: refine there.
+            Xf = np.array([Xs[-2], Xs[-1], 0.0])
+            pf = np.array([ps[-2], ps[-1], rp])
+            fX, fp = sc.fold(Xf, pf, bracket)
+        else:
+            fX = fp = None
+        res[f"fold_{parameter}"], res["fold_X"], res["subcritical"] = fp, fX, fp is not None
+        if fp is not None and release:
+            res["hysteresis_width"] = fp - rp
     out.results = res
     out.tables += [vt, bt]
     out.stats["fixed_x_solves"] = sc.evaluations
@@ -210,27 +222,87 @@ def _release_theory(model: RingChain, parameter: str, sc: FixedXScanner, rp: flo
 
 
 def critical_study(model: RingChain, parameter: str, values: list[float], driven: str,
-                   solver: SteadySolver, symmetry: str, progress=no_progress) -> ExperimentResult:
-    """Exact fold and release of ``driven`` for each value of ``parameter`` (Fig. 2c done exactly)."""
+                   solver: SteadySolver, symmetry: str, progress=no_progress, *, X_points: int = 40,
+                   p_max: float | None = None, refine_closing: bool = False) -> ExperimentResult:
+    """Exact fold (upper) and release (lower) critical values of ``driven`` against ``parameter``.
+
+    parameter P:        Fig. 2(c) done exactly; r -> (P/K) r makes F_c / P independent of P,
+                        reported as ``scaling_spread`` (relative spread of F_c / P).
+    parameter K_prime:  the hysteresis width fold - release; where it closes (subcritical
+                        turns supercritical) is ``closing_K_prime`` (cusp scaling w ~ d^(3/2)
+                        between the last two open grid points, or bisection if ``refine_closing``).
+    parameter N:        convergence in N: a fit a + b/N + c/N^2 of the critical values (of
+                        F_c / (N P / 2 pi) for F) gives their N -> infinity limit.
+    """
     out = ExperimentResult()
-    t = Table(f"critical_vs_{parameter}", [parameter, f"upper_{driven}", f"lower_{driven}", "fold_X",
-                                           "theory_NP_2pi", "eq5_lattice", "release_theory"],
-              [UNITS[parameter], UNITS[driven], UNITS[driven], "length", UNITS[driven], UNITS[driven],
-               UNITS[driven]])
-    rows = []
-    for v in progress(values, total=len(values), desc=f"critical vs {parameter}"):
-        m = model.with_(**{parameter: float(v)})
-        R = max(m.circle_radius, 1e-6)
-        sub = fixed_x_study(m, driven, [], 0.01 * R, 0.95 * R, 40, solver, symmetry, labels=False)
+    t = Table(f"critical_vs_{parameter}", [parameter, f"upper_{driven}", f"lower_{driven}", "fold_X", "width",
+                                           "contact_slope", "theory_NP_2pi", "release_theory"],
+              [UNITS.get(parameter, "1"), UNITS[driven], UNITS[driven], "length", UNITS[driven],
+               f"{UNITS[driven]}/length", UNITS[driven], UNITS[driven]])
+
+    def one(v: float) -> dict:
+        m = model.with_(**{parameter: int(round(v)) if parameter == "N" else float(v)})
+        sub = fixed_x_study(m, driven, [], None, None, X_points, solver, symmetry, labels=False, p_max=p_max)
         r = sub.results
-        row = {parameter: float(v), "upper": r.get(f"fold_{driven}"), "lower": r.get(f"release_{driven}"),
-               "fold_X": r.get("fold_X"),
-               "theory_NP_2pi": theory.remerging_force_continuum(m.N, m.P) if driven == "F" else None,
-               "eq5_lattice": theory.remerging_force_eq5(m.N, m.P) if driven == "F" else None,
-               "release_theory": r.get("release_theory")}
-        rows.append(row)
+        up, lo = r.get(f"fold_{driven}"), r.get(f"release_{driven}")
+        return {parameter: float(v), "upper": up, "lower": lo, "fold_X": r.get("fold_X"),
+                "width": (up - lo) if (up is not None and lo is not None) else 0.0,
+                "contact_slope": r.get("contact_slope"),
+                "theory_NP_2pi": theory.remerging_force_continuum(m.N, m.P) if driven == "F" else None,
+                "release_theory": r.get("release_theory")}
+
+    rows = [one(v) for v in progress(values, total=len(values), desc=f"critical vs {parameter}")]
+    for row in rows:
         t.add(*[np.nan if x is None else x for x in row.values()])
-    out.results = {f"critical_vs_{parameter}": rows}
+    res: dict = {f"critical_vs_{parameter}": rows}
+    if parameter == "P":
+        for k in ("upper", "lower"):
+            q = np.array([row[k] / row["P"] for row in rows if row[k] is not None])
+            res[f"{k}_over_P"] = q.tolist()
+            res[f"{k}_scaling_spread"] = float(np.ptp(q) / np.mean(q)) if q.size else None
+    if parameter == "K_prime":
+        res.update(_closing(rows, one if refine_closing else None, model.K))
+    if parameter == "N":
+        res.update(_n_limit(rows, driven))
+    out.results = res
     out.tables.append(t)
     out.plot_data[f"critical_vs_{parameter}"] = rows
+    return out
+
+
+def _closing(rows: list[dict], evaluate, K: float) -> dict:
+    """Where the hysteresis closes along K': the zero of dp*/dX at X = 0 (``contact_slope``).
+
+    Bracketed on the grid, then located by Brent on the slope (``evaluate`` given) or by
+    linear interpolation of the slope between the bracketing grid points.
+    """
+    s = [(r["K_prime"], r["contact_slope"]) for r in rows if r.get("contact_slope") is not None]
+    s.sort()
+    for (ka, sa), (kb, sb) in zip(s[:-1], s[1:], strict=False):
+        if sa > 0 >= sb:
+            if evaluate is None:
+                kc = ka + sa * (kb - ka) / (sa - sb)
+            else:
+                kc = float(brentq(lambda k: evaluate(k)["contact_slope"], ka, kb, xtol=1e-6 * K, rtol=1e-10))
+            return {"closing_K_prime": float(kc), "closing_K_prime_over_K": float(kc) / K,
+                    "closing_bracket": [ka, kb]}
+    return {"closing_K_prime": None, "closing_K_prime_over_K": None}
+
+
+def _n_limit(rows: list[dict], driven: str) -> dict:
+    """Least-squares fit a + b/N + c/N^2 of the critical values; a is the N -> infinity limit."""
+    N = np.array([r["N"] for r in rows])
+    out = {}
+    for k in ("upper", "lower"):
+        q = np.array([np.nan if r[k] is None else r[k] for r in rows], float)
+        if driven == "F":
+            q = q / np.array([r["theory_NP_2pi"] for r in rows])
+        ok = np.isfinite(q)
+        name = f"{k}_{'F_over_NP_2pi' if driven == 'F' else driven}"
+        out[f"{name}_vs_N"] = q.tolist()
+        if ok.sum() >= 3:
+            V = np.stack([np.ones(ok.sum()), 1 / N[ok], 1 / N[ok] ** 2], axis=1)
+            coef, *_ = np.linalg.lstsq(V, q[ok], rcond=None)
+            out[f"{name}_limit"] = float(coef[0])
+            out[f"{name}_fit"] = coef.tolist()
     return out

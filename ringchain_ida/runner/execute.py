@@ -4,12 +4,12 @@ from __future__ import annotations
 
 import time
 
-from ..experiments import studies
+from ..experiments import dynamics, studies
 from ..experiments.base import ExperimentAborted, ExperimentResult, no_progress
 from ..model.params import RingChain
 from ..solvers.errors import SolverError
 from ..solvers.steady import SteadySolver
-from .schema import Config, CriticalPanel, FixedXPanel, ProfilesPanel, RadiusPanel, SweepPanel
+from .schema import Config, CriticalPanel, FixedXPanel, MoviePanel, ProfilesPanel, RadiusPanel, SweepPanel
 
 
 def panel_model(config: Config, panel) -> RingChain:
@@ -34,7 +34,12 @@ def run_panel(config: Config, panel, solver: SteadySolver, progress=no_progress)
                                      release=panel.release, progress=progress)
     if isinstance(panel, CriticalPanel):
         return studies.critical_study(m, panel.parameter, panel.values, panel.driven, solver, sym,
-                                      progress=progress)
+                                      progress=progress, X_points=panel.X_points, p_max=panel.p_max,
+                                      refine_closing=panel.refine_closing)
+    if isinstance(panel, MoviePanel):
+        return dynamics.movie_study(m, panel.parameter, panel.from_value, panel.to_value, solver, sym,
+                                    frames=panel.frames, spacing=panel.spacing, t_max=panel.t_max,
+                                    ramp_step=panel.ramp_step)
     raise TypeError(f"unknown panel kind {panel!r}")  # pragma: no cover - the schema forbids it
 
 

@@ -20,7 +20,8 @@ LABEL = {"F": "$F$", "phi0": r"$\phi_0$", "P": "$P$", "K_prime": "$K'$"}
 def _n_axes(config: Config, panel) -> int:
     twist = config.model.model_copy(update=panel.model).twist
     return {"radius_vs_P": 2, "profiles": 2 if twist else 1, "sweep": 1,
-            "fixed_x": 2 if getattr(panel, "curves", None) else 1, "critical_vs": 1}[panel.kind]
+            "fixed_x": 2 if getattr(panel, "curves", None) else 1, "critical_vs": 1,
+            "movie": 3}[panel.kind]
 
 
 def _profile_axes(ax, states: dict, twist: bool, parameter: str) -> None:
@@ -150,6 +151,7 @@ def render(config: Config, result: ExperimentResult, outdir: Path) -> list[Path]
         k = next(slots)
         return gs[k // ncols, k % ncols]
 
+    movie_files: list[Path] = []
     for panel in config.panels:
         data = result.plot_data.get(panel.id, {})
         res = result.results.get(panel.key, {}) if panel.key else result.results
@@ -189,6 +191,11 @@ def render(config: Config, result: ExperimentResult, outdir: Path) -> list[Path]
             ax = fig.add_subplot(next_spec())
             _critical_axes(ax, data.get(f"critical_vs_{panel.parameter}", []), panel.parameter)
             ax.set_title(f"{panel.id}: critical values{tag}", fontsize=9)
+        elif panel.kind == "movie":
+            from .movie import N_AXES, draw_panel
+
+            movie_files += draw_panel(fig, [next_spec() for _ in range(N_AXES)], panel, data, outdir,
+                                      dpi=config.output.dpi, title=config.title or config.name)
     title = config.title or config.name
     if result.partial:
         title += f"  (PARTIAL: {result.reason})"
@@ -200,4 +207,4 @@ def render(config: Config, result: ExperimentResult, outdir: Path) -> list[Path]
         paths.append(outdir / f"{config.name}.pdf")
         fig.savefig(paths[-1])
     plt.close(fig)
-    return paths
+    return paths + movie_files

@@ -154,8 +154,8 @@ class FixedXPanel(PanelBase):
     kind: Literal["fixed_x"]
     parameter: Literal["F", "phi0"]
     curves: list[float] = Field(default_factory=list, description="parameter values of the v(X) curves")
-    X_min: float = Field(..., gt=0, description="smallest X of the scans")
-    X_max: float = Field(..., gt=0, description="largest X of the scans")
+    X_min: float | None = Field(None, gt=0, description="smallest X of the scans (default 0.005 X0 of the start state)")
+    X_max: float | None = Field(None, gt=0, description="largest X of the scans (default 0.98 X0 of the start state)")
     X_points: int = Field(41, ge=3, le=2000)
     p_max: float | None = Field(None, gt=0, description="largest parameter value searched for stationary states "
                                 "(default: pi for phi0, 4 x force scale for F)")
@@ -164,7 +164,7 @@ class FixedXPanel(PanelBase):
 
     @model_validator(mode="after")
     def _range(self) -> FixedXPanel:
-        if self.X_max <= self.X_min:
+        if self.X_max is not None and self.X_min is not None and self.X_max <= self.X_min:
             raise ValueError(f"X_max ({self.X_max}) must exceed X_min ({self.X_min})")
         return self
 
@@ -173,13 +173,57 @@ class CriticalPanel(PanelBase):
     """Exact upper (fold) and lower (release) critical values versus a second parameter."""
 
     kind: Literal["critical_vs"]
-    parameter: Literal["P", "K_prime"]
+    parameter: Literal["P", "K_prime", "N"]
     values: list[float] = Field(..., min_length=1)
     driven: Literal["F", "phi0"] = Field("F", description="the parameter whose critical values are found")
+    X_points: int = Field(40, ge=5, le=2000, description="points of each fixed-X branch scan")
+    p_max: float | None = Field(None, gt=0, description="largest value of the driven parameter searched")
+    refine_closing: bool = Field(False, description="locate where the hysteresis closes by bisection in K'")
+
+    @model_validator(mode="after")
+    def _values(self) -> CriticalPanel:
+        if self.parameter == "N":
+            bad = [v for v in self.values if v != int(v) or v < 16 or int(v) % 4]
+            if bad:
+                raise ValueError(f"values: every N must be an integer >= 16 divisible by 4, got {bad}")
+        elif any(v < 0 for v in self.values) or (self.parameter == "P" and any(v == 0 for v in self.values)):
+            raise ValueError(f"values: {self.parameter} must be positive")
+        return self
+
+
+class MoviePanel(PanelBase):
+    """The dynamics of one jump: the steady state at ``from_value`` relaxing at ``to_value`` (a movie).
+
+    The state at ``from_value`` is reached quasi-statically from 0 in steps of ``ramp_step``;
+    then the parameter is set to ``to_value`` and the CVODE trajectory (contact and release
+    followed) is recorded at ``frames`` output times, written as data (CSV, NPZ) and as a
+    GIF (MP4 too if ffmpeg is installed) and a PNG strip of snapshots with 3D views.
+    """
+
+    kind: Literal["movie"]
+    parameter: Literal["F", "phi0"]
+    from_value: float = Field(..., description="parameter value of the initial steady state")
+    to_value: float = Field(..., description="parameter value the state relaxes at")
+    frames: int = Field(60, ge=2, le=2000, description="number of recorded frames (output times)")
+    t_max: float | None = Field(None, gt=0, description="stop at this time (default: when steady) [time]")
+    spacing: Literal["linear", "geometric", "motion"] = Field(
+        "linear", description="frame times: linear in t, geometric in t, or equal steps of the path length "
+        "travelled by the membrane (motion)")
+    ramp_step: float = Field(0.05, gt=0, description="step of the quasi-static ramp from 0 to from_value")
+    snapshots: int = Field(6, ge=1, le=24, description="snapshots in the PNG strip")
+    fps: int = Field(12, ge=1, le=60, description="frames per second of the animation")
+
+    @model_validator(mode="after")
+    def _values(self) -> MoviePanel:
+        for v in (self.from_value, self.to_value):
+            if not math.isfinite(v):
+                raise ValueError(f"{self.parameter} values must be finite")
+            _check_overrides({self.parameter: v})
+        return self
 
 
 Panel = Annotated[
-    RadiusPanel | ProfilesPanel | SweepPanel | FixedXPanel | CriticalPanel, Field(discriminator="kind")
+    RadiusPanel | ProfilesPanel | SweepPanel | FixedXPanel | CriticalPanel | MoviePanel, Field(discriminator="kind")
 ]
 
 

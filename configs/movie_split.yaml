@@ -1,0 +1,33 @@
+name: movie_split
+title: "Movie: the one-cell state just below the fold (F = 1.685) pinches and splits into two cells at F = 1.70 (K'' = 0)"
+model: {N: 1000, K: 64, P: 0.01}
+panels:
+  - id: split
+    kind: movie
+    parameter: F
+    from_value: 1.685
+    to_value: 1.70
+    frames: 60
+    spacing: motion
+    snapshots: 6
+expect:
+  - quantity: held_start
+    value: 0
+    tol: 0
+    source: "Sec. II: at F = 1.685 the one-cell state is still stable (Fig. 2b, the last open point before the jump)"
+    tol_reason: "yes/no"
+  - quantity: held_end
+    value: 1
+    tol: 0
+    source: "Sec. II: 'When F is increased, the one-cell state becomes unstable and splits into the two-cell state'"
+    tol_reason: "yes/no: the dynamics at F = 1.70 (past the exact fold 1.689186) end on the contact hold"
+  - quantity: X_start
+    value: 0.503
+    tol: 0.032
+    source: "Sec. II: 'r jumps from r = 0.503 to 0' (r = X in the symmetric states)"
+    tol_reason: "as for fig2's r_before_split: |dr/dF| ~ 13 at F = 1.685 times half a paper step (0.0025)"
+  - quantity: cell_radius
+    value: cell_radius_theory
+    tol: 1.0e-4
+    source: "Sec. II: 'The two cells take a circular form of radius R' ~ P N^2 / (16 K pi^2)'; on the lattice exactly P / (4 K sin^2(2 pi / N))"
+    tol_reason: "the movie ends at the relaxation criterion max|dr/dt| <= 1e-7 x force scale, unpolished; the slow breathing mode leaves ~2e-5"

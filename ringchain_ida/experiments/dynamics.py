@@ -1,0 +1,232 @@
+"""Dynamics: the CVODE trajectory of one relaxation, recorded at chosen output times (movies).
+
+A steady state is prepared at ``parameter = from_value`` (quasi-statically from 0, as the
+sweeps do), the parameter is set to ``to_value``, and the state relaxes by the dynamics
+(CVODE, BDF) until it is steady again.  Contact and release are followed as in
+``SteadySolver.solve``: at a 'contact' event the forced pair is held on the axis
+(``Constraints(hold=True)``) and the relaxation continues from the event state; at a
+'release' event the hold ends.
+
+The trajectory is integrated twice, identically: the first pass records every internal
+step (time, X, r, hold) and so finds the end time and the path length; the second pass
+interpolates the states linearly between internal steps at the frame times, so memory
+stays O(frames x N) whatever the number of steps.  Frame times are
+
+``linear``     0, T/(n-1), ..., T
+``geometric``  0 and n-1 times geometrically spaced from the first step (or 1e-5 T) to T
+``motion``     equal increments of the path length sum_k rms|r(t_k+1) - r(t_k)| (the frames
+               crowd where the membrane moves, e.g. the pinch just before the contact)
+
+with T the time the state is steady (or ``t_max``).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..model import geometry
+from ..model.params import RingChain
+from ..model.problem import Constraints, Problem
+from ..solvers.errors import SolverError
+from ..solvers.relax import relax
+from ..solvers.steady import SteadySolver, SteadyState
+from .base import ExperimentResult, Table
+from .states import start_state
+from .sweep import grid, run_leg
+
+SPACINGS = ("linear", "geometric", "motion")
+UNITS = {"F": "force", "phi0": "rad"}
+
+
+@dataclass
+class Trajectory:
+    """Frames of one relaxation: ``times`` (n,), full ``states`` (n, N, 3), ``held`` (n,).
+
+    ``trace`` has one row per internal CVODE step (and t = 0): t, X, r, held, path length.
+    ``events`` lists the contact/release switches ({"kind", "t"}); ``status`` is 'steady'
+    or 't_max'.
+    """
+
+    model: RingChain
+    times: np.ndarray
+    states: np.ndarray
+    held: np.ndarray
+    trace: np.ndarray
+    events: list[dict] = field(default_factory=list)
+    status: str = "steady"
+    stats: dict = field(default_factory=dict)
+
+    @property
+    def t_end(self) -> float:
+        return float(self.trace[-1, 0])
+
+    @property
+    def final(self) -> np.ndarray:
+        return self.states[-1]
+
+
+Observer = Callable[[float, np.ndarray, bool], None]
+
+
+def _integrate(model: RingChain, r0: np.ndarray, constraints: Constraints, observer: Observer, *,
+               tol: float, rtol: float, linsolver: str, t_max: float | None, max_switches: int = 20,
+               ) -> tuple[str, list[dict], np.ndarray, int]:
+    """Relax from r0, switching the hold at events; observer(t, r, held) after every internal step.
+
+    Returns (status, events, final state, internal steps).
+    """
+    c = constraints
+    r = np.asarray(r0, float)
+    t0, steps, events = 0.0, 0, []
+    limit = math.inf if t_max is None else float(t_max)
+    for _ in range(max_switches):
+        problem = Problem(model, c)
+        held = c.hold
+
+        def obs(t: float, y: np.ndarray, _p: Problem = problem, _t0: float = t0, _h: bool = held) -> None:
+            observer(_t0 + t, _p.full(y), _h)
+
+        remaining = 1e9 if t_max is None else max(limit - t0, 0.0)
+        rr = relax(problem, problem.free(r), tol=tol, rtol=rtol, linsolver=linsolver, t_max=remaining,
+                   observer=obs)
+        steps += rr.stats.get("steps", 0)
+        r = problem.full(rr.y)
+        t0 += rr.t
+        if rr.status in ("contact", "release"):
+            events.append({"kind": rr.status, "t": t0})
+            c = c.with_(hold=rr.status == "contact")
+            continue
+        if rr.status == "t_max" and t_max is None:
+            raise SolverError("relax (CVODE)", None, f"not steady by t = {t0:.3g} (residual {rr.residual:.2e})")
+        return rr.status, events, r, steps
+    raise SolverError("trajectory", None, f"contact switched {max_switches} times")
+
+
+def frame_times(trace: np.ndarray, frames: int, spacing: str, t_max: float | None = None) -> np.ndarray:
+    """The output times (see the module docstring) from a first-pass ``trace``."""
+    if spacing not in SPACINGS:
+        raise ValueError(f"spacing must be one of {SPACINGS}, got {spacing!r}")
+    if frames < 2:
+        raise ValueError(f"need at least 2 frames, got {frames}")
+    t, s = trace[:, 0], trace[:, 4]
+    T = float(t[-1]) if t_max is None else min(float(t_max), float(t[-1]))
+    if T <= 0.0:
+        return np.zeros(frames)
+    if spacing == "linear":
+        return np.linspace(0.0, T, frames)
+    if spacing == "geometric":
+        first = float(t[1]) if t.size > 1 else T
+        t1 = min(max(first, 1e-5 * T), T)
+        return np.concatenate([[0.0], np.geomspace(t1, T, frames - 1)])
+    s_end = float(np.interp(T, t, s))
+    if s_end <= 0.0:
+        return np.linspace(0.0, T, frames)
+    keep = np.concatenate([[True], np.diff(s) > 0])  # s(t) strictly increasing for the inverse
+    out = np.interp(np.linspace(0.0, s_end, frames), s[keep], t[keep])
+    out[0], out[-1] = 0.0, T
+    return out
+
+
+def record(model: RingChain, r0: np.ndarray, constraints: Constraints, *, frames: int = 60,
+           spacing: str = "linear", t_max: float | None = None, tol: float = 1e-7, rtol: float = 1e-8,
+           linsolver: str = "sparse") -> Trajectory:
+    """The relaxation of ``r0`` under ``model`` (contact/release followed), at ``frames`` output times."""
+    wall0 = time.perf_counter()
+    opts = dict(tol=tol, rtol=rtol, linsolver=linsolver, t_max=t_max)
+    r0 = np.asarray(r0, float)
+    rows: list[list[float]] = []
+    last = {"r": r0, "s": 0.0}
+
+    def first(t: float, r: np.ndarray, held: bool) -> None:
+        d = float(np.sqrt(np.mean(np.sum((r - last["r"]) ** 2, axis=1))))
+        last["r"], last["s"] = r, last["s"] + d
+        rows.append([t, geometry.neck_radius(r), geometry.half_distance(r), float(held), last["s"]])
+
+    rows.append([0.0, geometry.neck_radius(r0), geometry.half_distance(r0), float(constraints.hold), 0.0])
+    status, events, r_end, steps = _integrate(model, r0, constraints, first, **opts)
+    trace = np.asarray(rows, float)
+    times = frame_times(trace, frames, spacing, t_max)
+
+    states = np.empty((frames, *r0.shape))
+    held = np.zeros(frames, bool)
+    prev = {"t": 0.0, "r": r0, "h": constraints.hold, "k": 0}
+
+    def fill(t: float, r: np.ndarray, h: bool) -> None:
+        k = prev["k"]
+        while k < frames and times[k] <= t:
+            dt = t - prev["t"]
+            w = 0.0 if dt <= 0 else (times[k] - prev["t"]) / dt
+            states[k] = (1.0 - w) * prev["r"] + w * r
+            held[k] = h if w > 0.5 else prev["h"]
+            k += 1
+        prev.update(t=t, r=r, h=h, k=k)
+
+    fill(0.0, r0, constraints.hold)
+    _integrate(model, r0, constraints, fill, **opts)
+    for k in range(prev["k"], frames):  # frames at or beyond the last step: the final state
+        states[k], held[k] = prev["r"], prev["h"]
+    stats = {"trajectory_steps": steps, "trajectory_wall": time.perf_counter() - wall0}
+    return Trajectory(model, times, states, held, trace, events, status, stats)
+
+
+def prepare(model: RingChain, parameter: str, value: float, solver: SteadySolver, symmetry: str,
+            step: float = 0.05) -> SteadyState:
+    """The steady state at ``parameter = value``, reached quasi-statically from 0 in ``step``s."""
+    r0, c = start_state(model, solver, symmetry)
+    st = solver.solve(model.with_(**{parameter: 0.0}), r0, c)
+    if value == 0.0:
+        return st
+    values = [float(v) for v in grid(0.0, value, math.copysign(abs(step), value))[1:]]
+    if not values or abs(values[-1] - value) > 1e-12:
+        values.append(float(value))
+    leg = run_leg(model, parameter, values, st, solver)
+    assert leg.last is not None
+    return leg.last
+
+
+def _cell_radius(r: np.ndarray) -> float:
+    """Mean radius of the upper cell (rows 0 .. N/2 - 1: N/2 distinct particles when split)."""
+    cell = r[: r.shape[0] // 2, :2]
+    return float(np.linalg.norm(cell - cell.mean(axis=0), axis=1).mean())
+
+
+def movie_study(model: RingChain, parameter: str, from_value: float, to_value: float, solver: SteadySolver,
+                symmetry: str, *, frames: int = 60, spacing: str = "linear", t_max: float | None = None,
+                ramp_step: float = 0.05) -> ExperimentResult:
+    """The steady state at ``from_value`` relaxing after the parameter is set to ``to_value``."""
+    out = ExperimentResult()
+    start = prepare(model, parameter, from_value, solver, symmetry, ramp_step)
+    target = model.with_(**{parameter: float(to_value)})
+    traj = record(target, start.r, start.problem.constraints, frames=frames, spacing=spacing, t_max=t_max,
+                  tol=solver.relax_tol, rtol=solver.rtol, linsolver=solver.linsolver)
+    unit = UNITS.get(parameter, "1")
+    ft = Table("frames", ["frame", "t", "X", "r", "held", parameter], ["1", "time", "length", "length", "bool",
+                                                                       unit])
+    for k, (t, r, h) in enumerate(zip(traj.times, traj.states, traj.held, strict=True)):
+        ft.add(k, t, geometry.neck_radius(r), geometry.half_distance(r), h, to_value)
+    tt = Table("trace", ["t", "X", "r", "held", "path_length"], ["time", "length", "length", "bool", "length"])
+    tt.rows = traj.trace.tolist()
+    contact = next((e["t"] for e in traj.events if e["kind"] == "contact"), None)
+    res = {"parameter": parameter, "from_value": from_value, "to_value": to_value,
+           "X_start": start.X, "r_start": start.half_distance, "held_start": start.held,
+           "X_end": geometry.neck_radius(traj.final), "r_end": geometry.half_distance(traj.final),
+           "held_end": bool(traj.held[-1]), "t_contact": contact, "t_end": traj.t_end,
+           "status": traj.status, "events": traj.events, "frames": frames, "spacing": spacing,
+           "steps": traj.stats["trajectory_steps"]}
+    end = Problem(target, start.problem.constraints.with_(hold=bool(traj.held[-1])))
+    res["residual_end"] = end.residual(end.free(traj.final))
+    if not model.twist and model.K2 == 0.0 and traj.held[-1]:
+        res["cell_radius"] = _cell_radius(traj.final)
+        res["cell_radius_theory"] = model.P / (4.0 * model.K * math.sin(2.0 * math.pi / model.N) ** 2)
+    out.results = res
+    out.tables += [ft, tt]
+    out.stats.update(traj.stats)
+    out.plot_data = {"times": traj.times, "states": traj.states, "held": traj.held, "trace": traj.trace,
+                     "events": traj.events, "parameter": parameter, "from_value": from_value,
+                     "to_value": to_value, "twist": model.twist}
+    return out

@@ -1,0 +1,256 @@
+"""Movies and 3D views of the membrane: a GIF (and MP4 with ffmpeg), a PNG strip, the NPZ data.
+
+The membrane is drawn in 3D as the surface of revolution of its profile (r_i, y_i) about the
+y axis (r_i = sqrt(x_i^2 + z_i^2); for the planar problems r_i = x_i on the right half) with
+the chain drawn on it, and with a few copies of the chain rotated about the y axis (the
+meridians of the balloon; in the twist problem they show how the chain winds).  Plot axes
+are (x, z, y), so the axis of revolution y points up.
+
+Files of a ``movie`` panel ``<id>`` (written by ``write_movie`` into the results folder):
+
+``<id>.gif``             the animation (matplotlib's Pillow writer)
+``<id>.mp4``             the same, only if ``ffmpeg`` is on the PATH
+``<id>_strip.png``       ``snapshots`` frames side by side: 3D view above, profile below
+``<id>_trajectory.npz``  ``t`` (frames,), ``r`` (frames, N, 3), ``held`` (frames,), ``trace``
+                         (steps, 5: t, X, r, held, path length), ``parameter``, ``from_value``,
+                         ``to_value``, ``twist``; ``numpy.load(path)`` reads it
+"""
+
+from __future__ import annotations
+
+import shutil
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from matplotlib.animation import FFMpegWriter, PillowWriter  # noqa: E402
+
+LABEL = {"F": "$F$", "phi0": r"$\phi_0$"}
+
+
+# ---------------------------------------------------------------------------------------------
+# geometry of the views
+
+
+def meridian(r: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The right half of the profile, bottom to top: (r_i, y_i) for i = 3N/4+1 .. N, 1 .. N/4+1."""
+    r = np.asarray(r)
+    N = r.shape[0]
+    idx = np.roll(np.arange(N), N // 4)[: N // 2 + 1]
+    return np.hypot(r[idx, 0], r[idx, 2]), r[idx, 1]
+
+
+def signed_profile(r: np.ndarray, twist: bool) -> tuple[np.ndarray, np.ndarray]:
+    """The closed 2D profile: (x_i, y_i) in the plane, (+/- r_i, y_i) by side when twisted."""
+    r = np.asarray(r)
+    if twist:
+        N = r.shape[0]
+        side = np.sign(np.cos(2 * np.pi * np.arange(N) / N))
+        side[side == 0] = 1.0
+        x = np.hypot(r[:, 0], r[:, 2]) * side
+    else:
+        x = r[:, 0]
+    return np.append(x, x[0]), np.append(r[:, 1], r[0, 1])
+
+
+def extent(states: np.ndarray) -> tuple[float, float, float]:
+    """(largest distance from the y axis, min y, max y) over all states (fixed movie limits)."""
+    s = np.asarray(states).reshape(-1, np.asarray(states).shape[-2], 3)
+    rho = float(np.hypot(s[..., 0], s[..., 2]).max())
+    return max(rho, 1e-9), float(s[..., 1].min()), float(s[..., 1].max())
+
+
+def membrane_3d(ax, r: np.ndarray, *, limits: tuple[float, float, float] | None = None, color: str = "tab:blue",
+                chain_color: str = "k", meridians: int = 6, n_theta: int = 40, n_meridian: int = 121,
+                alpha: float = 0.22) -> None:
+    """Draw the membrane of state ``r`` on the 3D axes ``ax``: surface of revolution, chain, meridians."""
+    r = np.asarray(r, float)
+    rho, y = meridian(r)
+    M = rho.size
+    keep = np.unique(np.r_[np.round(np.linspace(0, M - 1, min(n_meridian, M))).astype(int), M // 2])
+    th = np.linspace(0.0, 2.0 * np.pi, n_theta)
+    R, T = np.meshgrid(rho[keep], th)
+    Y = np.broadcast_to(y[keep], R.shape)
+    ax.plot_surface(R * np.cos(T), R * np.sin(T), Y, color=color, alpha=alpha, linewidth=0, shade=True)
+    closed = np.vstack([r, r[:1]])
+    for k in range(1, meridians):  # the chain rotated about y: meridians (planar) or twisted lines
+        a = 2.0 * np.pi * k / meridians
+        c, s = np.cos(a), np.sin(a)
+        ax.plot(c * closed[:, 0] + s * closed[:, 2], -s * closed[:, 0] + c * closed[:, 2], closed[:, 1],
+                lw=0.5, color=color, alpha=0.5)
+    ax.plot(closed[:, 0], closed[:, 2], closed[:, 1], lw=1.3, color=chain_color)
+    N = r.shape[0]
+    ax.plot(r[[0, N // 2], 0], r[[0, N // 2], 2], r[[0, N // 2], 1], "o", ms=3, color="tab:red")
+    ext, y0, y1 = limits if limits is not None else extent(r[None])
+    ax.set_xlim(-ext, ext)
+    ax.set_ylim(-ext, ext)
+    ax.set_zlim(y0, y1)
+    ax.set_box_aspect((2 * ext, 2 * ext, max(y1 - y0, 1e-9)))
+    ax.set_xlabel("x", fontsize=7, labelpad=-8)
+    ax.set_ylabel("z", fontsize=7, labelpad=-8)
+    ax.set_zlabel("y", fontsize=7, labelpad=-8)
+    ax.tick_params(labelsize=5, pad=-3)
+    ax.view_init(elev=18, azim=-55)
+
+
+def profile_2d(ax, r: np.ndarray, twist: bool, *, limits: tuple[float, float, float] | None = None,
+               ref: np.ndarray | None = None, **kw: Any) -> None:
+    """The 2D profile of ``r`` (and of ``ref``, faint), with fixed limits if given."""
+    if ref is not None:
+        ax.plot(*signed_profile(ref, twist), lw=0.8, ls="--", color="0.6")
+    ax.plot(*signed_profile(r, twist), **{"lw": 1.3, "color": "tab:blue", **kw})
+    N = np.asarray(r).shape[0]
+    xs, ys = signed_profile(r, twist)
+    ax.plot(xs[[0, N // 2]], ys[[0, N // 2]], "o", ms=3, color="tab:red")
+    if limits is not None:
+        ext, y0, y1 = limits
+        pad = 0.05 * max(ext, y1 - y0)
+        ax.set_xlim(-ext - pad, ext + pad)
+        ax.set_ylim(y0 - pad, y1 + pad)
+    ax.set_aspect("equal", adjustable="box")
+    ax.set_xlabel("$r_i$ (signed by side)" if twist else "$x_i$", fontsize=8)
+    ax.set_ylabel("$y_i$", fontsize=8)
+    ax.tick_params(labelsize=7)
+
+
+def snapshot_indices(n_frames: int, k: int) -> list[int]:
+    """``k`` frame indices spread evenly from the first to the last frame."""
+    k = max(1, min(k, n_frames))
+    return sorted({int(round(i)) for i in np.linspace(0, n_frames - 1, k)})
+
+
+def _label(data: dict[str, Any], k: int) -> str:
+    t, r = float(data["times"][k]), np.asarray(data["states"][k])
+    X = float(np.hypot(r[0, 0], r[0, 2]))
+    held = " held" if bool(np.asarray(data["held"])[k]) else ""
+    return f"t = {t:.4g}, X = {X:.3f}{held}"
+
+
+def _what(data: dict[str, Any]) -> str:
+    p = data.get("parameter", "")
+    return f"{LABEL.get(p, p)}: {data.get('from_value', 0):g} $\\to$ {data.get('to_value', 0):g}"
+
+
+# ---------------------------------------------------------------------------------------------
+# files
+
+
+def write_npz(path: Path, data: dict[str, Any]) -> Path:
+    """The trajectory as NPZ (see the module docstring for the arrays)."""
+    with open(path, "wb") as f:
+        np.savez_compressed(f, t=np.asarray(data["times"], float), r=np.asarray(data["states"], float),
+                            held=np.asarray(data["held"], bool), trace=np.asarray(data["trace"], float),
+                            parameter=np.asarray(str(data.get("parameter", ""))),
+                            from_value=np.asarray(float(data.get("from_value", np.nan))),
+                            to_value=np.asarray(float(data.get("to_value", np.nan))),
+                            twist=np.asarray(bool(data.get("twist", False))))
+    return path
+
+
+def write_animation(path: Path, data: dict[str, Any], *, fps: int = 12, dpi: int = 80, title: str = "",
+                    writer: str = "pillow") -> Path:
+    """The frames as an animation: profile (left) and 3D membrane (right) at each output time."""
+    states, twist = np.asarray(data["states"]), bool(data.get("twist", False))
+    lim = extent(states)
+    fig = plt.figure(figsize=(8.0, 4.2))
+    w = PillowWriter(fps=fps) if writer == "pillow" else FFMpegWriter(fps=fps, codec="libx264",
+                                                                      extra_args=["-pix_fmt", "yuv420p"])
+    with w.saving(fig, str(path), dpi):
+        for k in range(states.shape[0]):
+            fig.clf()
+            a1 = fig.add_subplot(1, 2, 1)
+            profile_2d(a1, states[k], twist, limits=lim, ref=states[0])
+            a2 = fig.add_subplot(1, 2, 2, projection="3d")
+            membrane_3d(a2, states[k], limits=lim)
+            fig.suptitle(f"{title}  {_what(data)}\n{_label(data, k)}", fontsize=9)
+            fig.subplots_adjust(left=0.08, right=0.98, bottom=0.1, top=0.86, wspace=0.05)
+            w.grab_frame()
+    plt.close(fig)
+    return path
+
+
+def write_strip(path: Path, data: dict[str, Any], *, snapshots: int = 6, dpi: int = 120, title: str = "") -> Path:
+    """A PNG strip of snapshots: 3D membrane above, profile below, time under each."""
+    states, twist = np.asarray(data["states"]), bool(data.get("twist", False))
+    lim = extent(states)
+    idx = snapshot_indices(states.shape[0], snapshots)
+    n = len(idx)
+    fig = plt.figure(figsize=(2.4 * n, 5.2))
+    for j, k in enumerate(idx):
+        a = fig.add_subplot(2, n, j + 1, projection="3d")
+        membrane_3d(a, states[k], limits=lim)
+        a.set_title(_label(data, k), fontsize=7)
+        b = fig.add_subplot(2, n, n + j + 1)
+        profile_2d(b, states[k], twist, limits=lim, ref=states[0])
+    fig.suptitle(f"{title}  {_what(data)}", fontsize=10)
+    fig.subplots_adjust(left=0.04, right=0.99, bottom=0.08, top=0.9, wspace=0.3, hspace=0.1)
+    fig.savefig(path, dpi=dpi)
+    plt.close(fig)
+    return path
+
+
+def ffmpeg_available() -> bool:
+    return shutil.which("ffmpeg") is not None
+
+
+def write_movie(outdir: Path, panel_id: str, data: dict[str, Any], *, fps: int = 12, snapshots: int = 6,
+                dpi: int = 120, title: str = "", mp4: bool | None = None) -> list[Path]:
+    """All files of one movie panel into ``outdir``; returns their paths."""
+    outdir = Path(outdir)
+    if "states" not in data or len(data["states"]) == 0:
+        return []
+    paths = [write_npz(outdir / f"{panel_id}_trajectory.npz", data),
+             write_strip(outdir / f"{panel_id}_strip.png", data, snapshots=snapshots, dpi=dpi, title=title),
+             write_animation(outdir / f"{panel_id}.gif", data, fps=fps, dpi=min(dpi, 80), title=title)]
+    if ffmpeg_available() if mp4 is None else mp4:
+        paths.append(write_animation(outdir / f"{panel_id}.mp4", data, fps=fps, dpi=min(dpi, 100), title=title,
+                                     writer="ffmpeg"))
+    return paths
+
+
+# ---------------------------------------------------------------------------------------------
+# the movie panel in the config's figure
+
+
+N_AXES = 3
+
+
+def draw_panel(fig, specs: Sequence, panel, data: dict[str, Any], outdir: Path, *, dpi: int = 120,
+               title: str = "") -> list[Path]:
+    """The movie panel in the figure (X(t), snapshot profiles, final 3D view); writes the movie files."""
+    a1, a2 = fig.add_subplot(specs[0]), fig.add_subplot(specs[1])
+    a3 = fig.add_subplot(specs[2], projection="3d")
+    if "states" not in data or len(data["states"]) == 0:
+        for a in (a1, a2):
+            a.set_title(f"{panel.id}: no data", fontsize=9)
+        return []
+    states, twist = np.asarray(data["states"]), bool(data.get("twist", False))
+    tr = np.asarray(data["trace"], float)
+    times = np.asarray(data["times"], float)
+    a1.plot(tr[:, 0], tr[:, 1], lw=1.2, label="$X(t)$ (CVODE steps)")
+    fX = np.hypot(states[:, 0, 0], states[:, 0, 2])
+    a1.plot(times, fX, ".", ms=3, color="tab:orange", label="frames")
+    for e in data.get("events", []):
+        a1.axvline(e["t"], color="0.5", ls=":", lw=0.8)
+        a1.annotate(e["kind"], (e["t"], fX.max() * 0.9), fontsize=7, rotation=90, ha="right")
+    a1.set_xlabel("$t$")
+    a1.set_ylabel("$X$")
+    a1.legend(fontsize=7)
+    a1.set_title(f"{panel.id}: neck radius, {_what(data)}", fontsize=9)
+    idx = snapshot_indices(states.shape[0], getattr(panel, "snapshots", 6))
+    lim = extent(states)
+    cmap = plt.get_cmap("viridis")
+    for j, k in enumerate(idx):
+        profile_2d(a2, states[k], twist, limits=lim, color=cmap(j / max(len(idx) - 1, 1)), lw=1.0,
+                   label=f"t = {times[k]:.3g}")
+    a2.legend(fontsize=6)
+    a2.set_title(f"{panel.id}: snapshots", fontsize=9)
+    membrane_3d(a3, states[-1], limits=lim)
+    a3.set_title(f"{panel.id}: final state, 3D", fontsize=9)
+    return write_movie(outdir, panel.id, data, fps=getattr(panel, "fps", 12),
+                       snapshots=getattr(panel, "snapshots", 6), dpi=dpi, title=title)
