@@ -16,12 +16,22 @@ panels:
     start: 0.0
     stop: 2.3
     step: 0.01
+  - id: exact
+    kind: fixed_x
+    key: exact
+    parameter: phi0
+    X_points: 30
 expect:
   - quantity: upper_critical_phi0
     value: 2.07
     tol: 0.01
     source: "Sec. III: 'The radius X ... becomes zero at the critical value phi0c ... The critical value is 2.07.'"
     tol_reason: "the paper's apparent step in phi0 is 0.01; ours is the last open grid point before the neck closes"
+  - quantity: exact.fold_phi0
+    value: upper_critical_phi0
+    tol: 0.01
+    source: "our sweep: the neck closes within one step (0.01) above the exact fold"
+    tol_reason: "one sweep step"
   - quantity: profiles.2.14.held
     value: 1
     tol: 0

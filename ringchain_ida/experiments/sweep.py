@@ -56,7 +56,8 @@ class LegAborted(Exception):
         self.reason, self.leg = reason, leg
 
 
-def _newton_step(solver: SteadySolver, model: RingChain, prev: SteadyState) -> tuple[SteadyState, Stability] | None:
+def _newton_step(solver: SteadySolver, model: RingChain, prev: SteadyState,
+                 v0: np.ndarray | None = None) -> tuple[SteadyState, Stability] | None:
     """Newton from the previous state; None unless the result is a stable, rule-abiding state."""
     c = prev.problem.constraints
     try:
@@ -70,7 +71,7 @@ def _newton_step(solver: SteadySolver, model: RingChain, prev: SteadyState) -> t
             return None
         if c.hold and release_force(st.problem, st.r) > 0:
             return None
-    stab = stability(st.problem, st.r, k=2)
+    stab = stability(st.problem, st.r, k=2, v0=v0)
     return (st, stab) if stab.stable else None
 
 
@@ -96,25 +97,38 @@ def run_leg(
     progress=no_progress,
     desc: str = "sweep",
 ) -> SweepLeg:
-    """Step ``parameter`` through ``values`` from the steady state ``start``."""
-    leg = SweepLeg(parameter)
-    prev = start
+    """Step ``parameter`` through ``values`` from the steady state ``start``.
+
+    A solver failure or Ctrl-C raises ``LegAborted`` carrying the points done so far.
+    """
+    leg = SweepLeg(parameter, last=start)
+    try:
+        _steps(leg, model, parameter, values, solver, accelerate, with_stability, keep_states, progress, desc)
+    except SolverError as exc:
+        raise LegAborted(str(exc), leg) from exc
+    except KeyboardInterrupt as exc:
+        at = leg.points[-1].value if leg.points else values[0]
+        raise LegAborted(f"interrupted (Ctrl-C) after {parameter} = {at:g}", leg) from exc
+    return leg
+
+
+def _steps(leg: SweepLeg, model: RingChain, parameter: str, values: Sequence[float], solver: SteadySolver,
+           accelerate: bool, with_stability: bool, keep_states: bool, progress, desc: str) -> None:
+    prev = leg.last
     prev_pt: SweepPoint | None = None
+    v0 = None
     for v in progress(values, total=len(values), desc=desc):
         m = model.with_(**{parameter: float(v)})
-        accepted = _newton_step(solver, m, prev) if accelerate else None
+        accepted = _newton_step(solver, m, prev, v0) if accelerate else None
         method = "newton"
         st, stab = accepted if accepted is not None else (None, None)
+        v0 = stab.start if stab is not None else None
         if st is None:
             method = "relax"
             try:
                 st = solver.solve(m, prev.r, prev.problem.constraints)
             except SolverError as exc:
-                leg.last = prev
-                raise LegAborted(f"{parameter} = {v:g}: {exc}", leg) from exc
-            except KeyboardInterrupt as exc:
-                leg.last = prev
-                raise LegAborted(f"interrupted at {parameter} = {v:g}", leg) from exc
+                raise SolverError(exc.stage, exc.flag, f"{exc.meaning} (at {parameter} = {v:g})") from exc
         pt = SweepPoint(float(v), st.X, st.half_distance, st.held, st.residual, method)
         if with_stability:
             pt.leading = (stab or stability(st.problem, st.r, k=2)).leading.real
@@ -130,8 +144,7 @@ def run_leg(
         if keep_states:
             leg.states.append(st.r.copy())
         prev, prev_pt = st, pt
-    leg.last = prev
-    return leg
+        leg.last = prev
 
 
 def grid(start: float, stop: float, step: float) -> np.ndarray:

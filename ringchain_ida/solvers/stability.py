@@ -28,6 +28,7 @@ class Stability:
     eigenvalues: np.ndarray
     zero_modes: list[str]
     rate_scale: float
+    start: np.ndarray | None = None  # a Krylov start vector for the next, nearby state
 
     @property
     def leading(self) -> complex:
@@ -72,8 +73,12 @@ def rigid_modes(problem: Problem, r: np.ndarray) -> dict[str, np.ndarray]:
     return out
 
 
-def stability(problem: Problem, r: np.ndarray, k: int = 8) -> Stability:
-    """The k leading eigenvalues of the Jacobian at the steady state r, zero modes removed."""
+def stability(problem: Problem, r: np.ndarray, k: int = 8, v0: np.ndarray | None = None) -> Stability:
+    """The k leading eigenvalues of the Jacobian at the steady state r, zero modes removed.
+
+    ``v0``: the ``start`` of a nearby state's result (same unknowns) speeds up ARPACK
+    (about 3x along a sweep); it does not change what is computed.
+    """
     model = problem.model
     y = problem.free(r)
     J = problem.jac_matrix(y).tocsc()
@@ -83,16 +88,19 @@ def stability(problem: Problem, r: np.ndarray, k: int = 8) -> Stability:
     zero = [name for name, v in rigid_modes(problem, r).items()
             if np.linalg.norm(J @ v) <= 1e-9 * jnorm * np.linalg.norm(v)]
     kk = min(k + len(zero), n - 2)
+    start = None
     if n <= 400:
         vals = np.linalg.eigvals(J.toarray())
     else:
         sigma = 0.0137 * scale  # off every exact eigenvalue, near the slow end
-        vals = spla.eigs(J, k=kk, sigma=sigma, which="LM", return_eigenvectors=False,
-                         tol=1e-10, maxiter=5000)
+        if v0 is not None and v0.shape != (n,):
+            v0 = None
+        vals, vecs = spla.eigs(J, k=kk, sigma=sigma, which="LM", tol=1e-10, maxiter=5000, v0=v0)
+        start = np.real(vecs @ np.ones(vecs.shape[1]))  # a mix of the leading modes
     vals = np.asarray(vals, complex)
     # Remove as many eigenvalues nearest 0 as there are exact zero modes.
     if zero:
         order = np.argsort(np.abs(vals))
         vals = np.delete(vals, order[: len(zero)])
     vals = vals[np.argsort(-vals.real)][:k]
-    return Stability(vals, zero, scale)
+    return Stability(vals, zero, scale, start)
