@@ -9,6 +9,8 @@ critical_study   exact critical values against a second parameter (Fig. 2c)
 
 from __future__ import annotations
 
+from concurrent.futures import Executor
+
 import numpy as np
 from scipy.optimize import brentq
 
@@ -221,9 +223,24 @@ def _release_theory(model: RingChain, parameter: str, sc: FixedXScanner, rp: flo
     return {}
 
 
+def critical_point(model: RingChain, parameter: str, v: float, driven: str, solver: SteadySolver,
+                   symmetry: str, X_points: int = 40, p_max: float | None = None) -> dict:
+    """Exact fold and release of ``driven`` at ``parameter = v`` (one row of ``critical_study``)."""
+    m = model.with_(**{parameter: int(round(v)) if parameter == "N" else float(v)})
+    sub = fixed_x_study(m, driven, [], None, None, X_points, solver, symmetry, labels=False, p_max=p_max)
+    r = sub.results
+    up, lo = r.get(f"fold_{driven}"), r.get(f"release_{driven}")
+    return {parameter: float(v), "upper": up, "lower": lo, "fold_X": r.get("fold_X"),
+            "width": (up - lo) if (up is not None and lo is not None) else 0.0,
+            "contact_slope": r.get("contact_slope"),
+            "theory_NP_2pi": theory.remerging_force_continuum(m.N, m.P) if driven == "F" else None,
+            "release_theory": r.get("release_theory")}
+
+
 def critical_study(model: RingChain, parameter: str, values: list[float], driven: str,
                    solver: SteadySolver, symmetry: str, progress=no_progress, *, X_points: int = 40,
-                   p_max: float | None = None, refine_closing: bool = False) -> ExperimentResult:
+                   p_max: float | None = None, refine_closing: bool = False,
+                   executor: Executor | None = None) -> ExperimentResult:
     """Exact fold (upper) and release (lower) critical values of ``driven`` against ``parameter``.
 
     parameter P:        Fig. 2(c) done exactly; r -> (P/K) r makes F_c / P independent of P,
@@ -233,6 +250,8 @@ def critical_study(model: RingChain, parameter: str, values: list[float], driven
                         between the last two open grid points, or bisection if ``refine_closing``).
     parameter N:        convergence in N: a fit a + b/N + c/N^2 of the critical values (of
                         F_c / (N P / 2 pi) for F) gives their N -> infinity limit.
+    ``executor``: any ``concurrent.futures.Executor`` (a process pool, a dask client's
+    executor) runs the values in parallel; the rows are the same as in the serial run.
     """
     out = ExperimentResult()
     t = Table(f"critical_vs_{parameter}", [parameter, f"upper_{driven}", f"lower_{driven}", "fold_X", "width",
@@ -241,17 +260,15 @@ def critical_study(model: RingChain, parameter: str, values: list[float], driven
                f"{UNITS[driven]}/length", UNITS[driven], UNITS[driven]])
 
     def one(v: float) -> dict:
-        m = model.with_(**{parameter: int(round(v)) if parameter == "N" else float(v)})
-        sub = fixed_x_study(m, driven, [], None, None, X_points, solver, symmetry, labels=False, p_max=p_max)
-        r = sub.results
-        up, lo = r.get(f"fold_{driven}"), r.get(f"release_{driven}")
-        return {parameter: float(v), "upper": up, "lower": lo, "fold_X": r.get("fold_X"),
-                "width": (up - lo) if (up is not None and lo is not None) else 0.0,
-                "contact_slope": r.get("contact_slope"),
-                "theory_NP_2pi": theory.remerging_force_continuum(m.N, m.P) if driven == "F" else None,
-                "release_theory": r.get("release_theory")}
+        return critical_point(model, parameter, v, driven, solver, symmetry, X_points, p_max)
 
-    rows = [one(v) for v in progress(values, total=len(values), desc=f"critical vs {parameter}")]
+    if executor is None:
+        rows = [one(v) for v in progress(values, total=len(values), desc=f"critical vs {parameter}")]
+    else:
+        # One solver per task: its Newton polishers hold SUNDIALS state (threads must not share it).
+        futures = [executor.submit(critical_point, model, parameter, float(v), driven,
+                                   SteadySolver(**solver.options), symmetry, X_points, p_max) for v in values]
+        rows = [f.result() for f in progress(futures, total=len(futures), desc=f"critical vs {parameter}")]
     for row in rows:
         t.add(*[np.nan if x is None else x for x in row.values()])
     res: dict = {f"critical_vs_{parameter}": rows}

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import time
+from concurrent.futures import Executor
 
 from ..experiments import dynamics, studies
 from ..experiments.base import ExperimentAborted, ExperimentResult, no_progress
@@ -17,7 +18,8 @@ def panel_model(config: Config, panel) -> RingChain:
     return RingChain(**{**config.model.model_dump(), **panel.model})
 
 
-def run_panel(config: Config, panel, solver: SteadySolver, progress=no_progress) -> ExperimentResult:
+def run_panel(config: Config, panel, solver: SteadySolver, progress=no_progress,
+              executor: Executor | None = None) -> ExperimentResult:
     """One panel's study (dispatch on its kind)."""
     m = panel_model(config, panel)
     sym = config.solver.symmetry
@@ -35,7 +37,7 @@ def run_panel(config: Config, panel, solver: SteadySolver, progress=no_progress)
     if isinstance(panel, CriticalPanel):
         return studies.critical_study(m, panel.parameter, panel.values, panel.driven, solver, sym,
                                       progress=progress, X_points=panel.X_points, p_max=panel.p_max,
-                                      refine_closing=panel.refine_closing)
+                                      refine_closing=panel.refine_closing, executor=executor)
     if isinstance(panel, MoviePanel):
         return dynamics.movie_study(m, panel.parameter, panel.from_value, panel.to_value, solver, sym,
                                     frames=panel.frames, spacing=panel.spacing, t_max=panel.t_max,
@@ -43,15 +45,19 @@ def run_panel(config: Config, panel, solver: SteadySolver, progress=no_progress)
     raise TypeError(f"unknown panel kind {panel!r}")  # pragma: no cover - the schema forbids it
 
 
-def run_config(config: Config, progress=no_progress) -> ExperimentResult:
-    """All panels in order; a failure or Ctrl-C raises ``ExperimentAborted`` with what was done."""
+def run_config(config: Config, progress=no_progress, executor: Executor | None = None) -> ExperimentResult:
+    """All panels in order; a failure or Ctrl-C raises ``ExperimentAborted`` with what was done.
+
+    ``executor`` (any ``concurrent.futures.Executor``) parallelises the independent runs of a
+    parameter study (``critical_vs`` panels); results equal the serial run's.
+    """
     s = config.solver
     solver = SteadySolver(relax_tol=s.relax_tol, tol=s.tol, rtol=s.rtol, linsolver=s.linsolver)
     total = ExperimentResult()
     for panel in config.panels:
         t0 = time.perf_counter()
         try:
-            res = run_panel(config, panel, solver, progress)
+            res = run_panel(config, panel, solver, progress, executor)
         except ExperimentAborted as exc:
             _tag(exc.result, panel.id)
             total.merge(exc.result, panel.key)

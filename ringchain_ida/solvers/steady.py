@@ -89,6 +89,15 @@ class SteadySolver:
         self.max_switches = max_switches
         self._polishers: dict[tuple, NewtonPolisher] = {}
 
+    @property
+    def options(self) -> dict:
+        """The settings, to build an equal solver elsewhere (SUNDIALS objects are not picklable)."""
+        return {"relax_tol": self.relax_tol, "tol": self.tol, "polish": self.do_polish, "rtol": self.rtol,
+                "linsolver": self.linsolver, "t_max": self.t_max, "max_switches": self.max_switches}
+
+    def __reduce__(self):
+        return (_rebuild_solver, (self.options,))
+
     def _polisher(self, problem: Problem) -> NewtonPolisher:
         c = problem.constraints
         key = (problem.model.N, c.symmetry, c.hold, c.fixed_X is not None, problem.model.twist)
@@ -145,6 +154,10 @@ class SteadySolver:
             return SteadyState(r, problem, problem.residual(problem.free(r)), stages,
                                time.perf_counter() - t0)
         raise SolverError("steady state", None, f"contact switched {self.max_switches} times")
+
+
+def _rebuild_solver(options: dict) -> SteadySolver:
+    return SteadySolver(**options)
 
 
 def steady_state(model: RingChain, initial: np.ndarray | None = None,
