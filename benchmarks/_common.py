@@ -6,6 +6,7 @@ import gc
 import os
 import platform
 import statistics
+import subprocess
 import time
 from collections.abc import Callable
 from importlib.metadata import version
@@ -40,11 +41,26 @@ def machine() -> dict[str, str]:
     }
 
 
+def package_state() -> str:
+    """The git commit of the package measured, and its uncommitted changed files (if any)."""
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    try:
+        head = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=root, capture_output=True,
+                              text=True, timeout=10).stdout.strip()
+        dirty = subprocess.run(["git", "status", "--porcelain", "--", "ringchain_ida"], cwd=root,
+                               capture_output=True, text=True, timeout=10).stdout.split("\n")
+    except (OSError, subprocess.SubprocessError):
+        return "unknown"
+    changed = [line[3:] for line in dirty if line.strip()]
+    return head + (f" + uncommitted changes in {', '.join(changed)}" if changed else " (clean)")
+
+
 def machine_line() -> str:
-    """The machine as one line (printed above every table)."""
+    """The machine and the package state as two lines (printed above every table)."""
     m = machine()
     return (f"machine: nproc={m['nproc']}, {m['cpu']}, Python {m['python']}, numpy {m['numpy']}, "
-            f"scipy {m['scipy']}, scikit-sundae {m['scikit-sundae']}, sundials4py {m['sundials4py']}")
+            f"scipy {m['scipy']}, scikit-sundae {m['scikit-sundae']}, sundials4py {m['sundials4py']}\n"
+            f"package: ringchain_ida at git {package_state()}")
 
 
 def interleaved(cases: dict[str, Callable[[], object]], rounds: int,
@@ -95,7 +111,7 @@ def table(headers: list[str], rows: list[list[object]]) -> str:
     return "\n".join([line[0], sep, *line[1:]])
 
 
-def nearby_states(N: int, P: float, K: float = 64.0, F0: float = 0.98, F1: float = 1.0):
+def nearby_states(N: int, P: float, K: float = 64.0, F0: float = 0.98, F1: float = 1.0) -> tuple:
     """The target model (F1), the start model (F0), the F0 steady state and the circle (full r)."""
     from ringchain_ida import Problem, RingChain, SteadySolver, circle
     from ringchain_ida.solvers.polish import NewtonPolisher

@@ -23,6 +23,9 @@ and what they gain end to end (Newton and CVODE relaxation, interleaved).
 from __future__ import annotations
 
 import argparse
+import cProfile
+import inspect
+import pstats
 import sys
 import time
 
@@ -31,7 +34,7 @@ from _common import Clock, fmt_time, interleaved, machine_line, med, nearby_stat
 from sundials4py import core, kinsol
 
 from ringchain_ida import Problem
-from ringchain_ida.model.forces import _cross_matrix, _normal_field, _tangents, forces, jacobian_blocks
+from ringchain_ida.model.forces import forces, jacobian_blocks
 from ringchain_ida.model.params import RingChain
 from ringchain_ida.solvers.errors import SolverError
 from ringchain_ida.solvers.polish import NewtonPolisher, PolishResult
@@ -192,11 +195,18 @@ class LocalKernels:
         pos[Q] = np.arange(q)
         self.rows_local = 3 * pos[dm.rows // 3] + dm.rows % 3
         self.force_at = [(int(pos[m]), s) for m, s in ((0, -1.0), (N // 2, 1.0)) if pos[m] >= 0]
-        # The Jacobian map restricted to the blocks of Q: column ((k N + m) 3 + i) 3 + j.
-        k, qi, i, j = np.meshgrid(np.arange(3), np.arange(q), np.arange(3), np.arange(3), indexing="ij")
-        orig = (((k * N + Q[qi]) * 3 + i) * 3 + j).ravel()
-        M = dm._jac_map.tocsc()[:, orig].tocsr()
-        if M.nnz != dm._jac_map.nnz:
+        # The Jacobian map restricted to the blocks of Q.  Older DofMaps map the blocks of
+        # all N particles (column ((k N + m) 3 + i) 3 + j); newer ones those of dm.particles.
+        J = dm._jac_map
+        if J.shape[1] == 27 * N and q != N:
+            k, qi, i, j = np.meshgrid(np.arange(3), np.arange(q), np.arange(3), np.arange(3), indexing="ij")
+            orig = (((k * N + Q[qi]) * 3 + i) * 3 + j).ravel()
+            M = J.tocsc()[:, orig].tocsr()
+        elif J.shape[1] == 27 * q and np.array_equal(getattr(dm, "particles", Q), Q):
+            M = J.tocsr()
+        else:
+            raise AssertionError("unknown layout of DofMap._jac_map")
+        if M.nnz != J.nnz:
             raise AssertionError("Jacobian map has entries outside the representative blocks")
         self.M = M
         # The same map as at most `width` gathers (most slots have one source, a few two).
@@ -308,22 +318,25 @@ class LeanPolisher(NewtonPolisher):
         return PolishResult(y, res, {"newton_iters": int(iters), "flag": int(flag)})
 
 
-# --- the jacobian_blocks breakdown ----------------------------------------------------------
-def jacobian_breakdown(model: RingChain, r: np.ndarray) -> dict[str, object]:
-    """The statements of ``jacobian_blocks`` (planar), as separate callables."""
-    eye = np.eye(3)
-    _, nd, u = _tangents(r)
-    e, _ = _normal_field(model, r)
-    proj = (eye - u[:, :, None] * u[:, None, :]) / nd[:, None, None]
-    cx = _cross_matrix(e)
-    return {
-        "B = zeros + K I": lambda: np.zeros((3, r.shape[0], 3, 3)) + model.K * eye,
-        "_tangents (np.roll)": lambda: _tangents(r),
-        "_normal_field": lambda: _normal_field(model, r),
-        "projector (I - u u^T)/|d|": lambda: (eye - u[:, :, None] * u[:, None, :]) / nd[:, None, None],
-        "_cross_matrix(e)": lambda: _cross_matrix(e),
-        "einsum [e]_x proj": lambda: np.einsum("nij,njk->nik", cx, proj) * model.P,
-    }
+# --- what dominates inside a kernel ---------------------------------------------------------
+def profile_breakdown(fn, calls: int, top: int = 6) -> list[tuple[str, float, float]]:
+    """cProfile a kernel: (function, time per kernel call in s, share of the total) for the top entries."""
+    prof = cProfile.Profile()
+    prof.enable()
+    for _ in range(calls):
+        fn()
+    prof.disable()
+    st = pstats.Stats(prof)
+    total = sum(v[2] for v in st.stats.values())  # tottime
+    rows = sorted(((_fname(k), v[2]) for k, v in st.stats.items()), key=lambda kv: -kv[1])[:top]
+    return [(name, t / calls, t / total) for name, t in rows]
+
+
+def _fname(key: tuple) -> str:
+    """'module:function' of a pstats key (file, line, name)."""
+    file, _, name = key
+    mod = file.rsplit("/", 1)[-1].removesuffix(".py") if file != "~" else ""
+    return f"{mod}:{name}" if mod else name.strip("<>")
 
 
 # --- main ----------------------------------------------------------------------------------
@@ -341,6 +354,17 @@ def kernels_at(N: int, rounds: int) -> tuple[list[list[object]], list[list[objec
     y = p.free(r098)
     r = p.full(y)
     B = jacobian_blocks(m1, r)
+    # Newer package versions evaluate forces/blocks at dofs.particles only (as Problem does).
+    rows_arg = inspect.signature(forces).parameters.get("rows") is not None
+    prt = p.dofs.particles if rows_arg else None
+
+    def pkg_forces() -> np.ndarray:
+        return forces(m1, r, prt) if rows_arg else forces(m1, r)
+
+    def pkg_blocks() -> np.ndarray:
+        return jacobian_blocks(m1, r, prt) if rows_arg else jacobian_blocks(m1, r)
+
+    Bp = pkg_blocks()
     fb, jb, fg = ForcesBuffers(N), JacBuffers(m1), full_gather(p)
     k = fp._k
     # Correctness of every alternative against the package.
@@ -365,13 +389,16 @@ def kernels_at(N: int, rounds: int) -> tuple[list[list[object]], list[list[objec
                             "fused": lambda: jacobian_blocks_fused(m1, r),
                             "fused + buffers": lambda: jb(m1, r)},
         "DofMap.full": {"package A @ y + b": lambda: p.full(y), "gather": lambda: fg(y)},
-        "DofMap.reduce_jacobian": {"package (sparse map)": lambda: p.dofs.reduce_jacobian(B),
+        "DofMap.reduce_jacobian": {"package (sparse map)": lambda: p.dofs.reduce_jacobian(Bp),
                                    "restricted map (local)": lambda: k.M @ k.Bext[:-1],
                                    "gathers (local)": lambda: _gathers(k)},
         "Problem.rhs": {"package rhs": lambda: p.rhs(y), "local": lambda: k.rhs(y)},
         "Problem.jac": {"package jac": lambda: p.jac(y), "local, sparse map": lambda: k.jac(y),
                         "local, gathers": lambda: k.jac_gather(y)},
     }
+    if rows_arg:
+        groups["forces"]["package, rows=dofs.particles"] = pkg_forces
+        groups["jacobian_blocks"]["package, rows=dofs.particles"] = pkg_blocks
     number = 200 if N <= 5000 else 3
     rows = []
     for g, cases in groups.items():
@@ -381,15 +408,15 @@ def kernels_at(N: int, rounds: int) -> tuple[list[list[object]], list[list[objec
             t = med(ts)
             ref = ref or t
             rows.append([N, g, name, f"{t * 1e6:.1f}", f"{ref / t:.2f}x"])
-    bd = jacobian_breakdown(m1, r)
-    bt = interleaved(bd, rounds, {kk: number for kk in bd})
-    total = sum(med(v) for v in bt.values())
-    brows = [[N, name, f"{med(ts) * 1e6:.1f}", f"{100 * med(ts) / total:.0f}%"] for name, ts in bt.items()]
+    brows = []
+    for kern, fn in (("jacobian_blocks", pkg_blocks), ("forces", pkg_forces)):
+        for name, t, share in profile_breakdown(fn, number):
+            brows.append([N, f"{kern} > {name}", f"{t * 1e6:.1f}", f"{100 * share:.0f}%"])
     # Share of the pieces in rhs and jac (package).
-    parts = interleaved({"full": lambda: p.full(y), "forces": lambda: forces(m1, r),
-                         "reduce_forces": lambda: p.dofs.reduce_forces(forces(m1, r)),
-                         "jacobian_blocks": lambda: jacobian_blocks(m1, r),
-                         "reduce_jacobian": lambda: p.dofs.reduce_jacobian(B)},
+    parts = interleaved({"full": lambda: p.full(y), "forces": pkg_forces,
+                         "reduce_forces": lambda: p.dofs.reduce_forces(pkg_forces()),
+                         "jacobian_blocks": pkg_blocks,
+                         "reduce_jacobian": lambda: p.dofs.reduce_jacobian(Bp)},
                         rounds, {kk: number for kk in ("full", "forces", "reduce_forces",
                                                        "jacobian_blocks", "reduce_jacobian")})
     pm = {kk: med(v) for kk, v in parts.items()}
@@ -455,7 +482,8 @@ def main(argv: list[str] | None = None) -> int:
         print(f"  N = {N}: done in {time.perf_counter() - t0:.1f} s", flush=True)
     print("\nKernels (time per call; speed-up against the first row of each group):")
     print(table(["N", "kernel", "implementation", "us", "speed-up"], krows))
-    print("\nWhat dominates (package; jacobian_blocks statement by statement, then rhs/jac pieces):")
+    print("\nWhat dominates (package; cProfile self time per kernel call of the top functions inside "
+          "jacobian_blocks and forces, then the pieces of rhs and jac):")
     print(table(["N", "piece", "us", "share"], brows))
     print("\nEnd to end (F = 0.98 state -> F = 1.0; speed-up against the package row):")
     print(table(["N", "solver", "median", "speed-up", ""], erows))

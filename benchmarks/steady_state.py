@@ -321,7 +321,7 @@ def main(argv: list[str] | None = None) -> int:
                          "cvode sparse": "CVODE relax, sparse (analytic J)",
                          "cvode band": "CVODE relax, band (DQ J)",
                          "scipy BDF": "scipy solve_ivp BDF, sparse J, event",
-                         "euler": "explicit Euler, dt = 0.9 x 2/|lam_max|"}[m]
+                         "euler": "explicit Euler, dt = 0.9 x 2/abs(lam_max)"}[m]
                 if m == "euler":
                     e = info[k]
                     work = f"{e['steps_est']} steps (est.), {e['per_step'] * 1e6:.0f} us/step"
