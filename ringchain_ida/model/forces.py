@@ -86,7 +86,11 @@ def forces(model: RingChain, r: np.ndarray, rows: np.ndarray | None = None) -> n
     if model.P:
         _, _, u = _tangents(r, m, mp, mm)
         e, _ = _normal_field(model, r, m)
-        f += model.P * np.cross(u, e)
+        # u x e with e = (e_x, 0, e_z), written out (np.cross costs more than the arithmetic)
+        P = model.P
+        f[:, 0] += P * u[:, 1] * e[:, 2]
+        f[:, 1] += P * (u[:, 2] * e[:, 0] - u[:, 0] * e[:, 2])
+        f[:, 2] -= P * u[:, 1] * e[:, 0]
     if model.K2:
         f[:, 0] -= model.K2 * rm[:, 0]
         f[:, 2] -= model.K2 * rm[:, 2]
@@ -124,8 +128,14 @@ def jacobian_blocks(model: RingChain, r: np.ndarray, rows: np.ndarray | None = N
     if model.P:
         _, nd, u = _tangents(r, m, mp, mm)
         e, de = _normal_field(model, r, m)
-        w = np.cross(e, u)
-        dg = (_cross_matrix(e) - w[:, :, None] * u[:, None, :]) * (-model.P / nd)[:, None, None]
+        ex, ez = e[:, 0], e[:, 2]
+        w = np.stack([-ez * u[:, 1], ez * u[:, 0] - ex * u[:, 2], ex * u[:, 1]], axis=1)  # e x u (e_y = 0)
+        dg = -w[:, :, None] * u[:, None, :]
+        dg[:, 0, 1] -= ez
+        dg[:, 1, 0] += ez
+        dg[:, 1, 2] -= ex
+        dg[:, 2, 1] += ex
+        dg *= (-model.P / nd)[:, None, None]
         B[1] += dg
         B[2] -= dg
         if de is not None:

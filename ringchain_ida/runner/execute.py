@@ -52,7 +52,7 @@ def run_config(config: Config, progress=no_progress, executor: Executor | None =
     parameter study (``critical_vs`` panels); results equal the serial run's.
     """
     s = config.solver
-    solver = SteadySolver(relax_tol=s.relax_tol, tol=s.tol, rtol=s.rtol, linsolver=s.linsolver)
+    solver = SteadySolver(relax_tol=s.relax_tol, tol=s.tol, rtol=s.rtol, linsolver=s.linsolver, verify=s.verify)
     total = ExperimentResult()
     for panel in config.panels:
         t0 = time.perf_counter()

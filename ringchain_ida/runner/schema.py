@@ -53,9 +53,12 @@ class ModelSection(Strict):
 class SolverSection(Strict):
     """How steady states are computed (CVODE relaxation, then KINSOL Newton)."""
 
+    verify: bool = Field(True, description="accept Newton's result only if it is linearly stable")
+
     symmetry: Literal["quarter", "half", "none"] = Field(
         "quarter", description="unknowns: the mirror-symmetric quarter (default), half, or the full ring")
-    relax_tol: float = Field(1e-7, gt=0, lt=1, description="CVODE stops at max|dr/dt| <= relax_tol x force scale")
+    relax_tol: float = Field(1e-4, gt=0, lt=1, description="CVODE hands over to Newton at max|dr/dt| <= "
+                             "relax_tol x force scale (tightened 100x while Newton's result is unstable)")
     tol: float = Field(1e-10, gt=0, lt=1, description="KINSOL polishes to max|dr/dt| <= tol x force scale")
     rtol: float = Field(1e-8, gt=0, lt=1e-2, description="CVODE relative tolerance")
     linsolver: Literal["sparse", "band"] = Field(

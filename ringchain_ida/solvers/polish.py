@@ -51,9 +51,15 @@ class NewtonPolisher:
         self.njev = 0
         self.nfev = 0
 
+        self._last_u = np.empty(n)
+        self._last_f = np.empty(n)
+
         def sysfn(uv, fv, _):
             self.nfev += 1
-            core.N_VGetArrayPointer(fv)[:] = self.problem.rhs(core.N_VGetArrayPointer(uv))
+            u = core.N_VGetArrayPointer(uv)
+            f = self.problem.rhs(u)
+            core.N_VGetArrayPointer(fv)[:] = f
+            self._last_u[:], self._last_f[:] = u, f  # the final residual without another rhs call
             return 0
 
         def jacfn(uv, fv, J, _ud, _t1, _t2):
@@ -107,11 +113,13 @@ class NewtonPolisher:
         nj0, nf0 = self.njev, self.nfev
         ua = core.N_VGetArrayPointer(self.u)
         ua[:] = y0
-        if problem.residual(ua) <= 1e-13:
-            return PolishResult(ua.copy(), problem.residual(ua), {"newton_iters": 0})
+        # KINSOL tests the initial guess itself (flag KIN_INITIAL_GUESS_OK).
         flag = kinsol.KINSol(self.mem, self.u, self.strategy, self.uscale, self.fscale)
         y = core.N_VGetArrayPointer(self.u).copy()
-        res = problem.residual(y)
+        if np.array_equal(y, self._last_u):
+            res = float(np.max(np.abs(self._last_f)) / problem.model.force_scale)
+        else:
+            res = problem.residual(y)
         _, iters = kinsol.KINGetNumNonlinSolvIters(self.mem)
         stats = {"newton_iters": int(iters), "nfev": self.nfev - nf0, "njev": self.njev - nj0,
                  "flag": int(flag), "wall": time.perf_counter() - wall0}

@@ -5,8 +5,9 @@ reconnection): when the forced pair meets the axis (``contact_gap`` falls to 0)
 its x (and z) are held at 0; the hold ends when the net force on the held pair
 points outward (``release_force`` > 0).  Each switch rebuilds the unknowns and the
 relaxation continues from the switch state, so the state reached is the one the
-dynamics reach.  Newton only polishes a state whose residual is already below
-``relax_tol``, and the result is checked against the rule once more.
+dynamics reach.  Newton polishes a state whose residual is already below
+``relax_tol``; its result is kept only if it obeys the rule and is linearly stable,
+else the relaxation goes on to a smaller residual.
 """
 
 from __future__ import annotations
@@ -22,6 +23,7 @@ from ..model.problem import Constraints, Problem
 from .errors import SolverError
 from .polish import NewtonPolisher
 from .relax import contact_gap, relax, release_force
+from .stability import stability
 
 
 @dataclass
@@ -81,10 +83,10 @@ class SteadyState:
 class SteadySolver:
     """steady_state() with reusable Newton polishers (for sweeps: one per set of unknowns)."""
 
-    def __init__(self, *, relax_tol: float = 1e-7, tol: float = 1e-10, polish: bool = True,
+    def __init__(self, *, relax_tol: float = 1e-4, tol: float = 1e-10, polish: bool = True,
                  rtol: float = 1e-8, linsolver: str = "sparse", t_max: float = 1e9,
-                 max_switches: int = 20) -> None:
-        self.relax_tol, self.tol, self.do_polish = relax_tol, tol, polish
+                 max_switches: int = 20, verify: bool = True) -> None:
+        self.relax_tol, self.tol, self.do_polish, self.verify = relax_tol, tol, polish, verify
         self.rtol, self.linsolver, self.t_max = rtol, linsolver, t_max
         self.max_switches = max_switches
         self._polishers: dict[tuple, NewtonPolisher] = {}
@@ -93,7 +95,8 @@ class SteadySolver:
     def options(self) -> dict:
         """The settings, to build an equal solver elsewhere (SUNDIALS objects are not picklable)."""
         return {"relax_tol": self.relax_tol, "tol": self.tol, "polish": self.do_polish, "rtol": self.rtol,
-                "linsolver": self.linsolver, "t_max": self.t_max, "max_switches": self.max_switches}
+                "linsolver": self.linsolver, "t_max": self.t_max, "max_switches": self.max_switches,
+                "verify": self.verify}
 
     def __reduce__(self):
         return (_rebuild_solver, (self.options,))
@@ -116,16 +119,24 @@ class SteadySolver:
                            [{"stage": "polish", **pr.stats}], time.perf_counter() - t0)
 
     def solve(self, model: RingChain, r0: np.ndarray, constraints: Constraints | None = None) -> SteadyState:
+        """The steady state the dynamics reach from r0 (see the module docstring).
+
+        Newton polishes once the residual is below ``relax_tol``; its result is kept only if
+        it obeys the contact rule and is linearly stable in the same unknowns (a slow
+        passage near a saddle also has a small residual).  Otherwise the relaxation goes on
+        from where it stopped, to a 100x smaller residual, and Newton is tried again.
+        """
         t0 = time.perf_counter()
         c = constraints or Constraints()
         problem = Problem(model, c)
         r = np.asarray(r0, float)
         stages: list[dict] = []
-        for _ in range(self.max_switches):
-            y = problem.free(r)
-            rr = relax(problem, y, tol=self.relax_tol, rtol=self.rtol, t_max=self.t_max,
+        tol = self.relax_tol
+        switches = 0
+        while switches <= self.max_switches:
+            rr = relax(problem, problem.free(r), tol=tol, rtol=self.rtol, t_max=self.t_max,
                        linsolver=self.linsolver)
-            stages.append({"stage": "relax", "status": rr.status, **rr.stats})
+            stages.append({"stage": "relax", "status": rr.status, "tol": tol, **rr.stats})
             r = problem.full(rr.y)
             if rr.status == "t_max":
                 raise SolverError("relax (CVODE)", None,
@@ -134,26 +145,48 @@ class SteadySolver:
                 c = c.with_(hold=rr.status == "contact")
                 stages.append({"stage": rr.status, "t": rr.t})
                 problem = Problem(model, c)
+                switches += 1
                 continue
-            if self.do_polish:
-                pr = self._polisher(problem).solve(rr.y)
-                stages.append({"stage": "polish", **pr.stats})
-                r = problem.full(pr.y)
-            # The polished state must still obey the contact rule.
-            if c.fixed_X is None:
-                if not c.hold and contact_gap(problem, r) < 0:
-                    c = c.with_(hold=True)
-                    stages.append({"stage": "contact", "t": None})
-                    problem = Problem(model, c)
-                    continue
-                if c.hold and release_force(problem, r) > 0:
-                    c = c.with_(hold=False)
-                    stages.append({"stage": "release", "t": None})
-                    problem = Problem(model, c)
-                    continue
-            return SteadyState(r, problem, problem.residual(problem.free(r)), stages,
-                               time.perf_counter() - t0)
+            if not self.do_polish:
+                return SteadyState(r, problem, rr.residual, stages, time.perf_counter() - t0)
+            verdict, cand = self._polish_and_check(problem, rr.y, stages)
+            if verdict == "ok":
+                return SteadyState(cand, problem, problem.residual(problem.free(cand)), stages,
+                                   time.perf_counter() - t0)
+            if tol > self.FLOOR:
+                tol = max(tol * 1e-2, self.FLOOR)  # relax further from the relaxed (unpolished) state
+                continue
+            if verdict in ("contact", "release"):  # at the floor: follow the rule from the polished state
+                c = c.with_(hold=verdict == "contact")
+                stages.append({"stage": verdict, "t": None})
+                problem, r = Problem(model, c), cand
+                switches += 1
+                continue
+            raise SolverError("steady state", None, f"relaxation stalls at a {verdict} state "
+                                                    f"(residual {rr.residual:.1e} x force scale)")
         raise SolverError("steady state", None, f"contact switched {self.max_switches} times")
+
+    FLOOR = 1e-11
+
+    def _polish_and_check(self, problem: Problem, y: np.ndarray, stages: list[dict]) -> tuple[str, np.ndarray]:
+        """Newton from y: ('ok', r), or why not: 'failed', 'contact', 'release', 'unstable'."""
+        try:
+            pr = self._polisher(problem).solve(y)
+        except SolverError as exc:
+            stages.append({"stage": "polish", "failed": str(exc)})
+            return "failed", problem.full(y)
+        stages.append({"stage": "polish", **pr.stats})
+        r = problem.full(pr.y)
+        c = problem.constraints
+        if c.fixed_X is None:
+            if not c.hold and contact_gap(problem, r) < 0:
+                return "contact", r
+            if c.hold and release_force(problem, r) > 0:
+                return "release", r
+        if self.verify and not stability(problem, r, k=2).stable:
+            stages.append({"stage": "unstable"})
+            return "unstable", r
+        return "ok", r
 
 
 def _rebuild_solver(options: dict) -> SteadySolver:
