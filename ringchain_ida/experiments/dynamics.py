@@ -40,6 +40,8 @@ from .states import start_state
 from .sweep import grid, run_leg
 
 SPACINGS = ("linear", "geometric", "motion")
+END_TOL = 1e-7
+"""A trajectory ends at max|dr/dt| <= END_TOL x force scale (or the solver's relax_tol, if smaller)."""
 UNITS = {"F": "force", "phi0": "rad"}
 
 
@@ -197,13 +199,18 @@ def _cell_radius(r: np.ndarray) -> float:
 
 def movie_study(model: RingChain, parameter: str, from_value: float, to_value: float, solver: SteadySolver,
                 symmetry: str, *, frames: int = 60, spacing: str = "linear", t_max: float | None = None,
-                ramp_step: float = 0.05) -> ExperimentResult:
-    """The steady state at ``from_value`` relaxing after the parameter is set to ``to_value``."""
+                ramp_step: float = 0.05, tol: float | None = None) -> ExperimentResult:
+    """The steady state at ``from_value`` relaxing after the parameter is set to ``to_value``.
+
+    The trajectory ends when max|dr/dt| <= ``tol`` x force scale (default ``END_TOL``, or the
+    solver's ``relax_tol`` if smaller), unpolished: the end is where the dynamics are.
+    """
     out = ExperimentResult()
     start = prepare(model, parameter, from_value, solver, symmetry, ramp_step)
     target = model.with_(**{parameter: float(to_value)})
     traj = record(target, start.r, start.problem.constraints, frames=frames, spacing=spacing, t_max=t_max,
-                  tol=solver.relax_tol, rtol=solver.rtol, linsolver=solver.linsolver)
+                  tol=min(END_TOL, solver.relax_tol) if tol is None else tol, rtol=solver.rtol,
+                  linsolver=solver.linsolver)
     unit = UNITS.get(parameter, "1")
     ft = Table("frames", ["frame", "t", "X", "r", "held", parameter], ["1", "time", "length", "length", "bool",
                                                                        unit])

@@ -1,8 +1,9 @@
-"""The command line: ``ringchain-ida run|check|list`` (also ``python -m ringchain_ida``).
+"""The command line: ``ringchain-ida run|check|list|report`` (also ``python -m ringchain_ida``).
 
     ringchain-ida run configs/fig1.yaml --set model.N=64 --out /tmp/results
     ringchain-ida check configs/*.yaml
     ringchain-ida list
+    ringchain-ida report --results results --out results/README.md
 
 Results go to ``<out>/<name>/`` (``--out`` defaults to ``results``); see
 :mod:`ringchain_ida.runner.results` for the folder's contents.
@@ -246,6 +247,23 @@ def cmd_list(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def cmd_report(args: argparse.Namespace) -> int:
+    from .report import write_report
+
+    root = Path(args.results)
+    if not root.is_dir():
+        _err(f"{root}: no such folder")
+        return EXIT_CONFIG
+    page, n, warnings = write_report(root, args.out)
+    for w in warnings:
+        print(f"warning: {w}", file=sys.stderr)
+    if n == 0:
+        _err(f"no {root}/<name>/summary.json found (run a config first); wrote an empty {page}")
+        return EXIT_FAIL
+    print(f"wrote {page} ({n} config{'s' if n != 1 else ''})")
+    return EXIT_OK
+
+
 def build_parser() -> argparse.ArgumentParser:
     common = argparse.ArgumentParser(add_help=False)
     common.add_argument("--debug", action="store_true", default=argparse.SUPPRESS,
@@ -280,6 +298,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--configs-dir", default="configs", metavar="DIR",
                    help="folder of configs (default: configs)")
     p.set_defaults(func=cmd_list)
+
+    p = sub.add_parser("report", parents=[common], help="write the gallery page from the results' summaries",
+                       description="Write a markdown page with every figure, the checks against the paper, "
+                                   "the known deviations and links to the data, from <results>/*/summary.json.")
+    p.add_argument("--results", default="results", metavar="DIR", help="results root (default: results)")
+    p.add_argument("--out", default=None, metavar="FILE", help="the page (default: <results>/README.md)")
+    p.set_defaults(func=cmd_report)
     return parser
 
 

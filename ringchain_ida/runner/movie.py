@@ -66,9 +66,14 @@ def extent(states: np.ndarray) -> tuple[float, float, float]:
 
 
 def membrane_3d(ax, r: np.ndarray, *, limits: tuple[float, float, float] | None = None, color: str = "tab:blue",
-                chain_color: str = "k", meridians: int = 6, n_theta: int = 40, n_meridian: int = 121,
-                alpha: float = 0.22) -> None:
-    """Draw the membrane of state ``r`` on the 3D axes ``ax``: surface of revolution, chain, meridians."""
+                chain_color: str = "k", meridians: int = 6, n_theta: int = 36, n_meridian: int = 101,
+                alpha: float = 0.25, setup: bool = True, axes: bool = False) -> list:
+    """Draw the membrane of state ``r`` on the 3D axes ``ax``: surface of revolution, chain, meridians.
+
+    ``setup`` sets the limits, aspect and view (skip it when redrawing a movie frame); ``axes``
+    keeps the 3D axes, ticks and panes (off by default: the 2D profile carries the scale).
+    Returns the artists drawn.
+    """
     r = np.asarray(r, float)
     rho, y = meridian(r)
     M = rho.size
@@ -76,46 +81,55 @@ def membrane_3d(ax, r: np.ndarray, *, limits: tuple[float, float, float] | None 
     th = np.linspace(0.0, 2.0 * np.pi, n_theta)
     R, T = np.meshgrid(rho[keep], th)
     Y = np.broadcast_to(y[keep], R.shape)
-    ax.plot_surface(R * np.cos(T), R * np.sin(T), Y, color=color, alpha=alpha, linewidth=0, shade=True)
+    out = [ax.plot_surface(R * np.cos(T), R * np.sin(T), Y, color=color, alpha=alpha, linewidth=0, shade=True)]
     closed = np.vstack([r, r[:1]])
     for k in range(1, meridians):  # the chain rotated about y: meridians (planar) or twisted lines
         a = 2.0 * np.pi * k / meridians
         c, s = np.cos(a), np.sin(a)
-        ax.plot(c * closed[:, 0] + s * closed[:, 2], -s * closed[:, 0] + c * closed[:, 2], closed[:, 1],
-                lw=0.5, color=color, alpha=0.5)
-    ax.plot(closed[:, 0], closed[:, 2], closed[:, 1], lw=1.3, color=chain_color)
+        out += ax.plot(c * closed[:, 0] + s * closed[:, 2], -s * closed[:, 0] + c * closed[:, 2], closed[:, 1],
+                       lw=0.6, color="midnightblue", alpha=0.35)
+    out += ax.plot(closed[:, 0], closed[:, 2], closed[:, 1], lw=1.4, color=chain_color)
     N = r.shape[0]
-    ax.plot(r[[0, N // 2], 0], r[[0, N // 2], 2], r[[0, N // 2], 1], "o", ms=3, color="tab:red")
-    ext, y0, y1 = limits if limits is not None else extent(r[None])
-    ax.set_xlim(-ext, ext)
-    ax.set_ylim(-ext, ext)
-    ax.set_zlim(y0, y1)
-    ax.set_box_aspect((2 * ext, 2 * ext, max(y1 - y0, 1e-9)))
-    ax.set_xlabel("x", fontsize=7, labelpad=-8)
-    ax.set_ylabel("z", fontsize=7, labelpad=-8)
-    ax.set_zlabel("y", fontsize=7, labelpad=-8)
-    ax.tick_params(labelsize=5, pad=-3)
-    ax.view_init(elev=18, azim=-55)
+    out += ax.plot(r[[0, N // 2], 0], r[[0, N // 2], 2], r[[0, N // 2], 1], "o", ms=3, color="tab:red")
+    if setup:
+        ext, y0, y1 = limits if limits is not None else extent(r[None])
+        ax.set_xlim(-ext, ext)
+        ax.set_ylim(-ext, ext)
+        ax.set_zlim(y0, y1)
+        tall = (y1 - y0) > 2.2 * 2 * ext  # a larger zoom would clip the top and bottom
+        ax.set_box_aspect((2 * ext, 2 * ext, max(y1 - y0, 1e-9)), zoom=1.0 if axes or tall else 1.1)
+        ax.view_init(elev=18, azim=-55)
+        if axes:
+            ax.set_xlabel("x", fontsize=7, labelpad=-8)
+            ax.set_ylabel("z", fontsize=7, labelpad=-8)
+            ax.set_zlabel("y", fontsize=7, labelpad=-8)
+            ax.tick_params(labelsize=5, pad=-3)
+        else:
+            ax.set_axis_off()
+    return out
 
 
 def profile_2d(ax, r: np.ndarray, twist: bool, *, limits: tuple[float, float, float] | None = None,
-               ref: np.ndarray | None = None, **kw: Any) -> None:
-    """The 2D profile of ``r`` (and of ``ref``, faint), with fixed limits if given."""
-    if ref is not None:
-        ax.plot(*signed_profile(ref, twist), lw=0.8, ls="--", color="0.6")
-    ax.plot(*signed_profile(r, twist), **{"lw": 1.3, "color": "tab:blue", **kw})
-    N = np.asarray(r).shape[0]
+               ref: np.ndarray | None = None, setup: bool = True, **kw: Any) -> list:
+    """The 2D profile of ``r`` (and of ``ref``, faint, when ``setup``), with fixed limits if given."""
+    out = []
+    if ref is not None and setup:
+        out += ax.plot(*signed_profile(ref, twist), lw=0.8, ls="--", color="0.6")
     xs, ys = signed_profile(r, twist)
-    ax.plot(xs[[0, N // 2]], ys[[0, N // 2]], "o", ms=3, color="tab:red")
-    if limits is not None:
-        ext, y0, y1 = limits
-        pad = 0.05 * max(ext, y1 - y0)
-        ax.set_xlim(-ext - pad, ext + pad)
-        ax.set_ylim(y0 - pad, y1 + pad)
-    ax.set_aspect("equal", adjustable="box")
-    ax.set_xlabel("$r_i$ (signed by side)" if twist else "$x_i$", fontsize=8)
-    ax.set_ylabel("$y_i$", fontsize=8)
-    ax.tick_params(labelsize=7)
+    out += ax.plot(xs, ys, **{"lw": 1.3, "color": "tab:blue", **kw})
+    N = np.asarray(r).shape[0]
+    out += ax.plot(xs[[0, N // 2]], ys[[0, N // 2]], "o", ms=3, color="tab:red")
+    if setup:
+        if limits is not None:
+            ext, y0, y1 = limits
+            pad = 0.05 * max(ext, y1 - y0)
+            ax.set_xlim(-ext - pad, ext + pad)
+            ax.set_ylim(y0 - pad, y1 + pad)
+        ax.set_aspect("equal", adjustable="box")
+        ax.set_xlabel("$r_i$ (signed by side)" if twist else "$x_i$", fontsize=8)
+        ax.set_ylabel("$y_i$", fontsize=8)
+        ax.tick_params(labelsize=7)
+    return out
 
 
 def snapshot_indices(n_frames: int, k: int) -> list[int]:
@@ -158,17 +172,23 @@ def write_animation(path: Path, data: dict[str, Any], *, fps: int = 12, dpi: int
     states, twist = np.asarray(data["states"]), bool(data.get("twist", False))
     lim = extent(states)
     fig = plt.figure(figsize=(8.0, 4.2))
+    a1 = fig.add_subplot(1, 2, 1)
+    a2 = fig.add_subplot(1, 2, 2, projection="3d")
+    fig.subplots_adjust(left=0.08, right=0.98, bottom=0.1, top=0.86, wspace=0.05)
+    head = fig.suptitle("", fontsize=9)
     w = PillowWriter(fps=fps) if writer == "pillow" else FFMpegWriter(fps=fps, codec="libx264",
                                                                       extra_args=["-pix_fmt", "yuv420p"])
+    drawn: list = []
     with w.saving(fig, str(path), dpi):
         for k in range(states.shape[0]):
-            fig.clf()
-            a1 = fig.add_subplot(1, 2, 1)
-            profile_2d(a1, states[k], twist, limits=lim, ref=states[0])
-            a2 = fig.add_subplot(1, 2, 2, projection="3d")
-            membrane_3d(a2, states[k], limits=lim)
-            fig.suptitle(f"{title}  {_what(data)}\n{_label(data, k)}", fontsize=9)
-            fig.subplots_adjust(left=0.08, right=0.98, bottom=0.1, top=0.86, wspace=0.05)
+            for artist in drawn:
+                artist.remove()
+            first = k == 0
+            drawn = profile_2d(a1, states[k], twist, limits=lim, ref=states[0], setup=first)
+            if first:
+                drawn = drawn[1:]  # keep the reference profile
+            drawn += membrane_3d(a2, states[k], limits=lim, setup=first)
+            head.set_text(f"{title}  {_what(data)}:  {_label(data, k)}")
             w.grab_frame()
     plt.close(fig)
     return path
@@ -206,9 +226,9 @@ def write_movie(outdir: Path, panel_id: str, data: dict[str, Any], *, fps: int =
         return []
     paths = [write_npz(outdir / f"{panel_id}_trajectory.npz", data),
              write_strip(outdir / f"{panel_id}_strip.png", data, snapshots=snapshots, dpi=dpi, title=title),
-             write_animation(outdir / f"{panel_id}.gif", data, fps=fps, dpi=min(dpi, 80), title=title)]
+             write_animation(outdir / f"{panel_id}.gif", data, fps=fps, dpi=min(dpi, 80), title=panel_id)]
     if ffmpeg_available() if mp4 is None else mp4:
-        paths.append(write_animation(outdir / f"{panel_id}.mp4", data, fps=fps, dpi=min(dpi, 100), title=title,
+        paths.append(write_animation(outdir / f"{panel_id}.mp4", data, fps=fps, dpi=min(dpi, 100), title=panel_id,
                                      writer="ffmpeg"))
     return paths
 
@@ -246,10 +266,10 @@ def draw_panel(fig, specs: Sequence, panel, data: dict[str, Any], outdir: Path, 
     lim = extent(states)
     cmap = plt.get_cmap("viridis")
     for j, k in enumerate(idx):
-        profile_2d(a2, states[k], twist, limits=lim, color=cmap(j / max(len(idx) - 1, 1)), lw=1.0,
-                   label=f"t = {times[k]:.3g}")
-    a2.legend(fontsize=6)
-    a2.set_title(f"{panel.id}: snapshots", fontsize=9)
+        col = cmap(j / max(len(idx) - 1, 1))
+        profile_2d(a2, states[k], twist, limits=lim, color=col, lw=1.0, setup=j == 0)
+        a1.plot([times[k]], [fX[k]], "o", ms=6, mfc="none", color=col)
+    a2.set_title(f"{panel.id}: snapshots (circled in X(t))", fontsize=9)
     membrane_3d(a3, states[-1], limits=lim)
     a3.set_title(f"{panel.id}: final state, 3D", fontsize=9)
     return write_movie(outdir, panel.id, data, fps=getattr(panel, "fps", 12),
