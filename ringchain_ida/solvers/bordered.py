@@ -330,8 +330,13 @@ class BorderedCorrector:
 
     # --- the Newton solve -----------------------------------------------------------
     def solve(self, y_pred: np.ndarray, p_pred: float, t_y: np.ndarray, t_p: float,
-              y0: np.ndarray | None = None, p0: float | None = None) -> CorrectorResult:
-        """Newton from (y0, p0) (default: the predictor) on G = 0 and <t, z - z_pred> = 0."""
+              y0: np.ndarray | None = None, p0: float | None = None, polish: int = 0) -> CorrectorResult:
+        """Newton from (y0, p0) (default: the predictor) on G = 0 and <t, z - z_pred> = 0.
+
+        ``polish`` extra Newton steps after KINSOL's convergence (each kept only if it lowers
+        max|G|): for located points (folds, events), whose p would otherwise carry the
+        residual's error amplified by the near-singular J (|dp| ~ <psi, G> / <psi, G_p>).
+        """
         wall0 = time.perf_counter()
         self.c_y = self.wy2 * np.asarray(t_y, float)
         self.c_p = self.wp2 * float(t_p)
@@ -362,6 +367,16 @@ class BorderedCorrector:
         if not np.isfinite(res) or res > 10.0 * self.ftol or arc > 10.0 * self.ftol:
             raise SolverError(STAGE, flag, f"{kinsol.KINGetReturnFlagName(flag)}: residual {res:.2e}"
                               f" (asked {self.ftol:.0e}), arclength row {arc:.1e}")
+        for _ in range(polish):
+            sysm = self.system(y, p)
+            h_arc = self.c_y @ (y - y_pred) + self.c_p * (p - p_pred)
+            d_y, d_p = sysm.solve(self.c_y, self.c_p, g, h_arc, refine=1)
+            y2, p2 = y - d_y, p - d_p
+            g2 = np.asarray(self.G(y2, p2), float)
+            res2 = float(np.max(np.abs(g2)) / self.f_scale)
+            if not res2 < res:
+                break
+            y, p, g, res = y2, p2, g2, res2
         return CorrectorResult(y, p, res, iters, {"lin_iters": lin, "flag": flag,
                                                   "wall": time.perf_counter() - wall0})
 
