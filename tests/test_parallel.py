@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import multiprocessing
 from concurrent.futures import ProcessPoolExecutor, ThreadPoolExecutor
 
 from ringchain_ida import RingChain, SteadySolver
@@ -17,7 +18,7 @@ def _rows(executor=None) -> list[dict]:
 
 def test_process_pool_equals_serial() -> None:
     serial = _rows()
-    with ProcessPoolExecutor(max_workers=2) as ex:
+    with ProcessPoolExecutor(max_workers=2, mp_context=multiprocessing.get_context("spawn")) as ex:
         parallel = _rows(ex)
     assert parallel == serial
     assert all(r["upper"] is not None and r["upper"] > r["lower"] for r in serial)

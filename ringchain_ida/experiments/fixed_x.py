@@ -145,7 +145,9 @@ class FixedXScanner:
         st = self.state(X, p)
         m = self.model.with_(**{self.parameter: p})
         free = Problem(m, self.base.with_(fixed_X=None, hold=False))
-        sym = stability(free, st.r, k=2)
-        full = stability(Problem(m, free.constraints.with_(symmetry="none")), st.r, k=2)
+        sym = stability(free, st.r)
+        full = stability(Problem(m, free.constraints.with_(symmetry="none")), st.r)
+        # The symmetric spectrum is part of the full one: an unstable symmetric state is unstable in full.
+        lead_full = max(full.leading.real, sym.leading.real)
         return {"stable": sym.stable, "leading": sym.leading.real,
-                "stable_full": full.stable, "leading_full": full.leading.real}
+                "stable_full": full.stable and sym.stable, "leading_full": lead_full}

@@ -38,8 +38,10 @@ def _ramp(model: RingChain, parameter: str, target: float, solver: SteadySolver,
     m0 = model.with_(**{parameter: 0.0})
     st = solver.solve(m0, r0, c)
     if target != 0.0:
-        leg = run_leg(model, parameter, grid(0.0, target, abs(step) * np.sign(target)), st, solver)
-        st = leg.last
+        values = grid(0.0, target, abs(step) * np.sign(target))
+        if values[-1] != target:
+            values = np.append(values, target)  # end exactly at the target
+        st = run_leg(model, parameter, values, st, solver).last
     return st, c
 
 

@@ -71,7 +71,7 @@ def _newton_step(solver: SteadySolver, model: RingChain, prev: SteadyState,
             return None
         if c.hold and release_force(st.problem, st.r) > 0:
             return None
-    stab = stability(st.problem, st.r, k=2, v0=v0)
+    stab = stability(st.problem, st.r, v0=v0)
     return (st, stab) if stab.stable else None
 
 
@@ -131,9 +131,9 @@ def _steps(leg: SweepLeg, model: RingChain, parameter: str, values: Sequence[flo
                 raise SolverError(exc.stage, exc.flag, f"{exc.meaning} (at {parameter} = {v:g})") from exc
         pt = SweepPoint(float(v), st.X, st.half_distance, st.held, st.residual, method)
         if with_stability:
-            pt.leading = (stab or stability(st.problem, st.r, k=2)).leading.real
+            pt.leading = (stab or stability(st.problem, st.r)).leading.real
             full = Problem(m, st.problem.constraints.with_(symmetry="none"))
-            pt.leading_full = stability(full, st.r, k=2).leading.real
+            pt.leading_full = max(stability(full, st.r).leading.real, pt.leading)  # sym. spectrum is in it
         if prev_pt is not None:
             kind = _classify(prev_pt, pt)
             if kind:

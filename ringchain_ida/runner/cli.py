@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
 import time
 import traceback
@@ -107,15 +108,31 @@ def _failure(message: str, folder: Path | None) -> None:
     _err(f"{message}{where}")
 
 
-def run_one(config: Config, out_root: Path, quiet: bool | None) -> Outcome:
-    """Run, check, render and write one (validated) config; errors reported on stderr."""
+def run_one(config: Config, out_root: Path, quiet: bool | None, workers: int = 1) -> Outcome:
+    """Run, check, render and write one (validated) config; errors reported on stderr.
+
+    ``workers`` > 1 runs the independent solves of parameter studies in a process pool.
+    """
+    if workers > 1:
+        import multiprocessing
+        from concurrent.futures import ProcessPoolExecutor
+
+        # 'spawn': a forked child of a process whose OpenMP (SuperLU_MT) runtime is up can deadlock.
+        # One thread per worker: the workers are the parallelism (children read this at start).
+        os.environ.setdefault("OMP_NUM_THREADS", "1")
+        with ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn")) as pool:
+            return _run_one(config, out_root, quiet, pool)
+    return _run_one(config, out_root, quiet, None)
+
+
+def _run_one(config: Config, out_root: Path, quiet: bool | None, executor) -> Outcome:
     start = time.time()
     outdir = out_root / config.name
     progress = make_progress(quiet)
     ParameterError, SolverError = _parameter_error(), _solver_error()
     run_config, render = _run_config(), _render()
     try:
-        result = run_config(config, progress)
+        result = run_config(config, progress, executor) if executor is not None else run_config(config, progress)
     except ParameterError as e:
         _err(f"{config.name}: {e}")
         return Outcome(EXIT_CONFIG)
@@ -191,7 +208,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     configs = _load_all([args.config], args.set)
     if configs is None:
         return EXIT_CONFIG
-    outcome = run_one(configs[0], Path(args.out), True if args.quiet else None)
+    outcome = run_one(configs[0], Path(args.out), True if args.quiet else None, args.workers)
     if outcome.code == EXIT_OK:
         _report(configs[0], outcome)
     return outcome.code
@@ -204,7 +221,7 @@ def cmd_check(args: argparse.Namespace) -> int:
     code = EXIT_OK
     bad: list[str] = []
     for config in configs:
-        outcome = run_one(config, Path(args.out), True if args.quiet else None)
+        outcome = run_one(config, Path(args.out), True if args.quiet else None, args.workers)
         if outcome.code == EXIT_INTERRUPT:
             return EXIT_INTERRUPT
         if outcome.code != EXIT_OK:
@@ -264,6 +281,16 @@ def cmd_report(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _positive_int(text: str) -> int:
+    try:
+        n = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a whole number, got {text!r}") from None
+    if n < 1:
+        raise argparse.ArgumentTypeError(f"must be at least 1, got {n}")
+    return n
+
+
 def build_parser() -> argparse.ArgumentParser:
     common = argparse.ArgumentParser(add_help=False)
     common.add_argument("--debug", action="store_true", default=argparse.SUPPRESS,
@@ -275,6 +302,8 @@ def build_parser() -> argparse.ArgumentParser:
                          help="results root; files go to DIR/<name>/ (default: results)")
     running.add_argument("--quiet", action="store_true",
                          help="plain progress lines instead of progress bars")
+    running.add_argument("--workers", type=_positive_int, default=1, metavar="N",
+                         help="processes for the independent runs of parameter studies (default: 1)")
 
     parser = argparse.ArgumentParser(
         prog="ringchain-ida", parents=[common],

@@ -82,6 +82,7 @@ def atomic_write_bytes(path: str | Path, data: bytes) -> None:
             f.write(data)
             f.flush()
             os.fsync(f.fileno())
+        os.chmod(tmp, 0o644)  # mkstemp makes 0600; results are for reading (and committing)
         os.replace(tmp, path)
     except BaseException:
         try:

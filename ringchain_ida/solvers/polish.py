@@ -29,9 +29,11 @@ class NewtonPolisher:
     """A reusable KINSOL setup for one ``Problem`` (all SUNDIALS objects kept alive)."""
 
     def __init__(self, problem: Problem, *, ftol: float = 1e-10, max_iters: int = 50,
-                 line_search: bool = True) -> None:
+                 line_search: bool = True, extra_step: bool = True) -> None:
         self.problem = problem
         self.ftol = ftol
+        self.max_iters = max_iters
+        self.extra_step = extra_step
         n = problem.dofs.n
         self.n = n
         flag, self.ctx = core.SUNContext_Create(core.SUN_COMM_NULL)
@@ -126,7 +128,29 @@ class NewtonPolisher:
         if flag < 0 or res > 10.0 * self.ftol:
             raise SolverError("polish (KINSOL)", int(flag), kinsol.KINGetReturnFlagName(flag)
                               + f": residual {res:.2e} x force scale, asked {self.ftol:.0e}")
+        if self.extra_step and iters > 0 and res > 1e-13:
+            y, res = self._one_more_step(y, res)
+            stats["newton_iters"] += 1
         return PolishResult(y, res, stats)
+
+    def _one_more_step(self, y: np.ndarray, res: float) -> tuple[np.ndarray, float]:
+        """One further Newton step after convergence (quadratic: the residual drops to round-off).
+
+        Near a fold the Jacobian is nearly singular and a residual at ``ftol`` still moves the
+        state by ftol / lambda_min; this step removes that.  Kept only if it lowers the residual.
+        """
+        ua = core.N_VGetArrayPointer(self.u)
+        ua[:] = y
+        kinsol.KINSetFuncNormTol(self.mem, max(1e-3 * res, 1e-15))
+        kinsol.KINSetNumMaxIters(self.mem, 1)
+        try:
+            kinsol.KINSol(self.mem, self.u, kinsol.KIN_NONE, self.uscale, self.fscale)
+        finally:
+            kinsol.KINSetFuncNormTol(self.mem, self.ftol)
+            kinsol.KINSetNumMaxIters(self.mem, self.max_iters)
+        y2 = core.N_VGetArrayPointer(self.u).copy()
+        res2 = self.problem.residual(y2)
+        return (y2, res2) if res2 < res else (y, res)
 
 
 def polish(problem: Problem, y0: np.ndarray, *, ftol: float = 1e-10, **kw) -> PolishResult:

@@ -73,7 +73,11 @@ def rigid_modes(problem: Problem, r: np.ndarray) -> dict[str, np.ndarray]:
     return out
 
 
-def stability(problem: Problem, r: np.ndarray, k: int = 8, v0: np.ndarray | None = None) -> Stability:
+LEADING_K = 6  # eigenvalues sought near 0: with fewer, a positive one farther from the shift than
+#               two negative ones can be missed (seen with k = 2 on the twist branch near X -> 0)
+
+
+def stability(problem: Problem, r: np.ndarray, k: int = LEADING_K, v0: np.ndarray | None = None) -> Stability:
     """The k leading eigenvalues of the Jacobian at the steady state r, zero modes removed.
 
     ``v0``: the ``start`` of a nearby state's result (same unknowns) speeds up ARPACK

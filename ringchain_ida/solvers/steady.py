@@ -183,7 +183,7 @@ class SteadySolver:
                 return "contact", r
             if c.hold and release_force(problem, r) > 0:
                 return "release", r
-        if self.verify and not stability(problem, r, k=2).stable:
+        if self.verify and not stability(problem, r).stable:
             stages.append({"stage": "unstable"})
             return "unstable", r
         return "ok", r
