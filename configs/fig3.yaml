@@ -16,6 +16,11 @@ panels:
     stop: 1.75
     step: 0.005
     back_to: 1.3
+  - id: continuation
+    kind: continuation
+    key: continuation
+    parameter: F
+    compare_at: [1.62, 1.67]
 expect:
   - quantity: fold_F
     value: 1.685
@@ -42,3 +47,23 @@ expect:
     tol: 1.0e-6
     source: "the stable zero of v(X) at F = 1.67 is the quasi-static sweep's state at F = 1.67"
     tol_reason: "as above"
+  - quantity: continuation.fold_F
+    value: fold_F
+    tol: 1.0e-6
+    source: "independent methods: the fold of the pseudo-arclength continuation (KINSOL on the bordered system) equals the maximum of F(X) from the fixed-X scan"
+    tol_reason: "both converge to ~1e-9 (fold located by Brent on the tangent / on F(X))"
+  - quantity: continuation.X_at.1.62
+    value: X_up.1.62
+    tol: 1.0e-8
+    source: "the continuation's stable branch equals the quasi-static sweep's state at F = 1.62"
+    tol_reason: "both polished to round-off (1e-10 x force scale plus one Newton step)"
+  - quantity: continuation.X_at.1.67
+    value: zeros.1.67.1
+    tol: 1.0e-8
+    source: "the continuation's stable branch equals the stable zero of v(X) at F = 1.67 (fixed-X root)"
+    tol_reason: "as above"
+  - quantity: continuation.release_F
+    value: release_theory
+    tol: 1.0e-8
+    source: "the release found on the held segment of the continuation equals P (cot(2 pi/N) + 1)"
+    tol_reason: "exact lattice circles"

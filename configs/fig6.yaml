@@ -17,6 +17,11 @@ panels:
     step: 0.01
     back_to: 1.3
     stability: true
+  - id: continuation
+    kind: continuation
+    key: continuation
+    parameter: phi0
+    compare_at: [1.88, 1.98]
 expect:
   - quantity: upper_critical_phi0
     value: 2.07
@@ -59,3 +64,18 @@ expect:
     tol: 1.0e-6
     source: "Fig. 6b: 'there is only one stable solution at phi0 = 1.51': the single zero is the loop's state at 1.51"
     tol_reason: "as above"
+  - quantity: continuation.fold_phi0
+    value: fold_phi0
+    tol: 1.0e-6
+    source: "independent methods: the continuation's fold equals the maximum of phi0*(X) from the fixed-X scan"
+    tol_reason: "both converge to ~1e-9"
+  - quantity: continuation.X_at.1.88
+    value: X_up.1.88
+    tol: 1.0e-8
+    source: "the continuation's stable branch equals the loop's state at phi0 = 1.88"
+    tol_reason: "both polished to round-off"
+  - quantity: continuation.X_at.1.98
+    value: X_up.1.98
+    tol: 1.0e-8
+    source: "the continuation's stable branch equals the loop's state at phi0 = 1.98 (near the fold)"
+    tol_reason: "both polished to round-off; near the fold dX/dphi0 is large, which this checks"

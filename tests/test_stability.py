@@ -138,3 +138,17 @@ def test_time_integration_sees_the_rotation(f1_state, paper_model_f1):
     m0 = model.with_(F=0.0)
     a_neutral, _ = _relax_angle(m0, rotate_z(geometry.circle(model.N, m0.circle_radius), a0), t_max)
     assert abs(a_neutral / a0 - 1.0) < 1e-2
+
+
+def test_sector_decomposition_equals_the_full_space_spectrum() -> None:
+    """At a mirror-symmetric state the full Jacobian splits into four sectors (chi1, chi2)."""
+    from ringchain_ida import Constraints, Problem, RingChain, steady_state
+    from ringchain_ida.solvers.stability import full_space_stability, stability
+
+    for K_prime in (0.0, 64.0):
+        m = RingChain(N=200, K=64, P=0.01, F=0.25, K_prime=K_prime)
+        s = steady_state(m)
+        full = stability(Problem(m, Constraints(symmetry="none")), s.r, k=4)
+        sect = full_space_stability(s.problem, s.r, k=4)
+        assert np.allclose(np.sort_complex(full.eigenvalues), np.sort_complex(sect.eigenvalues), atol=1e-10)
+        assert not sect.stable and sect.sector == (-1, -1)  # odd under both mirrors, like a rotation about z

@@ -23,7 +23,7 @@ from scipy.optimize import brentq, minimize_scalar
 from ..model.params import RingChain
 from ..model.problem import Constraints, Problem
 from ..solvers.errors import SolverError
-from ..solvers.stability import stability
+from ..solvers.stability import full_space_stability, stability
 from ..solvers.steady import SteadySolver, SteadyState
 
 
@@ -146,7 +146,7 @@ class FixedXScanner:
         m = self.model.with_(**{self.parameter: p})
         free = Problem(m, self.base.with_(fixed_X=None, hold=False))
         sym = stability(free, st.r)
-        full = stability(Problem(m, free.constraints.with_(symmetry="none")), st.r)
+        full = full_space_stability(free, st.r, symmetric=sym)
         # The symmetric spectrum is part of the full one: an unstable symmetric state is unstable in full.
         lead_full = max(full.leading.real, sym.leading.real)
         return {"stable": sym.stable, "leading": sym.leading.real,

@@ -325,3 +325,58 @@ def _n_limit(rows: list[dict], driven: str) -> dict:
             out[f"{name}_limit"] = float(coef[0])
             out[f"{name}_fit"] = coef.tolist()
     return out
+
+
+def continuation_study(model: RingChain, parameter: str, solver: SteadySolver, symmetry: str, *,
+                       p_max: float | None = None, ds_max: float = 0.05, full_space: bool = False,
+                       compare_at: list[float] | None = None) -> ExperimentResult:
+    """Pseudo-arclength continuation of the branch from ``parameter`` = 0 (``continuation``).
+
+    Reports the folds, the contact and release points, the symmetry-breaking intervals,
+    and X on the first (open) segment at the values ``compare_at`` (Newton at fixed p
+    from the nearest branch point) for cross-checks against sweeps and fixed-X scans.
+    """
+    from .continuation import continue_ringchain
+
+    out = ExperimentResult()
+    r0, c = start_state(model, solver, symmetry)
+    m0 = model.with_(**{parameter: 0.0})
+    st = solver.solve(m0, r0, c)
+    hi = p_max or {"F": 4.0 * model.force_scale, "phi0": np.pi}.get(parameter, 10.0)
+    cont = continue_ringchain(m0, parameter, st, p_range=(0.0, float(hi)), ds_max=ds_max, full_space=full_space)
+    t = Table("branch", ["segment", parameter, "X", "stable"], ["0 free/1 held", UNITS[parameter], "length", "bool"])
+    rows = []
+    for seg in cont.segments:
+        st_ = seg.branch.stable
+        for i, p in enumerate(seg.branch.p):
+            X = geometry.neck_radius(seg.r(i))
+            t.add(seg.kind == "held", p, X, st_[i])
+            rows.append([p, X, float(st_[i]), seg.kind == "held"])
+    res: dict = {"summary": {k: v for k, v in cont.summary().items() if k != "stats"}}
+    if cont.folds:
+        f = max(cont.folds, key=lambda d: d[parameter])
+        res[f"fold_{parameter}"], res["fold_X"] = f[parameter], f["X"]
+    if cont.contacts:
+        res[f"contact_{parameter}"] = cont.contacts[0][parameter]
+    if cont.releases:
+        res[f"release_{parameter}"] = cont.releases[0][parameter]
+    if cont.disagreements:
+        res["symmetry_breaking"] = cont.disagreements
+    if compare_at and cont.segments:
+        seg = cont.segments[0]
+        corr = seg.family.corrector()
+        pb = np.asarray(seg.branch.p)
+        tp = np.asarray(seg.branch.tangent_p)
+        rising = np.flatnonzero(np.cumprod(tp > 0))  # the open branch from p = 0 up to the first fold
+        X_at = {}
+        for pc in compare_at:
+            i = int(rising[np.argmin(np.abs(pb[rising] - pc))])
+            n = seg.branch.states[i].size
+            sol = corr.solve(np.asarray(seg.branch.states[i]), float(pc), np.zeros(n), 1.0, polish=2)
+            X_at[_key(pc)] = geometry.neck_radius(seg.family.full(sol.y, float(pc)))
+        res["X_at"] = X_at
+    out.results = res
+    out.tables.append(t)
+    out.plot_data["continuation"] = rows
+    out.stats["continuation_points"] = len(rows)
+    return out

@@ -17,10 +17,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..model.params import RingChain
-from ..model.problem import Problem
 from ..solvers.errors import SolverError
 from ..solvers.relax import contact_gap, release_force
-from ..solvers.stability import Stability, stability
+from ..solvers.stability import Stability, full_space_stability, stability
 from ..solvers.steady import SteadySolver, SteadyState
 from .base import Table, no_progress
 
@@ -35,6 +34,7 @@ class SweepPoint:
     method: str
     leading: float | None = None
     leading_full: float | None = None
+    sector: tuple[int, int] | None = None  # symmetry sector of the leading full-space eigenvalue
 
 
 @dataclass
@@ -131,9 +131,11 @@ def _steps(leg: SweepLeg, model: RingChain, parameter: str, values: Sequence[flo
                 raise SolverError(exc.stage, exc.flag, f"{exc.meaning} (at {parameter} = {v:g})") from exc
         pt = SweepPoint(float(v), st.X, st.half_distance, st.held, st.residual, method)
         if with_stability:
-            pt.leading = (stab or stability(st.problem, st.r)).leading.real
-            full = Problem(m, st.problem.constraints.with_(symmetry="none"))
-            pt.leading_full = max(stability(full, st.r).leading.real, pt.leading)  # sym. spectrum is in it
+            sym = stab or stability(st.problem, st.r)
+            pt.leading = sym.leading.real
+            if not st.held:  # the open branch (the held one is a rigid rotation of the untwisted cells)
+                full = full_space_stability(st.problem, st.r, symmetric=sym)
+                pt.leading_full, pt.sector = full.leading.real, full.sector
         if prev_pt is not None:
             kind = _classify(prev_pt, pt)
             if kind:
@@ -192,5 +194,6 @@ def instability_onset(leg: SweepLeg) -> dict | None:
     """The first point of a leg whose full-space leading eigenvalue is positive (open branch)."""
     for p in leg.points:
         if p.leading_full is not None and not p.held and p.leading_full > 0:
-            return {"value": p.value, "X": p.X, "leading_full": p.leading_full}
+            return {"value": p.value, "X": p.X, "leading_full": p.leading_full,
+                    "sector": list(p.sector) if p.sector else None}
     return None

@@ -63,9 +63,16 @@ _STRUCTURES: dict[tuple, dict] = {}
 _MAX_CACHED = 32
 
 
-def _structure(N: int, symmetry: str, pin_mask: np.ndarray) -> dict:
-    """Everything of a DofMap that depends on which coordinates are free, not on pin values."""
+def _structure(N: int, symmetry: str, pin_mask: np.ndarray, sector: tuple[int, int] = (1, 1)) -> dict:
+    """Everything of a DofMap that depends on which coordinates are free, not on pin values.
+
+    ``sector`` (chi1, chi2): the characters of S1 and S2.  (1, 1) is the symmetric subspace;
+    the others are the perturbations odd under S1 and/or S2, with which the full-space
+    Jacobian at a symmetric state splits into four quarter-size blocks (for spectra only).
+    """
     reps, group = _images(N, symmetry)
+    chi = [1.0, float(sector[0]), float(sector[1]), float(sector[0] * sector[1])]
+    group = [(img, sgn * chi[k]) for k, (img, sgn) in enumerate(group)]
     # A representative coordinate is fixed at 0 if a symmetry maps its particle
     # to itself with a sign flip on that coordinate.
     forced_zero = np.zeros((reps.size, 3), bool)
@@ -146,13 +153,18 @@ class DofMap:
         symmetry: str = "quarter",
         pin_mask: np.ndarray | None = None,
         pin_values: np.ndarray | None = None,
+        sector: tuple[int, int] = (1, 1),
     ) -> DofMap:
         pin_mask = np.zeros((N, 3), bool) if pin_mask is None else np.asarray(pin_mask, bool)
         pin_values = np.zeros((N, 3)) if pin_values is None else np.asarray(pin_values, float)
-        key = (N, symmetry, pin_mask.tobytes())
+        if symmetry == "none":
+            sector = (1, 1)
+        elif symmetry == "half":
+            sector = (sector[0], 1)
+        key = (N, symmetry, pin_mask.tobytes(), tuple(sector))
         st = _STRUCTURES.get(key)
         if st is None:
-            st = _structure(N, symmetry, pin_mask)
+            st = _structure(N, symmetry, pin_mask, tuple(sector))
             if len(_STRUCTURES) >= _MAX_CACHED:
                 _STRUCTURES.pop(next(iter(_STRUCTURES)))
             _STRUCTURES[key] = st

@@ -17,6 +17,8 @@ class Constraints:
     """Which coordinates are held, and the symmetry of the unknowns (see ``dofs``).
 
     symmetry   "quarter" (default: the paper's mirror-symmetric states), "half", "none"
+    sector     (chi1, chi2), characters of the two mirrors: (1, 1) the symmetric states; the
+               other sectors are perturbations odd under S1 and/or S2 (spectra only)
     hold       the contact hold: i = 1 and N/2 + 1 held on the axis, x = 0 (and z = 0
                in the twist problem), the paper's stand-in for short-range repulsion
     fixed_X    the fixed-X condition of Figs. 3 and 6b: x_1 = -x_{N/2+1} = X,
@@ -26,6 +28,7 @@ class Constraints:
     """
 
     symmetry: str = "quarter"
+    sector: tuple[int, int] = (1, 1)
     hold: bool = False
     fixed_X: float | None = None
     clamp_ref: np.ndarray | None = None
@@ -69,7 +72,7 @@ class Problem:
             vals[0, 0], vals[N // 2, 0] = c.fixed_X, -c.fixed_X
         self.model = model
         self.constraints = c
-        self.dofs = DofMap.build(N, c.symmetry, mask, vals)
+        self.dofs = DofMap.build(N, c.symmetry, mask, vals, c.sector)
         self._blocks = None
 
     # --- the ODE ----------------------------------------------------------------
@@ -91,6 +94,12 @@ class Problem:
         """S J A as a scipy CSC matrix."""
         J = self.dofs.pattern.copy()
         J.data = self.jac(y)
+        return J
+
+    def jac_matrix_at(self, r: np.ndarray):
+        """S J A evaluated at the full state r (for a sector, r is the symmetric state)."""
+        J = self.dofs.pattern.copy()
+        J.data = self.dofs.reduce_jacobian(jacobian_blocks(self.model, r, self.dofs.particles))
         return J
 
     # --- diagnostics ------------------------------------------------------------

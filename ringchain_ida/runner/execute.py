@@ -10,7 +10,16 @@ from ..experiments.base import ExperimentAborted, ExperimentResult, no_progress
 from ..model.params import RingChain
 from ..solvers.errors import SolverError
 from ..solvers.steady import SteadySolver
-from .schema import Config, CriticalPanel, FixedXPanel, MoviePanel, ProfilesPanel, RadiusPanel, SweepPanel
+from .schema import (
+    Config,
+    ContinuationPanel,
+    CriticalPanel,
+    FixedXPanel,
+    MoviePanel,
+    ProfilesPanel,
+    RadiusPanel,
+    SweepPanel,
+)
 
 
 def panel_model(config: Config, panel) -> RingChain:
@@ -42,6 +51,9 @@ def run_panel(config: Config, panel, solver: SteadySolver, progress=no_progress,
         return dynamics.movie_study(m, panel.parameter, panel.from_value, panel.to_value, solver, sym,
                                     frames=panel.frames, spacing=panel.spacing, t_max=panel.t_max,
                                     ramp_step=panel.ramp_step)
+    if isinstance(panel, ContinuationPanel):
+        return studies.continuation_study(m, panel.parameter, solver, sym, p_max=panel.p_max, ds_max=panel.ds_max,
+                                          full_space=panel.full_space, compare_at=panel.compare_at)
     raise TypeError(f"unknown panel kind {panel!r}")  # pragma: no cover - the schema forbids it
 
 

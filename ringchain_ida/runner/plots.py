@@ -21,7 +21,7 @@ def _n_axes(config: Config, panel) -> int:
     twist = config.model.model_copy(update=panel.model).twist
     return {"radius_vs_P": 2, "profiles": 2 if twist else 1, "sweep": 1,
             "fixed_x": 2 if getattr(panel, "curves", None) else 1, "critical_vs": 1,
-            "movie": 3}[panel.kind]
+            "movie": 3, "continuation": 1}[panel.kind]
 
 
 def _profile_axes(ax, states: dict, twist: bool, parameter: str) -> None:
@@ -122,6 +122,21 @@ def _branch_axes(ax2, data: dict, parameter: str, res: dict) -> None:
     ax2.legend(fontsize=7)
 
 
+def _continuation_axes(ax, rows: list, parameter: str, res: dict) -> None:
+    a = np.asarray(rows, float).reshape(-1, 4)
+    if a.size:
+        st = a[:, 2] == 1
+        ax.plot(a[:, 0], a[:, 1], "-", color="0.7", lw=0.8)
+        ax.plot(a[st, 0], a[st, 1], "D", ms=3, mfc="none", color="tab:blue", label="stable")
+        ax.plot(a[~st, 0], a[~st, 1], "+", ms=4, color="tab:red", label="unstable")
+    fp = res.get(f"fold_{parameter}")
+    if fp is not None:
+        ax.plot([fp], [res["fold_X"]], "k*", ms=8, label=f"fold {fp:.6f}")
+    ax.set_xlabel(LABEL[parameter])
+    ax.set_ylabel("$X$")
+    ax.legend(fontsize=7)
+
+
 def _critical_axes(ax, rows: list[dict], parameter: str) -> None:
     v = np.array([r[parameter] for r in rows], float)
     up = np.array([np.nan if r["upper"] is None else r["upper"] for r in rows], float)
@@ -191,6 +206,10 @@ def render(config: Config, result: ExperimentResult, outdir: Path) -> list[Path]
             ax = fig.add_subplot(next_spec())
             _critical_axes(ax, data.get(f"critical_vs_{panel.parameter}", []), panel.parameter)
             ax.set_title(f"{panel.id}: critical values{tag}", fontsize=9)
+        elif panel.kind == "continuation":
+            ax = fig.add_subplot(next_spec())
+            _continuation_axes(ax, data.get("continuation", []), panel.parameter, res)
+            ax.set_title(f"{panel.id}: pseudo-arclength continuation{tag}", fontsize=9)
         elif panel.kind == "movie":
             from .movie import N_AXES, draw_panel
 

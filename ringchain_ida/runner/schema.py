@@ -225,8 +225,22 @@ class MoviePanel(PanelBase):
         return self
 
 
+class ContinuationPanel(PanelBase):
+    """Pseudo-arclength continuation from the unforced / untwisted state (KINSOL on the bordered system)."""
+
+    kind: Literal["continuation"]
+    parameter: Literal["F", "phi0"]
+    p_max: float | None = Field(None, gt=0, description="end of the continuation range (default: pi for phi0, "
+                                "4 x force scale for F)")
+    ds_max: float = Field(0.05, gt=0, le=1, description="largest arclength step")
+    full_space: bool = Field(False, description="also label each point in the full space (slower)")
+    compare_at: list[float] = Field(default_factory=list, description="parameter values at which X on the open "
+                                    "branch is reported (cross-checks against sweeps)")
+
+
 Panel = Annotated[
-    RadiusPanel | ProfilesPanel | SweepPanel | FixedXPanel | CriticalPanel | MoviePanel, Field(discriminator="kind")
+    RadiusPanel | ProfilesPanel | SweepPanel | FixedXPanel | CriticalPanel | MoviePanel | ContinuationPanel,
+    Field(discriminator="kind"),
 ]
 
 

@@ -29,6 +29,7 @@ class Stability:
     zero_modes: list[str]
     rate_scale: float
     start: np.ndarray | None = None  # a Krylov start vector for the next, nearby state
+    sector: tuple[int, int] | None = None  # the symmetry sector of the leading eigenvalue (full space)
 
     @property
     def leading(self) -> complex:
@@ -45,9 +46,12 @@ class Stability:
         return int(np.sum(np.abs(self.eigenvalues) <= 1e-9 * self.rate_scale))
 
     def summary(self) -> dict:
-        return {"stable": self.stable, "leading_eigenvalue": self.leading.real,
-                "leading_imag": self.leading.imag, "zero_modes": self.zero_modes,
-                "marginal": self.marginal}
+        out = {"stable": self.stable, "leading_eigenvalue": self.leading.real,
+               "leading_imag": self.leading.imag, "zero_modes": self.zero_modes,
+               "marginal": self.marginal}
+        if self.sector is not None:
+            out["leading_sector"] = list(self.sector)
+        return out
 
 
 def rigid_modes(problem: Problem, r: np.ndarray) -> dict[str, np.ndarray]:
@@ -84,8 +88,7 @@ def stability(problem: Problem, r: np.ndarray, k: int = LEADING_K, v0: np.ndarra
     (about 3x along a sweep); it does not change what is computed.
     """
     model = problem.model
-    y = problem.free(r)
-    J = problem.jac_matrix(y).tocsc()
+    J = problem.jac_matrix_at(r).tocsc()
     n = J.shape[0]
     scale = 4.0 * model.K * math.sin(math.pi / model.N) ** 2
     jnorm = float(abs(J).sum(axis=0).max())
@@ -108,3 +111,35 @@ def stability(problem: Problem, r: np.ndarray, k: int = LEADING_K, v0: np.ndarra
         vals = np.delete(vals, order[: len(zero)])
     vals = vals[np.argsort(-vals.real)][:k]
     return Stability(vals, zero, scale, start)
+
+
+SECTORS = {"quarter": [(1, 1), (-1, 1), (1, -1), (-1, -1)], "half": [(1, 1), (-1, 1)], "none": [(1, 1)]}
+
+
+def full_space_stability(problem: Problem, r: np.ndarray, k: int = LEADING_K,
+                         symmetric: Stability | None = None) -> Stability:
+    """Stability in the full space of a mirror-symmetric state r, sector by sector.
+
+    At a state invariant under S1 and S2 the full-space Jacobian is block diagonal in the
+    four sectors (chi1, chi2) of perturbations even or odd under each mirror, each block the
+    size of the quarter problem.  The leading eigenvalue over the sectors is the full-space
+    one, and its sector says which symmetry an instability breaks: (-1, -1) is odd under
+    both mirrors, like a rigid rotation about z; (1, -1) like a translation along x.
+    ``symmetric``: the (1, 1) result if already computed.
+    """
+    c = problem.constraints
+    vals, zero = [], []
+    best: tuple[float, tuple[int, int]] | None = None
+    for sec in SECTORS[c.symmetry]:
+        if sec == (1, 1) and symmetric is not None and c.sector == (1, 1):
+            st = symmetric
+        else:
+            st = stability(Problem(problem.model, c.with_(sector=sec)), r, k)
+        vals.append(st.eigenvalues)
+        zero += [f"{z} {sec}" for z in st.zero_modes] if sec != (1, 1) else st.zero_modes
+        if st.eigenvalues.size and (best is None or st.leading.real > best[0]):
+            best = (st.leading.real, sec)
+    allv = np.concatenate(vals) if vals else np.zeros(0, complex)
+    allv = allv[np.argsort(-allv.real)][:k]
+    scale = 4.0 * problem.model.K * math.sin(math.pi / problem.model.N) ** 2
+    return Stability(allv, zero, scale, None, best[1] if best else None)
