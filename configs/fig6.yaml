@@ -8,7 +8,7 @@ panels:
     curves: [1.51, 1.88]
     X_min: 0.01
     X_max: 2.1
-    X_points: 43
+    X_points: 31
   - id: c_loop
     kind: sweep
     parameter: phi0
@@ -21,6 +21,7 @@ panels:
     kind: continuation
     key: continuation
     parameter: phi0
+    ds_max: 0.1
     compare_at: [1.88, 1.98]
 expect:
   - quantity: upper_critical_phi0

@@ -18,8 +18,7 @@ LABEL = {"F": "$F$", "phi0": r"$\phi_0$", "P": "$P$", "K_prime": "$K'$"}
 
 
 def _n_axes(config: Config, panel) -> int:
-    twist = config.model.model_copy(update=panel.model).twist
-    return {"radius_vs_P": 2, "profiles": 2 if twist else 1, "sweep": 1,
+    return {"radius_vs_P": 2, "profiles": 2, "sweep": 1,
             "fixed_x": 2 if getattr(panel, "curves", None) else 1, "critical_vs": 1,
             "movie": 3, "continuation": 1}[panel.kind]
 
@@ -37,29 +36,6 @@ def _profile_axes(ax, states: dict, twist: bool, parameter: str) -> None:
     ax.set_ylabel("$y_i$")
     ax.set_aspect("equal", adjustable="datalim")
     ax.legend(fontsize=7)
-
-
-def _twist_3d(fig, spec, states: dict) -> None:
-    """The chains in 3D, and the last one's membrane as the surface of revolution of its profile."""
-    ax = fig.add_subplot(spec, projection="3d")
-    last = np.asarray(list(states.values())[-1])
-    N = last.shape[0]
-    meridian = np.roll(np.arange(N), N // 4)[: N // 2 + 1]  # i = 3N/4+1 .. N, 1 .. N/4+1: bottom to top
-    rho, y = np.hypot(last[meridian, 0], last[meridian, 2]), last[meridian, 1]
-    th = np.linspace(0, 2 * np.pi, 48)
-    R, T = np.meshgrid(rho, th)
-    Y, _ = np.meshgrid(y, th)
-    ax.plot_surface(R * np.cos(T), R * np.sin(T), Y, alpha=0.15, color="tab:blue", linewidth=0)
-    for key, r in states.items():
-        r = np.asarray(r)
-        ax.plot(r[:, 0], r[:, 2], r[:, 1], lw=1.0, label=rf"$\phi_0$ = {key}")
-    ext = max(float(np.abs(last[:, [0, 2]]).max()), 1e-9)
-    ax.set_box_aspect((1.0, 1.0, float(np.ptp(last[:, 1])) / (2 * ext)))
-    ax.set_xlabel("x")
-    ax.set_ylabel("z")
-    ax.set_zlabel("y")
-    ax.set_title("3D chain; membrane of the last profile", fontsize=8)
-    ax.legend(fontsize=6)
 
 
 def _sweep_axes(ax, data: dict, parameter: str, res: dict) -> None:
@@ -189,8 +165,15 @@ def render(config: Config, result: ExperimentResult, outdir: Path) -> list[Path]
             ax = fig.add_subplot(next_spec())
             _profile_axes(ax, data.get("profiles", {}), twist, panel.parameter)
             ax.set_title(f"{panel.id}: profiles{tag}", fontsize=9)
-            if twist:
-                _twist_3d(fig, next_spec(), data.get("profiles", {}))
+            states = data.get("profiles", {})
+            if states:
+                from .movie import membrane_3d
+
+                a3 = fig.add_subplot(next_spec(), projection="3d")
+                key = list(states)[-1]
+                membrane_3d(a3, np.asarray(states[key]), axes=True)
+                a3.set_title(f"{panel.id}: the membrane at {LABEL.get(panel.parameter, panel.parameter)} = {key}",
+                             fontsize=8)
         elif panel.kind == "sweep":
             ax = fig.add_subplot(next_spec())
             _sweep_axes(ax, data, panel.parameter, res)
