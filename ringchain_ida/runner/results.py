@@ -121,7 +121,7 @@ def git_info(where: Path | None = None) -> dict[str, Any] | None:
     commit = _run(["git", "rev-parse", "HEAD"], where)
     if commit is None:
         return None  # e.g. a repo without commits
-    status = _run(["git", "status", "--porcelain"], where)
+    status = _run(["git", "status", "--porcelain", "--untracked-files=no"], where)
     return {"commit": commit.strip(), "dirty": None if status is None else bool(status.strip())}
 
 
