@@ -256,23 +256,16 @@ def pseudo_arclength(
     br.status = "max_steps"
     while steps < max_steps:
         t_y, t_p = t
-        try:
+        where = ""
+        try:  # predict, correct, then locate events and folds on this step; a failure rejects the step
             res = corr.solve(y + h * t_y, p + h * t_p, t_y, t_p, polish=1)
             t_new = corr.tangent(res.y, res.p, t)
-        except SolverError as exc:
-            last_error = str(exc)
-            rejected += 1
-            h *= 0.5
-            if h < ds_min:
-                br.status = "ds_min"
-                break
-            continue
-        cos = corr.metric(t_y, t_p, *t_new)
-        if cos < min_cos and h > ds_min:
-            rejected += 1
-            h = max(0.5 * h, ds_min)
-            continue
-        try:  # locate events and folds on this step; a failed location rejects the step
+            cos = corr.metric(t_y, t_p, *t_new)
+            if cos < min_cos and h > ds_min:
+                rejected += 1
+                h = max(0.5 * h, ds_min)
+                continue
+            where = "locating on the step: "
             arc = _Arc(corr, y, p, t, res.y, res.p, h)
             # Events on this step: the first terminal one (in s) ends the branch there.
             g_new = [ev.fn(res.y, res.p) for ev in evs]
@@ -309,7 +302,7 @@ def pseudo_arclength(
                     new_hits.append(hit(evs[k].name, y_e, p_e, arc.tangent(s_e), s_total + s_e,
                                         evs[k].fn(y_e, p_e)))
         except SolverError as exc:
-            last_error = f"locating on the step: {exc}"
+            last_error = f"{where}{exc}"
             rejected += 1
             h *= 0.5
             if h < ds_min:
