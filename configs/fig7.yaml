@@ -55,7 +55,7 @@ expect:
     tol: 0.01
     source: "Sec. III, Fig. 7(b): 'The upper critical value is 1.85' (K' = 0)"
     tol_reason: "the paper's apparent step in phi0, 0.01"
-    deviation: "the exact fold of the open branch is 1.8330 (K_prime_0.fold_phi0), 0.017 below the paper: the neck closes at 1.84 in a converged quasi-static sweep. Not the clamp-region convention (the paper's literal index bounds move the fold by 6e-5); a finite relaxation time per step delays the closing (by +0.04 at K' = K with t = 1000 per step), which may be the cause."
+    deviation: "the exact fold of the open branch is 1.8330 (K_prime_0.fold_phi0), 0.017 below the paper: the neck closes at 1.84 in a converged quasi-static sweep. The clamp regions' discretisation moves it: with Eq. (7)'s bounds in integer arithmetic (configs/fig7_integer_clamps.yaml) the fold is 1.8399, within one step of the paper."
   - quantity: K_prime_0.fold_phi0
     value: K_prime_0.upper_critical_phi0
     tol: 0.01
@@ -77,7 +77,7 @@ expect:
     tol: 0.01
     source: "Sec. III, Fig. 7(d): 'The upper critical value is 3.17' (K' = 1280)"
     tol_reason: "the paper's apparent step in phi0, 0.01"
-    deviation: "the exact fold is 3.1496 (K_prime_1280.fold_phi0), 0.02 below the paper; the converged sweep closes the neck at 3.15. As for K' = 0, not the clamp convention (its effect on the fold is 4e-5)."
+    deviation: "the exact fold is 3.1496 (K_prime_1280.fold_phi0), 0.02 below the paper; the converged sweep closes the neck at 3.15. With Eq. (7)'s bounds in integer arithmetic (configs/fig7_integer_clamps.yaml) the fold is 3.1614, within one step of the paper."
   - quantity: K_prime_1280.fold_phi0
     value: K_prime_1280.upper_critical_phi0
     tol: 0.01

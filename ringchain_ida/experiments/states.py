@@ -32,7 +32,9 @@ def start_state(model: RingChain, solver: SteadySolver, symmetry: str) -> tuple[
 
     Planar problems start from the F = 0 spheroid (the circle when K'' = 0).  The
     twist problem starts from the same spheroid, untwisted (phi0 = 0), and clamps
-    its end regions (Eq. 7): the reference is that spheroid.
+    its end regions (Eq. 7): the reference is that spheroid.  The spheroid is mirror
+    symmetric, so it is always computed in the symmetric unknowns (in the full ring its
+    Jacobian has zero modes); the experiment then uses ``symmetry``.
     """
-    sph = spheroid(model, solver, symmetry)
+    sph = spheroid(model, solver, "quarter" if model.N % 4 == 0 else symmetry)
     return sph.r.copy(), base_constraints(model, symmetry, sph.r)

@@ -13,17 +13,28 @@ def circle(N: int, R: float) -> np.ndarray:
     return np.stack([R * np.cos(th), R * np.sin(th), np.zeros(N)], axis=1)
 
 
-def clamp_mask(N: int) -> np.ndarray:
-    """Particles clamped by Eq. (7): 3N/16 < i-1 < 5N/16 and 11N/16 < i-1 < 13N/16.
+CLAMP_RULES = ("symmetric", "integer")
 
-    The paper writes the bounds on i; we put them on m = i - 1 (the angle
-    2 pi m / N), which centres the regions on the top and bottom particles
-    i = N/4 + 1 and 3N/4 + 1 and keeps both mirror symmetries exact.  With the
-    paper's literal bounds the regions are shifted by one particle against the
-    symmetry axis (for N = 1000: i = 188..312 around i = 250, not 251).
+
+def clamp_mask(N: int, rule: str = "symmetric") -> np.ndarray:
+    """Particles clamped by Eq. (7).
+
+    ``symmetric`` (default): 3N/16 < i-1 < 5N/16 and 11N/16 < i-1 < 13N/16.  The paper
+    writes the bounds on i; we put them on m = i - 1 (the angle 2 pi m / N), which
+    centres the regions on the top and bottom particles i = N/4 + 1 and 3N/4 + 1 and
+    keeps both mirror symmetries exact (125 particles each at N = 1000).
+    ``integer``: the paper's bounds on i in integer arithmetic, 3N/16 -> floor(3N/16):
+    at N = 1000, i = 188..311 and 688..811 (124 each, one off the symmetry axis), the
+    reading of Eq. (7) that a C or Fortran code with integer division gives.  It breaks
+    the mirror symmetry, so it needs the full-ring unknowns.
     """
-    m16 = 16 * np.arange(N)
-    return ((m16 > 3 * N) & (m16 < 5 * N)) | ((m16 > 11 * N) & (m16 < 13 * N))
+    if rule == "symmetric":
+        m16 = 16 * np.arange(N)
+        return ((m16 > 3 * N) & (m16 < 5 * N)) | ((m16 > 11 * N) & (m16 < 13 * N))
+    if rule == "integer":
+        i = np.arange(N) + 1
+        return ((i > 3 * N // 16) & (i < 5 * N // 16)) | ((i > 11 * N // 16) & (i < 13 * N // 16))
+    raise ValueError(f"clamp rule must be one of {CLAMP_RULES}, got {rule!r}")
 
 
 def clamp_positions(r0: np.ndarray, phi0: float) -> np.ndarray:

@@ -29,6 +29,8 @@ class RingChain:
     phi0     twist angle of the clamped end regions, Eq. (7)
     twist    False: the planar problem, z = 0, pressure along e_z (Eqs. 1-6);
              True: the 3D twist problem with the pressure along e_t (Eq. 8)
+    clamp_rule  how Eq. (7)'s index bounds are read: "symmetric" or "integer"
+             (see ``geometry.clamp_mask``)
     """
 
     N: int
@@ -38,6 +40,7 @@ class RingChain:
     F: float = 0.0
     phi0: float = 0.0
     twist: bool = False
+    clamp_rule: str = "symmetric"
 
     def __post_init__(self) -> None:
         if not isinstance(self.N, int) or isinstance(self.N, bool):
@@ -58,6 +61,8 @@ class RingChain:
             raise ParameterError(f"K_prime must be non-negative, got {self.K_prime}")
         if self.F < 0:
             raise ParameterError(f"F must be non-negative, got {self.F}")
+        if self.clamp_rule not in ("symmetric", "integer"):
+            raise ParameterError(f"clamp_rule must be 'symmetric' or 'integer', got {self.clamp_rule!r}")
 
     @property
     def K2(self) -> float:

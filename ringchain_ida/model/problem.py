@@ -59,7 +59,10 @@ class Problem:
                 raise ParameterError("the twist problem needs clamp_ref (the F=0 spheroid)")
             if N % 4:
                 raise ParameterError(f"N must be divisible by 4 for the twist problem, got {N}")
-            cm = clamp_mask(N)
+            if model.clamp_rule != "symmetric" and c.symmetry != "none":
+                raise ParameterError(f"clamp_rule {model.clamp_rule!r} breaks the mirror symmetry: "
+                                     "use the full-ring unknowns (solver.symmetry: none)")
+            cm = clamp_mask(N, model.clamp_rule)
             mask[cm] = True
             vals[cm] = clamp_positions(np.asarray(c.clamp_ref), model.phi0)[cm]
         pair = [0, N // 2]

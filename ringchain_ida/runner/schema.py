@@ -32,6 +32,9 @@ class ModelSection(Strict):
     F: float = Field(0.0, ge=0, description="ring-constriction force F on i = 1, N/2+1, Eq. (4)")
     phi0: float = Field(0.0, description="twist angle phi0 of the clamped end regions, Eq. (7) [rad]")
     twist: bool = Field(False, description="the 3D twist problem of Eq. (8) instead of the planar Eq. (6)")
+    clamp_rule: Literal["symmetric", "integer"] = Field(
+        "symmetric", description="Eq. (7)'s clamp bounds: on i-1, centred (symmetric); or on i in integer "
+        "arithmetic (integer: off-centre by one particle, needs solver.symmetry: none)")
 
     @field_validator("N")
     @classmethod
