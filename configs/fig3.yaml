@@ -67,3 +67,8 @@ expect:
     tol: 1.0e-8
     source: "the release found on the held segment of the continuation equals P (cot(2 pi/N) + 1)"
     tol_reason: "exact lattice circles"
+  - quantity: continuation.X_unstable_at.1.67
+    value: zeros.1.67.0
+    tol: 1.0e-8
+    source: "the continuation's unstable branch (beyond the fold) equals the paper's fixed-X construction: the unstable zero of v(X) at F = 1.67 (Fig. 3a)"
+    tol_reason: "both polished to round-off"

@@ -80,3 +80,8 @@ expect:
     tol: 1.0e-8
     source: "the continuation's stable branch equals the loop's state at phi0 = 1.98 (near the fold)"
     tol_reason: "both polished to round-off; near the fold dX/dphi0 is large, which this checks"
+  - quantity: continuation.X_unstable_at.1.88
+    value: zeros.1.88.0
+    tol: 1.0e-8
+    source: "the continuation's unstable branch equals the unstable (left) zero of v(X) at phi0 = 1.88 (Fig. 6b, the plus marks of Fig. 6a)"
+    tol_reason: "both polished to round-off"

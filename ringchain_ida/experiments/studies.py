@@ -367,14 +367,22 @@ def continuation_study(model: RingChain, parameter: str, solver: SteadySolver, s
         corr = seg.family.corrector()
         pb = np.asarray(seg.branch.p)
         tp = np.asarray(seg.branch.tangent_p)
-        rising = np.flatnonzero(np.cumprod(tp > 0))  # the open branch from p = 0 up to the first fold
-        X_at = {}
-        for pc in compare_at:
-            i = int(rising[np.argmin(np.abs(pb[rising] - pc))])
-            n = seg.branch.states[i].size
-            sol = corr.solve(np.asarray(seg.branch.states[i]), float(pc), np.zeros(n), 1.0, polish=2)
-            X_at[_key(pc)] = geometry.neck_radius(seg.family.full(sol.y, float(pc)))
-        res["X_at"] = X_at
+        rising = np.flatnonzero(np.cumprod(tp > 0))  # the stable branch from p = 0 up to the first fold
+        returning = np.flatnonzero((tp < 0) & (np.arange(tp.size) > (rising[-1] if rising.size else -1)))
+
+        def X_on(part: np.ndarray) -> dict:
+            out = {}
+            for pc in compare_at:
+                if not part.size or not (pb[part].min() <= pc <= pb[part].max()):
+                    continue
+                i = int(part[np.argmin(np.abs(pb[part] - pc))])
+                n = seg.branch.states[i].size
+                sol = corr.solve(np.asarray(seg.branch.states[i]), float(pc), np.zeros(n), 1.0, polish=2)
+                out[_key(pc)] = geometry.neck_radius(seg.family.full(sol.y, float(pc)))
+            return out
+
+        res["X_at"] = X_on(rising)
+        res["X_unstable_at"] = X_on(returning)  # the branch beyond the fold, back towards the contact
     out.results = res
     out.tables.append(t)
     out.plot_data["continuation"] = rows
