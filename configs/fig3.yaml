@@ -12,10 +12,10 @@ panels:
   - id: sweep
     kind: sweep
     parameter: F
-    start: 0.0
+    start: 1.5
     stop: 1.75
     step: 0.005
-    back_to: 1.3
+    back_to: 1.55
   - id: continuation
     kind: continuation
     key: continuation

@@ -13,7 +13,7 @@ panels:
     key: K_prime_0
     model: {K_prime: 0}
     parameter: phi0
-    start: 0.0
+    start: 1.0
     stop: 2.1
     step: 0.01
     back_to: 1.3
@@ -36,7 +36,7 @@ panels:
     key: K_prime_1280
     model: {K_prime: 1280}
     parameter: phi0
-    start: 0.0
+    start: 1.0
     stop: 3.4
     step: 0.01
     back_to: 1.2

@@ -70,7 +70,7 @@ def radius_vs_P(model: RingChain, Ps: list[float], solver: SteadySolver, symmetr
 
 
 def profiles(model: RingChain, parameter: str, values: list[float], solver: SteadySolver,
-             symmetry: str, step: float = 0.02) -> ExperimentResult:
+             symmetry: str, step: float = 0.05) -> ExperimentResult:
     """Steady profiles at the given values, each continued quasi-statically from the last."""
     out = ExperimentResult()
     st, _ = _ramp(model, parameter, 0.0, solver, symmetry, step)
