@@ -54,19 +54,25 @@ def _diff_sum(r: np.ndarray, d: np.ndarray, s: np.ndarray) -> None:
     np.add(r[0], r[-2], out=s[-1])
 
 
-def forces_fused(model: RingChain, r: np.ndarray) -> np.ndarray:
-    """``forces`` for the planar model (e = e_z): slicing, u x e_z = (u_y, -u_x, 0)."""
-    N = r.shape[0]
-    d, f = np.empty_like(r), np.empty_like(r)
-    _diff_sum(r, d, f)
-    f -= 2.0 * r
+def _planar_core(model: RingChain, rc: np.ndarray, d: np.ndarray, f: np.ndarray) -> np.ndarray:
+    """Springs, pressure and squeeze in place: f holds r_{m+1} + r_{m-1}, d = r_{m+1} - r_{m-1}."""
+    f -= 2.0 * rc
     f *= model.K
     s = model.P / np.sqrt(np.einsum("ij,ij->i", d, d))
     f[:, 0] += s * d[:, 1]
     f[:, 1] -= s * d[:, 0]
     if model.K2:
-        f[:, 0] -= model.K2 * r[:, 0]
-        f[:, 2] -= model.K2 * r[:, 2]
+        f[:, 0] -= model.K2 * rc[:, 0]
+        f[:, 2] -= model.K2 * rc[:, 2]
+    return f
+
+
+def forces_fused(model: RingChain, r: np.ndarray) -> np.ndarray:
+    """``forces`` for the planar model (e = e_z): slicing, u x e_z = (u_y, -u_x, 0)."""
+    N = r.shape[0]
+    d, f = np.empty_like(r), np.empty_like(r)
+    _diff_sum(r, d, f)
+    _planar_core(model, r, d, f)
     f[0, 0] -= model.F
     f[N // 2, 0] += model.F
     return f
@@ -230,16 +236,7 @@ class LocalKernels:
         m = self.model
         rl = self._local_r(y)
         rm, rc, rp = rl[0], rl[1], rl[2]
-        d = rp - rm
-        f = rp + rm
-        f -= 2.0 * rc
-        f *= m.K
-        s = m.P / np.sqrt(np.einsum("ij,ij->i", d, d))
-        f[:, 0] += s * d[:, 1]
-        f[:, 1] -= s * d[:, 0]
-        if m.K2:
-            f[:, 0] -= m.K2 * rc[:, 0]
-            f[:, 2] -= m.K2 * rc[:, 2]
+        f = _planar_core(m, rc, rp - rm, rp + rm)
         for qi, sg in self.force_at:
             f[qi, 0] += sg * m.F
         return f.reshape(-1)[self.rows_local]
