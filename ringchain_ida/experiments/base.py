@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterable
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 from typing import Any, Protocol
 
@@ -81,5 +81,3 @@ class Progress(Protocol):
 def no_progress(items: Iterable, total: int | None = None, desc: str = "") -> Iterable:
     return items
 
-
-ProgressFactory = Callable[..., Iterable]

@@ -36,7 +36,7 @@ class FixedXScanner:
     base: Constraints
     solver: SteadySolver
     seed: np.ndarray
-    _cache: list[tuple[float, float, np.ndarray]] = field(default_factory=list)
+    _cache: list[tuple[float, float, np.ndarray, SteadyState]] = field(default_factory=list)
     evaluations: int = 0
 
     def _guess(self, X: float, p: float) -> np.ndarray:
@@ -47,7 +47,12 @@ class FixedXScanner:
 
     def state(self, X: float, p: float) -> SteadyState:
         """The fixed-X steady state at neck radius X and parameter value p."""
-        m = self.model.with_(**{self.parameter: p}) if self.parameter != "F" else self.model.with_(F=0.0)
+        if self.parameter == "F":
+            p = 0.0  # F acts on the pinned pair only: the state does not depend on it
+        for X_, p_, _, st_ in reversed(self._cache):
+            if X_ == X and p_ == p:  # solved already (e.g. a root, then labelled)
+                return st_
+        m = self.model.with_(**{self.parameter: p})
         c = self.base.with_(fixed_X=float(X), hold=False)
         guess = self._guess(X, p)
         self.evaluations += 1
@@ -55,7 +60,7 @@ class FixedXScanner:
             st = self.solver.polish_only(m, guess, c)
         except SolverError:
             st = self.solver.solve(m, guess, c)
-        self._cache.append((X, p, st.r))
+        self._cache.append((X, p, st.r, st))
         if len(self._cache) > 64:
             self._cache.pop(0)
         return st

@@ -241,10 +241,17 @@ def cmd_check(args: argparse.Namespace) -> int:
     return code
 
 
+def _is_folder(path: Path) -> bool:
+    """True if ``path`` is a folder; else the one-line error."""
+    if path.is_dir():
+        return True
+    _err(f"{path}: no such folder")
+    return False
+
+
 def cmd_list(args: argparse.Namespace) -> int:
     folder = Path(args.configs_dir)
-    if not folder.is_dir():
-        _err(f"{folder}: no such folder")
+    if not _is_folder(folder):
         return EXIT_CONFIG
     files = sorted([*folder.glob("*.yaml"), *folder.glob("*.yml")])
     rows = []
@@ -268,8 +275,7 @@ def cmd_report(args: argparse.Namespace) -> int:
     from .report import write_report
 
     root = Path(args.results)
-    if not root.is_dir():
-        _err(f"{root}: no such folder")
+    if not _is_folder(root):
         return EXIT_CONFIG
     page, n, warnings = write_report(root, args.out)
     for w in warnings:

@@ -21,6 +21,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from sksundae.cvode import CVODE
 
+from ..model.forces import forces
 from ..model.problem import Problem
 from .errors import SolverError
 
@@ -50,8 +51,6 @@ def release_force(problem: Problem, r: np.ndarray) -> float:
     That is the net force on the held particles pointing outward (away from the
     partner); in the symmetric states it is f_x on i = 1 (``Problem.pair_force``).
     """
-    from ..model.forces import forces
-
     f = forces(problem.model, r)
     return 0.5 * float(f[0, 0] - f[problem.model.N // 2, 0])
 
