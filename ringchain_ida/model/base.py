@@ -1,0 +1,156 @@
+"""The model interface: what the numerics need of a model, and nothing else.
+
+A model is a frozen dataclass of its parameters (named as in the paper: N, K, P,
+K_prime, F, phi0, ...) that implements the contract below.  ``DofMap``, ``Problem``,
+the solvers, the continuation and the runner only ever talk to this interface; none
+of them asks which model it has.  A new model is one new module with one class
+decorated by ``@register`` (and one import line in ``model/__init__``).
+
+Contract
+--------
+Sites.  The full state r has shape (n_sites, 3); rows are the model's particles in
+any order the model chooses (the ring chain: row m = particle i = m + 1).
+
+Stencil.  ``neighbours()`` is an int array (S, n_sites): slot k of site j is the site
+nbr[k, j]; slot 0 is j itself.  A site may appear in several slots (contributions are
+summed).  ``jacobian_blocks(r, rows)`` has shape (S, len(rows), 3, 3), block k of row j
+being d f_j / d r_{nbr[k, j]}.  ``forces(r, rows)`` is dr/dt at ``rows`` (all if None),
+shape (len(rows), 3).  Only ``rows`` need be computed; every other row of r is read.
+
+Ordering.  ``band_position()`` (n_sites,) ints: unknowns are ordered by the position of
+their site, so that S J A is banded (for a ring: interleave 1, N, 2, N-1, ...).
+
+Symmetry.  ``symmetry_group(symmetry)`` returns (reps, group): the representative sites
+and, per group element (identity first), (image site index (n_sites,), coordinate signs
+(3,)).  The group elements are ordered [e, S1, S2, S1 S2] so that a sector (chi1, chi2)
+has the characters [1, chi1, chi2, chi1 chi2].
+
+Constraints.  ``pins(constraints)`` returns (mask (n_sites, 3) bool, values (n_sites, 3)):
+the coordinates held fixed (frozen z, clamps, contact holds, fixed X) and their values.
+
+Scales.  ``length_scale``, ``force_scale`` (the unit of every residual) and
+``rate_scale`` (the unit of every eigenvalue) in the model's units.
+
+Observables.  ``neck_radius(r)`` (X of the figures), ``half_distance(r)`` (r of Fig. 2b),
+``pair_force(r)`` (v = dx_1/dt of the fixed-X condition), the contact rule's
+``contact_gap(r)`` (>= 0 open, the hold starts when it reaches 0) and
+``release_force(r)`` (the hold ends when it rises above 0), ``dG_dp(name, r)`` (the
+derivative of the forces in a parameter, for continuation), ``initial_state()``,
+``reference_model()`` (the model whose F = 0 steady state every experiment starts
+from and the twist clamps refer to).
+"""
+
+from __future__ import annotations
+
+import math
+from abc import ABC, abstractmethod
+from dataclasses import fields, replace
+from typing import Any, ClassVar
+
+import numpy as np
+
+
+class ParameterError(ValueError):
+    """An impossible model parameter (named in the message)."""
+
+
+MODELS: dict[str, type[Model]] = {}
+
+
+def register(cls: type[Model]) -> type[Model]:
+    """Class decorator: make ``cls`` available as ``model.kind: <cls.kind>``."""
+    if cls.kind in MODELS:
+        raise ValueError(f"model kind {cls.kind!r} registered twice")
+    MODELS[cls.kind] = cls
+    return cls
+
+
+def make_model(kind: str, **params: Any) -> Model:
+    """The model of ``kind`` with ``params`` (validated by the class)."""
+    try:
+        cls = MODELS[kind]
+    except KeyError:
+        raise ParameterError(f"model.kind must be one of {sorted(MODELS)}, got {kind!r}") from None
+    return cls(**params)
+
+
+class Model(ABC):
+    """Base class of every model (see the module docstring for the contract)."""
+
+    kind: ClassVar[str]
+
+    # --- sites and stencil ------------------------------------------------------------
+    @property
+    @abstractmethod
+    def n_sites(self) -> int: ...
+
+    @abstractmethod
+    def neighbours(self) -> np.ndarray: ...
+
+    @abstractmethod
+    def forces(self, r: np.ndarray, rows: np.ndarray | None = None) -> np.ndarray: ...
+
+    @abstractmethod
+    def jacobian_blocks(self, r: np.ndarray, rows: np.ndarray | None = None) -> np.ndarray: ...
+
+    @abstractmethod
+    def band_position(self) -> np.ndarray: ...
+
+    @abstractmethod
+    def symmetry_group(self, symmetry: str) -> tuple[np.ndarray, list[tuple[np.ndarray, np.ndarray]]]: ...
+
+    @abstractmethod
+    def pins(self, constraints: Any) -> tuple[np.ndarray, np.ndarray]: ...
+
+    # --- scales ---------------------------------------------------------------------
+    @property
+    @abstractmethod
+    def length_scale(self) -> float: ...
+
+    @property
+    @abstractmethod
+    def force_scale(self) -> float: ...
+
+    @property
+    @abstractmethod
+    def rate_scale(self) -> float: ...
+
+    # --- observables ----------------------------------------------------------------
+    @abstractmethod
+    def initial_state(self) -> np.ndarray: ...
+
+    @abstractmethod
+    def reference_model(self) -> Model: ...
+
+    @abstractmethod
+    def neck_radius(self, r: np.ndarray) -> float: ...
+
+    @abstractmethod
+    def half_distance(self, r: np.ndarray) -> float: ...
+
+    @abstractmethod
+    def pair_force(self, r: np.ndarray) -> float: ...
+
+    @abstractmethod
+    def contact_gap(self, r: np.ndarray) -> float: ...
+
+    @abstractmethod
+    def release_force(self, r: np.ndarray) -> float: ...
+
+    @abstractmethod
+    def dG_dp(self, name: str, r: np.ndarray) -> np.ndarray | None: ...
+
+    # --- parameters -----------------------------------------------------------------
+    def with_(self, **changes: Any) -> Model:
+        """A copy with some parameters changed (validated again)."""
+        return replace(self, **changes)  # type: ignore[type-var]
+
+    def parameters(self) -> dict[str, Any]:
+        """The parameters as a dict (``kind`` included), e.g. for summaries."""
+        return {"kind": self.kind, **{f.name: getattr(self, f.name) for f in fields(self)}}  # type: ignore[arg-type]
+
+    @staticmethod
+    def _check_finite(**values: float) -> None:
+        for name, v in values.items():
+            if not math.isfinite(v):
+                raise ParameterError(f"{name} must be finite, got {v!r}")
