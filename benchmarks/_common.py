@@ -113,11 +113,11 @@ def table(headers: list[str], rows: list[list[object]]) -> str:
 
 def nearby_states(N: int, P: float, K: float = 64.0, F0: float = 0.98, F1: float = 1.0) -> tuple:
     """The target model (F1), the start model (F0), the F0 steady state and the circle (full r)."""
-    from ringchain_ida import Problem, RingChain, SteadySolver, circle
+    from ringchain_ida import Problem, SteadySolver, circle, ring_chain
     from ringchain_ida.solvers.polish import NewtonPolisher
 
-    m0 = RingChain(N=N, K=K, P=P, F=F0)
-    m1 = RingChain(N=N, K=K, P=P, F=F1)
+    m0 = ring_chain(N=N, K=K, P=P, F=F0)
+    m1 = ring_chain(N=N, K=K, P=P, F=F1)
     r_circle = circle(N, m1.circle_radius)
     p0 = Problem(m0)
     try:  # Newton from the circle is fast and lands on the dynamic state for these F

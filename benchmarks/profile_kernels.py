@@ -34,8 +34,7 @@ from _common import Clock, fmt_time, interleaved, machine_line, med, nearby_stat
 from sundials4py import core, kinsol
 
 from ringchain_ida import Problem
-from ringchain_ida.model.forces import forces, jacobian_blocks
-from ringchain_ida.model.params import RingChain
+from ringchain_ida.model import RingChain
 from ringchain_ida.solvers.errors import SolverError
 from ringchain_ida.solvers.polish import NewtonPolisher, PolishResult
 from ringchain_ida.solvers.relax import relax
@@ -186,7 +185,7 @@ class LocalKernels:
     """rhs and Jacobian CSC data of a planar Problem from the representative particles only."""
 
     def __init__(self, problem: Problem) -> None:
-        if problem.model.twist:
+        if (problem.model.kind == "twist"):
             raise ValueError("the local kernels are written for the planar model")
         dm, N = problem.dofs, problem.model.N
         self.model, self.n = problem.model, dm.n
@@ -350,16 +349,16 @@ def kernels_at(N: int, rounds: int) -> tuple[list[list[object]], list[list[objec
     fp = FastProblem(m1)
     y = p.free(r098)
     r = p.full(y)
-    B = jacobian_blocks(m1, r)
+    B = m1.jacobian_blocks(r)
     # Newer package versions evaluate forces/blocks at dofs.particles only (as Problem does).
-    rows_arg = inspect.signature(forces).parameters.get("rows") is not None
+    rows_arg = inspect.signature(m1.forces).parameters.get("rows") is not None
     prt = p.dofs.particles if rows_arg else None
 
     def pkg_forces() -> np.ndarray:
-        return forces(m1, r, prt) if rows_arg else forces(m1, r)
+        return m1.forces(r, prt) if rows_arg else m1.forces(r)
 
     def pkg_blocks() -> np.ndarray:
-        return jacobian_blocks(m1, r, prt) if rows_arg else jacobian_blocks(m1, r)
+        return m1.jacobian_blocks(r, prt) if rows_arg else m1.jacobian_blocks(r)
 
     Bp = pkg_blocks()
     fb, jb, fg = ForcesBuffers(N), JacBuffers(m1), full_gather(p)
@@ -367,8 +366,8 @@ def kernels_at(N: int, rounds: int) -> tuple[list[list[object]], list[list[objec
     # Correctness of every alternative against the package.
     fs = m1.K * float(np.max(np.abs(r)))  # the size of the terms that cancel in f
     errs = {
-        "forces fused": check(forces_fused(m1, r), forces(m1, r), fs),
-        "forces buffers": check(fb(m1, r), forces(m1, r), fs),
+        "forces fused": check(forces_fused(m1, r), m1.forces(r), fs),
+        "forces buffers": check(fb(m1, r), m1.forces(r), fs),
         "jacobian_blocks fused": check(jacobian_blocks_fused(m1, r), B),
         "jacobian_blocks buffers": check(jb(m1, r), B),
         "full gather": check(fg(y), p.full(y)),
@@ -380,9 +379,9 @@ def kernels_at(N: int, rounds: int) -> tuple[list[list[object]], list[list[objec
     if bad:
         raise AssertionError(f"alternative kernels differ: {bad}")
     groups = {
-        "forces": {"package forces": lambda: forces(m1, r), "fused": lambda: forces_fused(m1, r),
+        "forces": {"package forces": lambda: m1.forces(r), "fused": lambda: forces_fused(m1, r),
                    "fused + buffers": lambda: fb(m1, r)},
-        "jacobian_blocks": {"package jacobian_blocks": lambda: jacobian_blocks(m1, r),
+        "jacobian_blocks": {"package jacobian_blocks": lambda: m1.jacobian_blocks(r),
                             "fused": lambda: jacobian_blocks_fused(m1, r),
                             "fused + buffers": lambda: jb(m1, r)},
         "DofMap.full": {"package A @ y + b": lambda: p.full(y), "gather": lambda: fg(y)},

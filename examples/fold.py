@@ -16,8 +16,8 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from ringchain_ida import RingChain, SteadySolver
-from ringchain_ida.experiments import theory
+from ringchain_ida import SteadySolver, ring_chain
+from ringchain_ida.model import theory
 from ringchain_ida.experiments.fixed_x import FixedXScanner
 from ringchain_ida.experiments.states import start_state
 
@@ -28,7 +28,7 @@ def main(argv: Sequence[str] | None = None) -> dict:
     ap.add_argument("--P", type=float, default=0.01)
     ap.add_argument("--points", type=int, default=30, help="X points of the branch scan")
     args = ap.parse_args(argv)
-    model = RingChain(N=args.N, K=64.0, P=args.P)
+    model = ring_chain(N=args.N, K=64.0, P=args.P)
     solver = SteadySolver()
     r0, constraints = start_state(model, solver, "quarter")  # the circle and its constraints
     scanner = FixedXScanner(model, "F", constraints, solver, r0)

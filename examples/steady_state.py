@@ -13,7 +13,7 @@ from __future__ import annotations
 import argparse
 from collections.abc import Sequence
 
-from ringchain_ida import Constraints, Problem, RingChain, steady_state
+from ringchain_ida import Constraints, Problem, ring_chain, steady_state
 from ringchain_ida.solvers.stability import stability
 
 
@@ -25,7 +25,7 @@ def main(argv: Sequence[str] | None = None) -> dict:
     ap.add_argument("--P", type=float, default=0.01)
     args = ap.parse_args(argv)
     F = args.F if args.F is not None else args.N * args.P / 10
-    model = RingChain(N=args.N, K=64.0, P=args.P, F=F)
+    model = ring_chain(N=args.N, K=64.0, P=args.P, F=F)
     s = steady_state(model)
     sym = stability(s.problem, s.r).summary()
     full = stability(Problem(model, Constraints(symmetry="none")), s.r).summary()

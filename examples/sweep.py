@@ -15,7 +15,7 @@ import argparse
 import math
 from collections.abc import Sequence
 
-from ringchain_ida import RingChain, SteadySolver
+from ringchain_ida import SteadySolver, ring_chain
 from ringchain_ida.experiments.studies import sweep_study
 
 
@@ -25,7 +25,7 @@ def main(argv: Sequence[str] | None = None) -> dict:
     ap.add_argument("--P", type=float, default=0.01)
     ap.add_argument("--step", type=float, default=None, help="F step (default 0.0005 N P)")
     args = ap.parse_args(argv)
-    model = RingChain(N=args.N, K=64.0, P=args.P)
+    model = ring_chain(N=args.N, K=64.0, P=args.P)
     Fc = model.N * model.P / (2 * math.pi)
     step = args.step if args.step is not None else 0.0005 * model.N * model.P
     stop, back = math.ceil(1.2 * Fc / step) * step, math.floor(0.9 * Fc / step) * step

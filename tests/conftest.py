@@ -9,14 +9,14 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from ringchain_ida.model.params import RingChain
+from ringchain_ida.model import RingChain, ring_chain
 from ringchain_ida.solvers.steady import steady_state
 
 
 @pytest.fixture(scope="session")
 def paper_model_f1() -> RingChain:
     """The paper's parameters (Fig. 2b): N = 1000, K = 64, P = 0.01, with F = 1.0."""
-    return RingChain(N=1000, K=64.0, P=0.01, F=1.0)
+    return ring_chain(N=1000, K=64.0, P=0.01, F=1.0)
 
 
 @pytest.fixture(scope="session")

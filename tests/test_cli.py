@@ -226,7 +226,7 @@ def test_missing_file_exit_2(tmp_path, capsys, backend):
 @pytest.mark.parametrize("override, needle", [
     ("model.Kp=1", "model.Kp: unknown key"),
     ("model.N=sixty-four", "model.N: Input should be a valid integer"),
-    ("model.N=63", "model.N: N must be divisible by 4"),
+    ("model.N=63", "model.N: N must be even"),
     ("solver.symmetry=octant", "solver.symmetry"),
     ("panels.7.step=1", "panels has 2 entries"),
     ("model.P", "expected key=value"),

@@ -73,9 +73,9 @@ BAD = [
     ("missing panel field", _edit("panels.1.step", _DELETE), "panels[1].step", "missing"),
     ("N < 16", _edit("model.N", 8), "model.N", "at least 16"),
     ("N not divisible by 4", _edit("model.N", 66), "model.N", "divisible by 4"),
-    ("K = 0", _edit("model.K", 0), "model.K", "greater than 0"),
-    ("K < 0", _edit("model.K", -2.0), "model.K", "greater than 0"),
-    ("negative P", _edit("model.P", -0.01), "model.P", "greater than or equal to 0"),
+    ("K = 0", _edit("model.K", 0), "model.K", "K must be positive"),
+    ("K < 0", _edit("model.K", -2.0), "model.K", "K must be positive"),
+    ("negative P", _edit("model.P", -0.01), "model.P", "P must be non-negative"),
     ("step of wrong sign", _edit("panels.1.step", -0.1), "panels[1]", "step -0.1 has the wrong sign"),
     ("millions of points", _edit("panels.1.step", 1e-7), "panels[1]", "more than 100000"),
     ("name with /", _edit("name", "a/b"), "name", "plain folder name"),
@@ -99,7 +99,7 @@ def test_pydantic_noise_is_gone(tmp_path):
     e = error_of(write(tmp_path, _edit("model.Kp", 1)(BASE)))
     assert str(e).endswith("model.Kp: unknown key (extra inputs are not permitted)")
     e = error_of(write(tmp_path, _edit("model.K", 0)(BASE)))
-    assert str(e).endswith("model.K: Input should be greater than 0")
+    assert str(e).endswith("model.K: K must be positive, got 0.0")
     assert "Value error" not in str(error_of(write(tmp_path, _edit("model.N", 8)(BASE))))
 
 
@@ -178,7 +178,7 @@ def test_override_can_fix_the_file(tmp_path):
     ("model.N=abc", "model.N", "valid integer"),
     ("model.N=1.5", "model.N", "fractional part"),
     ("model.N=10", "model.N", "at least 16"),
-    ("model.K=-1", "model.K", "greater than 0"),
+    ("model.K=-1", "model.K", "K must be positive"),
     ("solver.symmetry=octant", "solver.symmetry", "'quarter', 'half' or 'none'"),
     ("panels.1.step=-0.1", "panels[1]", "wrong sign"),
     ("name=../x", "name", "plain folder name"),

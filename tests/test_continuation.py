@@ -12,13 +12,14 @@ import numpy as np
 import pytest
 import scipy.sparse as sp
 
-from ringchain_ida import RingChain, SolverError, SteadySolver
-from ringchain_ida.experiments import theory
-from ringchain_ida.experiments.continuation import Event, continue_ringchain, pseudo_arclength
+from ringchain_ida import SolverError, SteadySolver, ring_chain
+from ringchain_ida.experiments.continuation import continue_model
 from ringchain_ida.experiments.fixed_x import FixedXScanner
 from ringchain_ida.experiments.states import start_state
 from ringchain_ida.experiments.sweep import run_leg
+from ringchain_ida.model import theory
 from ringchain_ida.solvers.bordered import STAGE, BorderedCorrector
+from ringchain_ida.solvers.palc import Event, pseudo_arclength
 
 # --- the normal form p - y^2 (fold at p = 0) ------------------------------------------
 
@@ -98,11 +99,11 @@ def test_tangent_at_an_exact_fold_and_corrector_failure() -> None:
 @pytest.fixture(scope="module")
 def planar_F():
     """N = 200, K = 64, P = 0.01 (K'' = 0), continued in F from the circle."""
-    model = RingChain(N=200, K=64.0, P=0.01)
+    model = ring_chain(N=200, K=64.0, P=0.01)
     sol = SteadySolver()
     r0, c = start_state(model, sol, "quarter")
     st = sol.solve(model, r0, c)
-    res = continue_ringchain(model, "F", st)
+    res = continue_model(model, "F", st)
     return model, sol, r0, c, st, res
 
 
@@ -138,11 +139,11 @@ def test_ringchain_stable_branch_equals_sweep_and_labels_flip_at_fold(planar_F) 
 def test_full_space_labels_report_the_rotation_instability() -> None:
     """K'' = 0: every constricted state (F > 0) is stable in the symmetric unknowns and unstable
     to rigid rotation in the full space; the circle (F = 0) is stable in both (zero modes removed)."""
-    model = RingChain(N=64, K=64.0, P=0.01)
+    model = ring_chain(N=64, K=64.0, P=0.01)
     sol = SteadySolver()
     r0, c = start_state(model, sol, "quarter")
     st = sol.solve(model, r0, c)
-    res = continue_ringchain(model, "F", st, full_space=True, max_steps=4, contact=False)
+    res = continue_model(model, "F", st, full_space=True, max_steps=4, contact=False)
     b = res.segments[0].branch
     assert b.labels[0]["stable"] and b.labels[0]["stable_full"]
     assert all(lab["stable"] and not lab["stable_full"] for lab in b.labels[1:])
@@ -170,12 +171,12 @@ def test_ringchain_contact_and_release_threshold(planar_F) -> None:
 def test_from_the_held_state_release_event_then_free_branch_back_to_the_circle() -> None:
     """Held at F = 0.5 > F_rel, continued down: the release is a located event on the held branch,
     then the free (unstable) branch rises to the fold and the stable one returns to F = 0."""
-    model = RingChain(N=200, K=64.0, P=0.01, F=0.5)
+    model = ring_chain(N=200, K=64.0, P=0.01, F=0.5)
     sol = SteadySolver()
     r0, c = start_state(model, sol, "quarter")
     st = sol.solve(model, r0, c)
     assert st.held
-    res = continue_ringchain(model, "F", st, direction=-1)
+    res = continue_model(model, "F", st, direction=-1)
     assert [s.kind for s in res.segments] == ["held", "free"]
     assert res.segments[0].branch.status == "event:release"
     rel = [r for r in res.releases if r["located"] == "event on the held branch"]
@@ -189,11 +190,11 @@ def test_from_the_held_state_release_event_then_free_branch_back_to_the_circle()
 
 def test_twist_fold_in_phi0_equals_fixed_X_maximum() -> None:
     """N = 160, K' = K, twist: continue in phi0 from 0 through the fold to the contact and release."""
-    model = RingChain(N=160, K=64.0, P=0.01, K_prime=64.0, twist=True)
+    model = ring_chain(N=160, K=64.0, P=0.01, K_prime=64.0, twist=True)
     sol = SteadySolver()
     r0, c = start_state(model, sol, "quarter")
     st = sol.solve(model, r0, c)
-    res = continue_ringchain(model, "phi0", st, p_range=(0.0, np.pi))
+    res = continue_model(model, "phi0", st, p_range=(0.0, np.pi))
     assert len(res.folds) == 1
     b = res.segments[0].branch
     k = b.folds[0].index

@@ -30,12 +30,15 @@ def _sections(text: str) -> dict[str, str]:
 
 def test_every_key_of_every_model_and_panel_kind_is_documented() -> None:
     sections = _sections(docs.generate())
-    models: list[type[BaseModel]] = [schema.Config, schema.ModelSection, schema.SolverSection,
-                                     schema.OutputSection, schema.Expect]
+    models: list[type[BaseModel]] = [schema.Config, schema.SolverSection, schema.OutputSection, schema.Expect]
     for m in models:
         body = sections[docs.section_title(m)]
         for name in m.model_fields:
             assert f"| `{name}` |" in body, (m.__name__, name)
+    for kind, sec in schema.MODEL_SECTIONS.items():  # every model kind and each of its parameters
+        body = sections[f"model kind {kind}"]
+        for name in sec.model_fields:
+            assert f"| `{name}` |" in body, (kind, name)
     kinds = docs.panel_kinds()
     assert {p.model_fields["kind"].annotation.__args__[0] for p in kinds} >= {
         "radius_vs_P", "profiles", "sweep", "fixed_x", "critical_vs", "movie"}
@@ -47,8 +50,8 @@ def test_every_key_of_every_model_and_panel_kind_is_documented() -> None:
 
 def test_row_contents() -> None:
     text = docs.generate()
-    assert "| `phi0` | number | 0.0 |  | rad | twist angle phi0 of the clamped end regions, Eq. (7) |" in text
-    assert "| `K` | number | 64.0 | > 0 |  | spring constant K of Eq. (1) |" in text
+    assert "| `phi0` | number | 0.0 |  | rad | twist angle phi0 of the clamped end regions, Eq. (7) (twist model) |" in text
+    assert "| `K` | number | 64.0 |  |  | spring constant K of Eq. (1) (> 0) |" in text
     assert '| `spacing` | one of `"linear"`, `"geometric"`, `"motion"` | "linear" |' in text
     assert "| `t_max` | number or null | null | > 0 | time |" in text
     assert "| `name` | string | required |" in text

@@ -5,9 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from ringchain_ida.model.dofs import DofMap, interleaved_position
-from ringchain_ida.model.forces import full_jacobian
-from ringchain_ida.model.params import ParameterError, RingChain
+from ringchain_ida.model import ParameterError, ring_chain
+from ringchain_ida.model.dofs import DofMap, full_jacobian, interleaved_position
 from ringchain_ida.model.problem import Constraints, Problem
 
 
@@ -41,13 +40,13 @@ def test_interleaved_order_bandwidth_full_3d(N):
     particle: |row - col| <= 2 * 3 + 2 = 8, independent of N (the natural order
     1..N would give N - 1 particles apart through the periodic link).
     """
-    dm = DofMap.build(N, "none")
+    dm = DofMap.build(ring_chain(N=N), "none")
     assert dm.n == 3 * N
     ml, mu = dm.bandwidths()
     assert ml <= 8 and mu <= 8
     # The pattern must hold every nonzero of S J A (else the banded solvers drop entries).
     r = np.random.default_rng(N).standard_normal((N, 3))
-    J = full_jacobian(RingChain(N=N, K=1.0, P=0.5, K_prime=25.0, twist=True), r)
+    J = full_jacobian(ring_chain(N=N, K=1.0, P=0.5, K_prime=25.0, twist=True), r)
     Jy = (J[dm.rows] @ dm.A).tocoo()
     pat = dm.pattern.tocsr()
     assert np.all(pat[Jy.row, Jy.col] != 0)
@@ -70,7 +69,7 @@ def test_symmetric_bandwidths_small(symmetry, planar, bound):
     mask = np.zeros((N, 3), bool)
     if planar:
         mask[:, 2] = True
-    dm = DofMap.build(N, symmetry, mask)
+    dm = DofMap.build(ring_chain(N=N), symmetry, mask)
     ml, mu = dm.bandwidths()
     assert max(ml, mu) <= bound
 
@@ -83,7 +82,7 @@ def test_unknowns_in_interleaved_order():
     assert np.array_equal(order[:6], [0, N - 1, 1, N - 2, 2, N - 3])
     assert np.array_equal(np.sort(pos), np.arange(N))
     for symmetry in ("quarter", "half", "none"):
-        dm = DofMap.build(N, symmetry)
+        dm = DofMap.build(ring_chain(N=N), symmetry)
         p = pos[dm.rows // 3]
         assert np.all(np.diff(p) >= 0)
 
@@ -92,7 +91,7 @@ def test_unknowns_in_interleaved_order():
 def test_full_free_roundtrip(symmetry):
     N = 64
     rng = np.random.default_rng(7)
-    dm = DofMap.build(N, symmetry)
+    dm = DofMap.build(ring_chain(N=N), symmetry)
     r = symmetrize(rng.standard_normal((N, 3)), symmetry)
     assert np.allclose(dm.full(dm.free(r)), r, rtol=0, atol=1e-15)
     y = rng.standard_normal(dm.n)
@@ -106,7 +105,7 @@ def test_full_free_roundtrip(symmetry):
 @pytest.mark.parametrize("symmetry", ["quarter", "half"])
 def test_mirror_images_signs(symmetry):
     N = 64
-    dm = DofMap.build(N, symmetry)
+    dm = DofMap.build(ring_chain(N=N), symmetry)
     y = np.arange(1.0, dm.n + 1.0)  # all distinct, nonzero
     r = dm.full(y)
     for img, sgn in group(N, symmetry):
@@ -142,7 +141,7 @@ def test_pins_hold_their_values(symmetry):
     for img, sgn in group(N, symmetry):
         mask[img[[0, 5]]] |= mask[[0, 5]]
         vals[img[[0, 5]]] = vals[[0, 5]] * sgn
-    dm = DofMap.build(N, symmetry, mask, vals)
+    dm = DofMap.build(ring_chain(N=N), symmetry, mask, vals)
     for _ in range(3):
         r = dm.full(rng.standard_normal(dm.n))
         assert np.array_equal(r[mask], vals[mask])
@@ -154,29 +153,28 @@ def test_reduce_jacobian_is_S_J_A():
     """The precomputed CSC scatter equals the dense product S J A."""
     N = 32
     rng = np.random.default_rng(11)
-    model = RingChain(N=N, K=1.0, P=0.5, K_prime=25.0, twist=True)
+    model = ring_chain(N=N, K=1.0, P=0.5, K_prime=25.0, twist=True)
     r = rng.standard_normal((N, 3))
-    from ringchain_ida.model.forces import jacobian_blocks
 
     for symmetry in ("quarter", "half", "none"):
-        dm = DofMap.build(N, symmetry)
+        dm = DofMap.build(ring_chain(N=N), symmetry)
         J = full_jacobian(model, r).toarray()
         dense = J[dm.rows] @ dm.A.toarray()
         M = dm.pattern.copy()
-        M.data = dm.reduce_jacobian(jacobian_blocks(model, r))
+        M.data = dm.reduce_jacobian(model.jacobian_blocks(r))
         assert np.abs(M.toarray() - dense).max() < 1e-14 * np.abs(dense).max()
 
 
 def test_quarter_needs_N_divisible_by_4():
     with pytest.raises(ValueError, match="divisible by 4"):
-        DofMap.build(18, "quarter")
+        DofMap.build(ring_chain(N=18), "quarter")
     with pytest.raises(ParameterError, match="divisible by 4"):
-        Problem(RingChain(N=18), Constraints())
+        Problem(ring_chain(N=18), Constraints())
     # half and none are fine with N = 18
-    assert DofMap.build(18, "half").n > 0
-    assert Problem(RingChain(N=18), Constraints(symmetry="none")).dofs.n == 2 * 18
+    assert DofMap.build(ring_chain(N=18), "half").n > 0
+    assert Problem(ring_chain(N=18), Constraints(symmetry="none")).dofs.n == 2 * 18
 
 
 def test_unknown_symmetry_rejected():
     with pytest.raises(ValueError, match="symmetry"):
-        DofMap.build(16, "octant")
+        DofMap.build(ring_chain(N=16), "octant")

@@ -8,16 +8,15 @@ import yaml
 
 from ringchain_ida.experiments import dynamics
 from ringchain_ida.experiments.dynamics import frame_times, movie_study, prepare, record
-from ringchain_ida.model import geometry
-from ringchain_ida.model.params import RingChain
+from ringchain_ida.model import geometry, ring_chain
 from ringchain_ida.runner import movie, plots
 from ringchain_ida.runner.config import ConfigError, load_config, validate
 from ringchain_ida.runner.execute import run_config
 from ringchain_ida.solvers.steady import SteadySolver
 
 N = 64
-SPLIT = RingChain(N=N, K=64.0, P=0.01)  # exact fold at N = 64: F = 0.114459
-NECK = RingChain(N=128, K=64.0, P=0.01, K_prime=64.0, twist=True)
+SPLIT = ring_chain(N=N, K=64.0, P=0.01)  # exact fold at N = 64: F = 0.114459
+NECK = ring_chain(N=128, K=64.0, P=0.01, K_prime=64.0, twist=True)
 
 
 @pytest.fixture(scope="module")
@@ -70,7 +69,7 @@ def test_below_the_fold_relaxes_to_the_steady_state(solver) -> None:
 def test_twisted_neck_closes(solver) -> None:
     res = movie_study(NECK, "phi0", 1.5, 2.5, solver, "quarter", frames=4, ramp_step=0.1)
     assert not res.results["held_start"] and res.results["held_end"]
-    assert res.plot_data["twist"] and res.plot_data["states"].shape == (4, 128, 3)
+    assert res.plot_data["model"].kind == "twist" and res.plot_data["states"].shape == (4, 128, 3)
     assert np.abs(res.plot_data["states"][-1][:, 2]).max() > 0.1 * NECK.circle_radius  # a twisted 3D state
 
 
@@ -135,7 +134,7 @@ def test_render_writes_gif_strip_and_npz(tmp_path) -> None:
     assert all((tmp_path / n).stat().st_size > 0 for n in names)
     z = np.load(tmp_path / "split_trajectory.npz")
     np.testing.assert_array_equal(z["r"], result.plot_data["split"]["states"])
-    assert z["t"].shape == (6,) and str(z["parameter"]) == "F" and not bool(z["twist"])
+    assert z["t"].shape == (6,) and str(z["parameter"]) == "F" and str(z["kind"]) == "planar"
     from PIL import Image
 
     with Image.open(tmp_path / "split.gif") as im:

@@ -15,10 +15,10 @@ import math
 import numpy as np
 import pytest
 
-from ringchain_ida.model import geometry
-from ringchain_ida.model.forces import forces, full_jacobian, jacobian_blocks, pressure_sign
-from ringchain_ida.model.params import RingChain
+from ringchain_ida.model import geometry, ring_chain
+from ringchain_ida.model.dofs import full_jacobian
 from ringchain_ida.model.problem import Constraints, Problem
+from ringchain_ida.model.twist import pressure_sign
 
 # --- helpers ---------------------------------------------------------------------
 
@@ -67,17 +67,17 @@ NONLINEAR = {"pressure_planar", "pressure_twist"}
 
 def term_parts(term: str, N: int):
     """(model with the term, f_term(r), J_term(r)): the term isolated by subtracting the springs."""
-    base = RingChain(N=N, **BASE)
-    model = RingChain(N=N, **{**BASE, **TERMS[term]})
+    base = ring_chain(N=N, **BASE)
+    model = ring_chain(N=N, **{**BASE, **TERMS[term]})
     if term == "springs":
         def f_term(r):
-            return forces(model, r)
+            return model.forces(r)
 
         def j_term(r):
             return full_jacobian(model, r).toarray()
     else:
         def f_term(r):
-            return forces(model, r) - forces(base, r)
+            return model.forces(r) - base.forces(r)
 
         def j_term(r):
             return full_jacobian(model, r).toarray() - full_jacobian(base, r).toarray()
@@ -116,18 +116,18 @@ def test_term_jacobian_matches_fd(term, N, rng):
 def test_constriction_has_zero_jacobian(rng):
     """F is a constant force: it must not change the Jacobian at all."""
     r = random_state(rng, 16)
-    J0 = full_jacobian(RingChain(N=16, K=1.0, P=0.5), r).toarray()
-    JF = full_jacobian(RingChain(N=16, K=1.0, P=0.5, F=0.7), r).toarray()
+    J0 = full_jacobian(ring_chain(N=16, K=1.0, P=0.5), r).toarray()
+    JF = full_jacobian(ring_chain(N=16, K=1.0, P=0.5, F=0.7), r).toarray()
     assert np.array_equal(J0, JF)
 
 
 @pytest.mark.parametrize("N", [16, 32])
 @pytest.mark.parametrize("twist", [False, True])
 def test_total_jacobian_matches_fd(N, twist, rng):
-    model = RingChain(N=N, K=1.0, P=0.5, K_prime=25.0, F=0.7, twist=twist)
+    model = ring_chain(N=N, K=1.0, P=0.5, K_prime=25.0, F=0.7, twist=twist)
 
     def f(r):
-        return forces(model, r)
+        return model.forces(r)
 
     def j(r):
         return full_jacobian(model, r).toarray()
@@ -141,10 +141,10 @@ def test_total_jacobian_matches_fd(N, twist, rng):
 def test_blocks_layout(rng):
     """B[0] = df_m/dr_m, B[1] = df_m/dr_{m+1}, B[2] = df_m/dr_{m-1}, read off the FD Jacobian."""
     N = 16
-    model = RingChain(N=N, K=1.0, P=0.5, K_prime=25.0, twist=True)
+    model = ring_chain(N=N, K=1.0, P=0.5, K_prime=25.0, twist=True)
     r = random_state(rng, N)
-    Jfd = fd_jacobian(lambda s: forces(model, s), r, 1e-6)
-    B = jacobian_blocks(model, r)
+    Jfd = fd_jacobian(lambda s: model.forces(s), r, 1e-6)
+    B = model.jacobian_blocks(r)
     scale = np.abs(B).max()
     for m in range(N):
         for k, nb in enumerate((m, (m + 1) % N, (m - 1) % N)):
@@ -166,7 +166,7 @@ def _squashed_circle(N: int) -> np.ndarray:
 
 def _reduced_problem(symmetry: str, twist: bool, kind: str) -> Problem:
     ref = _squashed_circle(N_RED)
-    model = RingChain(N=N_RED, K=1.0, P=0.5, K_prime=25.0, F=0.4 if not twist else 0.0,
+    model = ring_chain(N=N_RED, K=1.0, P=0.5, K_prime=25.0, F=0.4 if not twist else 0.0,
                       phi0=0.9 if twist else 0.0, twist=twist)
     c = Constraints(symmetry=symmetry, clamp_ref=ref if twist else None)
     if kind == "hold":
@@ -200,23 +200,23 @@ def test_reduced_jacobian_matches_fd_of_rhs(symmetry, twist, kind, rng):
 @pytest.mark.parametrize("P", [0.002, 0.01, 0.3])
 def test_circle_is_exact_equilibrium(N, P):
     """Eq. (3): on the circle of radius P / (4 K sin^2(pi/N)) springs and pressure cancel."""
-    model = RingChain(N=N, K=64.0, P=P)
+    model = ring_chain(N=N, K=64.0, P=P)
     R = P / (4.0 * 64.0 * math.sin(math.pi / N) ** 2)
     assert model.circle_radius == pytest.approx(R, rel=1e-14)
-    f = forces(model, geometry.circle(N, R))
+    f = model.forces(geometry.circle(N, R))
     # Only roundoff remains: eps |r| K ~ eps K R per term against force_scale = 2 pi K R / N,
     # i.e. ~ eps N ~ 1e-15 (N = 16) .. 3e-13 (N = 1000).  The continuum radius
     # P N^2 / (4 K pi^2) instead would leave P (pi/N)^2 / 3, i.e. 2 pi^3 / (3 N^3) = 2e-8 at N = 1000.
     assert np.abs(f).max() / model.force_scale < 1e-12
     # ... and the test can fail: on the circle of radius 1.01 R the net inward force
     # is 4 K sin^2(pi/N) 1.01 R - P = 0.01 P, exactly radial.
-    f_off = forces(model, geometry.circle(N, 1.01 * R))
+    f_off = model.forces(geometry.circle(N, 1.01 * R))
     assert np.linalg.norm(f_off, axis=1) == pytest.approx(0.01 * P, rel=1e-8)
 
 
 def test_force_scale_is_spring_tension():
     """force_scale = K 2 pi R / N; on the circle the spring tension is K |r_{i+1} - r_i| = 2 K R sin(pi/N)."""
-    model = RingChain(N=1000, K=64.0, P=0.01)
+    model = ring_chain(N=1000, K=64.0, P=0.01)
     R = model.circle_radius
     assert model.force_scale == pytest.approx(2 * 64.0 * R * math.sin(math.pi / 1000), rel=1e-5)
 
@@ -247,10 +247,10 @@ def test_twist_pressure_reduces_to_planar_in_plane(K_prime, rng):
     """Eq. (8) in the z = 0 plane is Eq. (6): e_t = e_z on both halves."""
     N = 32
     r = _half_step_circle(rng, N)
-    planar = RingChain(N=N, K=1.0, P=0.5, K_prime=K_prime)
-    twist = planar.with_(twist=True)
+    planar = ring_chain(N=N, K=1.0, P=0.5, K_prime=K_prime)
+    twist = ring_chain(twist=True, N=N, K=planar.K, P=planar.P, K_prime=planar.K_prime)
     # Same floating-point operations up to the sign of e: agreement to roundoff.
-    assert np.abs(forces(twist, r) - forces(planar, r)).max() < 1e-14
+    assert np.abs(twist.forces(r) - planar.forces(r)).max() < 1e-14
 
 
 def test_twist_pressure_on_axis_reduces_to_planar(rng):
@@ -265,9 +265,9 @@ def test_twist_pressure_on_axis_reduces_to_planar(rng):
     r = _half_step_circle(rng, N)
     r[0, 0] = 0.0
     r[N // 2, 0] = 0.0
-    planar = RingChain(N=N, K=1.0, P=0.5)
-    twist = planar.with_(twist=True)
-    ft, fp = forces(twist, r), forces(planar, r)
+    planar = ring_chain(N=N, K=1.0, P=0.5)
+    twist = ring_chain(twist=True, N=N, K=planar.K, P=planar.P, K_prime=planar.K_prime)
+    ft, fp = twist.forces(r), planar.forces(r)
     for row in (0, N // 2):
         assert np.abs(ft[row] - fp[row]).max() < 1e-14, (row, ft[row], fp[row])
 
@@ -298,8 +298,8 @@ def test_forces_are_mirror_equivariant(twist, rng):
     if twist:
         r[:, 2] = 0.2 * rng.standard_normal(N)
         r = _symmetrize(r)
-    model = RingChain(N=N, K=1.0, P=0.5, K_prime=25.0, F=0.4, twist=twist)
-    f = forces(model, r)
+    model = ring_chain(N=N, K=1.0, P=0.5, K_prime=25.0, F=0.4, twist=twist)
+    f = model.forces(r)
     # S2 puts the top and bottom particles (rows N/4, 3N/4) on the y axis, where e_t
     # is undefined; every twist problem clamps them (Eq. 7), so their rows are never
     # used and are left out here.  All other rows must map exactly.
@@ -316,8 +316,8 @@ def test_constriction_acts_on_forced_pair_only(rng):
     F = 0.7
     r = random_state(rng, N)
     for twist in (False, True):
-        m0 = RingChain(N=N, K=1.0, P=0.5, K_prime=25.0, twist=twist)
-        d = forces(m0.with_(F=F), r) - forces(m0, r)
+        m0 = ring_chain(N=N, K=1.0, P=0.5, K_prime=25.0, twist=twist)
+        d = m0.with_(F=F).forces(r) - m0.forces(r)
         expected = np.zeros((N, 3))
         expected[0, 0] = -F
         expected[N // 2, 0] = +F
@@ -330,17 +330,17 @@ def test_translation_invariance_and_squeeze(rng):
     r = random_state(rng, N)
     shift = np.array([0.37, -0.21, 0.14])
     for twist in (False,):  # e_t of Eq. (8) depends on (x, z) itself, so only the planar model
-        model = RingChain(N=N, K=1.0, P=0.5, F=0.7, twist=twist)
-        assert np.abs(forces(model, r + shift) - forces(model, r)).max() < 1e-13
+        model = ring_chain(N=N, K=1.0, P=0.5, F=0.7, twist=twist)
+        assert np.abs(model.forces(r + shift) - model.forces(r)).max() < 1e-13
         sq = model.with_(K_prime=25.0)
-        d = forces(sq, r + shift) - forces(sq, r)
+        d = sq.forces(r + shift) - sq.forces(r)
         expected = -sq.K2 * np.array([shift[0], 0.0, shift[2]])
         assert sq.K2 > 0.9
         assert np.abs(d - expected[None, :]).max() < 1e-13
     # The twist pressure is still invariant under a shift along y (the twist axis).
-    tw = RingChain(N=N, K=1.0, P=0.5, F=0.7, twist=True)
+    tw = ring_chain(N=N, K=1.0, P=0.5, F=0.7, twist=True)
     sy = np.array([0.0, 0.83, 0.0])
-    assert np.abs(forces(tw, r + sy) - forces(tw, r)).max() < 1e-13
+    assert np.abs(tw.forces(r + sy) - tw.forces(r)).max() < 1e-13
 
 
 def test_planar_forces_rotation_equivariant(rng):
@@ -349,5 +349,5 @@ def test_planar_forces_rotation_equivariant(rng):
     r = _half_step_circle(rng, N)
     a = 0.7
     Q = np.array([[math.cos(a), -math.sin(a), 0.0], [math.sin(a), math.cos(a), 0.0], [0.0, 0.0, 1.0]])
-    model = RingChain(N=N, K=1.0, P=0.5)
-    assert np.abs(forces(model, r @ Q.T) - forces(model, r) @ Q.T).max() < 1e-13
+    model = ring_chain(N=N, K=1.0, P=0.5)
+    assert np.abs(model.forces(r @ Q.T) - model.forces(r) @ Q.T).max() < 1e-13

@@ -5,12 +5,12 @@ from __future__ import annotations
 import multiprocessing
 from concurrent.futures import ProcessPoolExecutor, ThreadPoolExecutor
 
-from ringchain_ida import RingChain, SteadySolver
+from ringchain_ida import SteadySolver, ring_chain
 from ringchain_ida.experiments.studies import critical_study
 
 
 def _rows(executor=None) -> list[dict]:
-    m = RingChain(N=64, K=64, P=0.01)
+    m = ring_chain(N=64, K=64, P=0.01)
     res = critical_study(m, "P", [0.005, 0.01, 0.02], "F", SteadySolver(), "quarter", X_points=12,
                          executor=executor)
     return res.results["critical_vs_P"]

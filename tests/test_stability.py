@@ -17,8 +17,7 @@ import math
 import numpy as np
 import pytest
 
-from ringchain_ida.model import geometry
-from ringchain_ida.model.params import RingChain
+from ringchain_ida.model import RingChain, geometry, ring_chain
 from ringchain_ida.model.problem import Constraints, Problem
 from ringchain_ida.solvers.relax import relax
 from ringchain_ida.solvers.stability import stability
@@ -88,7 +87,7 @@ def test_constricted_state_stable_with_symmetry(f1_state, paper_model_f1):
 
 
 def test_circle_zero_modes_and_stability():
-    model = RingChain(N=200, K=64.0, P=0.01)
+    model = ring_chain(N=200, K=64.0, P=0.01)
     r = geometry.circle(200, model.circle_radius)
     st = stability(Problem(model, Constraints(symmetry="none")), r)
     assert set(st.zero_modes) == {"translation_x", "translation_y", "rotation_z"}
@@ -102,7 +101,7 @@ def test_circle_zero_modes_and_stability():
 def test_sparse_eigs_path_matches_dense():
     """n > 400 uses shift-invert eigs; it must find the same leading eigenvalues as a dense solve."""
     N = 256
-    model = RingChain(N=N, K=64.0, P=0.01, F=0.3)  # F < N P / (2 pi) = 0.41: open state
+    model = ring_chain(N=N, K=64.0, P=0.01, F=0.3)  # F < N P / (2 pi) = 0.41: open state
     s = steady_state(model)
     assert not s.held
     problem = Problem(model, Constraints(symmetry="none"))
@@ -142,11 +141,11 @@ def test_time_integration_sees_the_rotation(f1_state, paper_model_f1):
 
 def test_sector_decomposition_equals_the_full_space_spectrum() -> None:
     """At a mirror-symmetric state the full Jacobian splits into four sectors (chi1, chi2)."""
-    from ringchain_ida import Constraints, Problem, RingChain, steady_state
+    from ringchain_ida import Constraints, Problem, ring_chain, steady_state
     from ringchain_ida.solvers.stability import full_space_stability, stability
 
     for K_prime in (0.0, 64.0):
-        m = RingChain(N=200, K=64, P=0.01, F=0.25, K_prime=K_prime)
+        m = ring_chain(N=200, K=64, P=0.01, F=0.25, K_prime=K_prime)
         s = steady_state(m)
         full = stability(Problem(m, Constraints(symmetry="none")), s.r, k=4)
         sect = full_space_stability(s.problem, s.r, k=4)

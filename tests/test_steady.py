@@ -7,13 +7,10 @@ import math
 import numpy as np
 import pytest
 
-from ringchain_ida.model import geometry
-from ringchain_ida.model.forces import forces
-from ringchain_ida.model.params import ParameterError, RingChain
+from ringchain_ida.model import ParameterError, RingChain, geometry, ring_chain
 from ringchain_ida.model.problem import Constraints, Problem
 from ringchain_ida.solvers.errors import SolverError
 from ringchain_ida.solvers.polish import NewtonPolisher
-from ringchain_ida.solvers.relax import release_force
 from ringchain_ida.solvers.steady import SteadySolver, steady_state
 
 
@@ -33,7 +30,7 @@ def stage_names(s) -> list[str]:
 @pytest.mark.parametrize("P", [0.002, 0.006, 0.01, 0.02])
 def test_fig1_circle_radius(P):
     N, K = 1000, 64.0
-    model = RingChain(N=N, K=K, P=P)
+    model = ring_chain(N=N, K=K, P=P)
     R = P / (4.0 * K * math.sin(math.pi / N) ** 2)  # Eq. (3), exact on the lattice
     s = steady_state(model, geometry.circle(N, 0.7 * R), tol=1e-12)
     relax_stages = [st for st in s.stages if st["stage"] == "relax"]
@@ -63,7 +60,7 @@ def test_constricted_state_residual(f1_state, paper_model_f1):
     assert s.residual <= 1e-10
     # Independent of the DofMap: the full force on every particle (no pins here,
     # except z = 0 of the planar problem, where the force is 0 anyway).
-    f = forces(model, s.r)
+    f = model.forces(s.r)
     assert np.abs(f).max() / model.force_scale <= 1e-10
     assert np.all(s.r[:, 2] == 0.0)
     # Mirror symmetry about both axes.
@@ -125,7 +122,7 @@ def release_threshold_exact(N: int, P: float) -> float:
 
 
 def model_c(F: float) -> RingChain:
-    return RingChain(N=NC, K=KC, P=PC, F=F)
+    return ring_chain(N=NC, K=KC, P=PC, F=F)
 
 
 def test_two_cell_state_is_held_equilibrium():
@@ -134,7 +131,7 @@ def test_two_cell_state_is_held_equilibrium():
     # It is a quarter-symmetric held state (to the roundoff of sin(m phi') vs sin(2 pi - m phi')).
     assert np.abs(problem.full(problem.free(r)) - r).max() < 1e-14 * np.abs(r).max()
     assert problem.residual(problem.free(r)) < 1e-12
-    assert problem.pair_force(r) == pytest.approx(release_threshold_exact(NC, PC), rel=1e-12)
+    assert problem.model.pair_force(r) == pytest.approx(release_threshold_exact(NC, PC), rel=1e-12)
 
 
 def test_held_state_stays_held_above_threshold():
@@ -219,7 +216,7 @@ def test_hysteresis_just_above_threshold():
 
 @pytest.mark.parametrize("twist", [False, True])
 def test_release_force_equals_pair_force_on_symmetric_hold(twist):
-    """relax.release_force: 'in the symmetric states it is f_x on i = 1 (Problem.pair_force)'.
+    """Model.release_force: 'in the symmetric states it is f_x on i = 1 (Model.pair_force)'.
 
     For any quarter-symmetric held state the forces on i = 1 and i = N/2 + 1 are
     mirror images (S2), so (f_x(1) - f_x(N/2+1)) / 2 = f_x(1).
@@ -228,14 +225,14 @@ def test_release_force_equals_pair_force_on_symmetric_hold(twist):
     rng = np.random.default_rng(5)
     ref = geometry.circle(N, 1.0)
     ref[:, 0] *= 0.6
-    model = RingChain(N=N, K=1.0, P=0.5, K_prime=25.0, phi0=0.8 if twist else 0.0, twist=twist)
+    model = ring_chain(N=N, K=1.0, P=0.5, K_prime=25.0, phi0=0.8 if twist else 0.0, twist=twist)
     problem = Problem(model, Constraints(hold=True, clamp_ref=ref if twist else None))
     base = ref.copy()
     if twist:
         base[:, 2] = 0.2
     r = problem.full(problem.free(base) + 0.02 * rng.standard_normal(problem.dofs.n))
     assert r[0, 0] == r[0, 2] == r[N // 2, 0] == r[N // 2, 2] == 0.0
-    assert release_force(problem, r) == pytest.approx(problem.pair_force(r), abs=1e-12 * model.force_scale)
+    assert model.release_force(r) == pytest.approx(problem.model.pair_force(r), abs=1e-12 * model.force_scale)
 
 
 # --- fixed X (Figs. 3, 6b) ------------------------------------------------------------
@@ -248,7 +245,7 @@ def test_fixed_X_pins_and_pair_force():
     assert not s.held
     assert s.r[0, 0] == X and s.r[NC // 2, 0] == -X
     assert np.all(s.r[[0, NC // 2], 1:] == 0.0)
-    assert s.pair_force == forces(model, s.r)[0, 0]
+    assert s.pair_force == model.forces(s.r)[0, 0]
     assert s.residual <= 1e-10  # of the free unknowns only; row 0 is v, not 0
 
 
@@ -282,15 +279,15 @@ def test_fixed_X_root_is_the_free_steady_state():
 
 def test_fixed_X_twist_pins():
     N = 64
-    ref = steady_state(RingChain(N=N, K_prime=64.0)).r  # the F = 0 spheroid (K' = K)
-    model = RingChain(N=N, K_prime=64.0, phi0=1.0, twist=True)
+    ref = steady_state(ring_chain(N=N, K_prime=64.0)).r  # the F = 0 spheroid (K' = K)
+    model = ring_chain(N=N, K_prime=64.0, phi0=1.0, twist=True)
     X = 0.5 * ref[0, 0]
     s = steady_state(model, ref, Constraints(fixed_X=X, clamp_ref=ref))
     assert s.r[0, 0] == X and s.r[N // 2, 0] == -X
     assert np.all(s.r[[0, N // 2], 1:] == 0.0)
     assert s.X == X
     assert s.residual <= 1e-10
-    assert s.pair_force == forces(model, s.r)[0, 0]
+    assert s.pair_force == model.forces(s.r)[0, 0]
 
 
 # --- errors ---------------------------------------------------------------------------
@@ -307,23 +304,30 @@ def test_fixed_X_twist_pins():
 ])
 def test_ringchain_rejects_bad_parameters(kw, field):
     with pytest.raises(ParameterError, match=rf"^{field}\b"):
-        RingChain(**kw)
+        ring_chain(**kw)
 
 
 def test_ringchain_accepts_boundary_values():
-    RingChain(N=16, P=0.0)  # N = 16 and P = 0 are allowed
+    """N = 16 and P = 0 are the boundary values the model admits; just below each, it refuses."""
+    m = ring_chain(N=16, P=0.0)
+    assert (m.N, m.P, m.K2) == (16, 0.0, 0.0)
+    assert m.force_scale > 0  # P = 0: the force scale falls back to K 2 pi / N (no circle radius)
+    with pytest.raises(ParameterError, match="at least 16"):
+        ring_chain(N=14)
+    with pytest.raises(ParameterError, match="P must be non-negative"):
+        ring_chain(N=16, P=-1e-300)
 
 
 def test_problem_rejects_inconsistent_constraints():
     with pytest.raises(ParameterError, match="clamp_ref"):
-        Problem(RingChain(N=64, twist=True), Constraints())
+        Problem(ring_chain(N=64, twist=True), Constraints())
     with pytest.raises(ParameterError, match="exclude"):
-        Problem(RingChain(N=64), Constraints(hold=True, fixed_X=0.1))
+        Problem(ring_chain(N=64), Constraints(hold=True, fixed_X=0.1))
 
 
 def test_kinsol_failure_names_the_stage():
     N = 64
-    model = RingChain(N=N, F=0.3)
+    model = ring_chain(N=N, F=0.3)
     problem = Problem(model, Constraints())
     rng = np.random.default_rng(2)
     wild = geometry.circle(N, model.circle_radius) * (1.0 + 0.3 * rng.standard_normal((N, 1)))

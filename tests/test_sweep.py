@@ -4,9 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from ringchain_ida import RingChain, SteadySolver
+from ringchain_ida import SteadySolver, ring_chain
 from ringchain_ida.experiments.states import start_state
 from ringchain_ida.experiments.sweep import critical_from_legs, grid, run_leg
+from ringchain_ida.model import RingChain
 
 
 def _sweeps(model: RingChain, up: np.ndarray, down: np.ndarray, accelerate: bool):
@@ -24,7 +25,7 @@ def test_accelerated_sweep_equals_pure_relaxation_at_every_step() -> None:
     N = 200 keeps it fast; F_c ~ N P / (2 pi) = 0.32 sets the sweep range. Tolerance 1e-6 in X:
     relaxation stops at 1e-7 x force scale before the polish, both end at 1e-10.
     """
-    m = RingChain(N=200, K=64, P=0.01)
+    m = ring_chain(N=200, K=64, P=0.01)
     up, down = grid(0.0, 0.40, 0.01), grid(0.40, 0.25, -0.01)
     fa, fb = _sweeps(m, up, down, True)
     sa, sb = _sweeps(m, up, down, False)

@@ -5,10 +5,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from ringchain_ida import Constraints, Problem, RingChain, SteadySolver
+from ringchain_ida import Constraints, Problem, SteadySolver, ring_chain
 from ringchain_ida.experiments.states import start_state
-from ringchain_ida.experiments.theory import twist_release_angle
+from ringchain_ida.model import RingChain
 from ringchain_ida.model.geometry import clamp_mask, clamp_positions
+from ringchain_ida.model.theory import twist_release_angle
 
 N = 160
 
@@ -42,7 +43,7 @@ def test_clamp_rotation_is_eq7() -> None:
 
 
 def _twist(phi0: float = 0.0) -> tuple[RingChain, np.ndarray, Constraints, SteadySolver]:
-    model = RingChain(N=N, K=64, P=0.01, K_prime=64, phi0=phi0, twist=True)
+    model = ring_chain(N=N, K=64, P=0.01, K_prime=64, phi0=phi0, twist=True)
     sol = SteadySolver()
     r0, c = start_state(model, sol, "quarter")
     return model, r0, c, sol

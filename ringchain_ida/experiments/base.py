@@ -21,8 +21,14 @@ class Table:
     def add(self, *values: float) -> None:
         self.rows.append([float(v) for v in values])
 
-    def array(self) -> np.ndarray:
-        return np.asarray(self.rows, float).reshape(-1, len(self.columns))
+    def extend(self, rows: np.ndarray) -> None:
+        """Add many rows at once (an array of shape (n, len(columns)))."""
+        self.rows.extend(np.asarray(rows, float).tolist())
+
+    def column(self, name: str) -> np.ndarray:
+        """One column by name, as a float array."""
+        k = self.columns.index(name)
+        return np.array([row[k] for row in self.rows], float)
 
 
 @dataclass

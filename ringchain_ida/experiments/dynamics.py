@@ -29,9 +29,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..model import geometry
-from ..model.params import RingChain
+from ..model.base import Model
 from ..model.problem import Constraints, Problem
+from ..solvers import contacts
 from ..solvers.errors import SolverError
 from ..solvers.relax import relax
 from ..solvers.steady import SteadySolver, SteadyState
@@ -42,7 +42,6 @@ from .sweep import grid, run_leg
 SPACINGS = ("linear", "geometric", "motion")
 END_TOL = 1e-7
 """A trajectory ends at max|dr/dt| <= END_TOL x force scale (or the solver's relax_tol, if smaller)."""
-UNITS = {"F": "force", "phi0": "rad"}
 
 
 @dataclass
@@ -54,7 +53,7 @@ class Trajectory:
     or 't_max'.
     """
 
-    model: RingChain
+    model: Model
     times: np.ndarray
     states: np.ndarray
     held: np.ndarray
@@ -75,38 +74,37 @@ class Trajectory:
 Observer = Callable[[float, np.ndarray, bool], None]
 
 
-def _integrate(model: RingChain, r0: np.ndarray, constraints: Constraints, observer: Observer, *,
+def _integrate(model: Model, r0: np.ndarray, constraints: Constraints, observer: Observer, *,
                tol: float, rtol: float, linsolver: str, t_max: float | None, max_switches: int = 20,
                ) -> tuple[str, list[dict], np.ndarray, int]:
-    """Relax from r0, switching the hold at events; observer(t, r, held) after every internal step.
+    """Relax from r0 through the contact rule (``contacts.follow``); observer(t, r, held) after every step.
 
     Returns (status, events, final state, internal steps).
     """
-    c = constraints
-    r = np.asarray(r0, float)
-    t0, steps, events = 0.0, 0, []
+    clock = {"t0": 0.0, "steps": 0}
+    events: list[dict] = []
     limit = math.inf if t_max is None else float(t_max)
-    for _ in range(max_switches):
-        problem = Problem(model, c)
-        held = c.hold
 
-        def obs(t: float, y: np.ndarray, _p: Problem = problem, _t0: float = t0, _h: bool = held) -> None:
-            observer(_t0 + t, _p.full(y), _h)
+    def run(problem: Problem, r: np.ndarray) -> tuple[str, np.ndarray]:
+        held, t0 = problem.constraints.hold, clock["t0"]
+
+        def obs(t: float, y: np.ndarray) -> None:
+            observer(t0 + t, problem.full(y), held)
 
         remaining = 1e9 if t_max is None else max(limit - t0, 0.0)
         rr = relax(problem, problem.free(r), tol=tol, rtol=rtol, linsolver=linsolver, t_max=remaining,
                    observer=obs)
-        steps += rr.stats.get("steps", 0)
-        r = problem.full(rr.y)
-        t0 += rr.t
-        if rr.status in ("contact", "release"):
-            events.append({"kind": rr.status, "t": t0})
-            c = c.with_(hold=rr.status == "contact")
-            continue
-        if rr.status == "t_max" and t_max is None:
-            raise SolverError("relax (CVODE)", None, f"not steady by t = {t0:.3g} (residual {rr.residual:.2e})")
-        return rr.status, events, r, steps
-    raise SolverError("trajectory", None, f"contact switched {max_switches} times")
+        clock["steps"] += rr.stats.get("steps", 0)
+        clock["t0"] += rr.t
+        if rr.status in (contacts.CONTACT, contacts.RELEASE):
+            events.append({"kind": rr.status, "t": clock["t0"]})
+        elif rr.status == "t_max" and t_max is None:
+            raise SolverError("relax (CVODE)", None,
+                              f"not steady by t = {clock['t0']:.3g} (residual {rr.residual:.2e})")
+        return rr.status, problem.full(rr.y)
+
+    status, _, r = contacts.follow(model, r0, constraints, run, max_switches=max_switches)
+    return status, events, r, clock["steps"]
 
 
 def frame_times(trace: np.ndarray, frames: int, spacing: str, t_max: float | None = None) -> np.ndarray:
@@ -134,7 +132,7 @@ def frame_times(trace: np.ndarray, frames: int, spacing: str, t_max: float | Non
     return out
 
 
-def record(model: RingChain, r0: np.ndarray, constraints: Constraints, *, frames: int = 60,
+def record(model: Model, r0: np.ndarray, constraints: Constraints, *, frames: int = 60,
            spacing: str = "linear", t_max: float | None = None, tol: float = 1e-7, rtol: float = 1e-8,
            linsolver: str = "sparse") -> Trajectory:
     """The relaxation of ``r0`` under ``model`` (contact/release followed), at ``frames`` output times."""
@@ -147,9 +145,9 @@ def record(model: RingChain, r0: np.ndarray, constraints: Constraints, *, frames
     def first(t: float, r: np.ndarray, held: bool) -> None:
         d = float(np.sqrt(np.mean(np.sum((r - last["r"]) ** 2, axis=1))))
         last["r"], last["s"] = r, last["s"] + d
-        rows.append([t, geometry.neck_radius(r), geometry.half_distance(r), float(held), last["s"]])
+        rows.append([t, model.neck_radius(r), model.half_distance(r), float(held), last["s"]])
 
-    rows.append([0.0, geometry.neck_radius(r0), geometry.half_distance(r0), float(constraints.hold), 0.0])
+    rows.append([0.0, model.neck_radius(r0), model.half_distance(r0), float(constraints.hold), 0.0])
     status, events, r_end, steps = _integrate(model, r0, constraints, first, **opts)
     trace = np.asarray(rows, float)
     times = frame_times(trace, frames, spacing, t_max)
@@ -176,7 +174,7 @@ def record(model: RingChain, r0: np.ndarray, constraints: Constraints, *, frames
     return Trajectory(model, times, states, held, trace, events, status, stats)
 
 
-def prepare(model: RingChain, parameter: str, value: float, solver: SteadySolver, symmetry: str,
+def prepare(model: Model, parameter: str, value: float, solver: SteadySolver, symmetry: str,
             step: float = 0.05) -> SteadyState:
     """The steady state at ``parameter = value``, reached quasi-statically from 0 in ``step``s."""
     r0, c = start_state(model, solver, symmetry)
@@ -191,13 +189,7 @@ def prepare(model: RingChain, parameter: str, value: float, solver: SteadySolver
     return leg.last
 
 
-def _cell_radius(r: np.ndarray) -> float:
-    """Mean radius of the upper cell (rows 0 .. N/2 - 1: N/2 distinct particles when split)."""
-    cell = r[: r.shape[0] // 2, :2]
-    return float(np.linalg.norm(cell - cell.mean(axis=0), axis=1).mean())
-
-
-def movie_study(model: RingChain, parameter: str, from_value: float, to_value: float, solver: SteadySolver,
+def movie_study(model: Model, parameter: str, from_value: float, to_value: float, solver: SteadySolver,
                 symmetry: str, *, frames: int = 60, spacing: str = "linear", t_max: float | None = None,
                 ramp_step: float = 0.05, tol: float | None = None) -> ExperimentResult:
     """The steady state at ``from_value`` relaxing after the parameter is set to ``to_value``.
@@ -209,31 +201,30 @@ def movie_study(model: RingChain, parameter: str, from_value: float, to_value: f
     start = prepare(model, parameter, from_value, solver, symmetry, ramp_step)
     target = model.with_(**{parameter: float(to_value)})
     traj = record(target, start.r, start.problem.constraints, frames=frames, spacing=spacing, t_max=t_max,
-                  tol=min(END_TOL, solver.relax_tol) if tol is None else tol, rtol=solver.rtol,
-                  linsolver=solver.linsolver)
-    unit = UNITS.get(parameter, "1")
+                  tol=min(END_TOL, solver.options.relax_tol) if tol is None else tol, rtol=solver.options.rtol,
+                  linsolver=solver.options.linsolver)
+    unit = model.parameter_unit(parameter)
     ft = Table("frames", ["frame", "t", "X", "r", "held", parameter], ["1", "time", "length", "length", "bool",
                                                                        unit])
     for k, (t, r, h) in enumerate(zip(traj.times, traj.states, traj.held, strict=True)):
-        ft.add(k, t, geometry.neck_radius(r), geometry.half_distance(r), h, to_value)
+        ft.add(k, t, model.neck_radius(r), model.half_distance(r), h, to_value)
     tt = Table("trace", ["t", "X", "r", "held", "path_length"], ["time", "length", "length", "bool", "length"])
     tt.rows = traj.trace.tolist()
     contact = next((e["t"] for e in traj.events if e["kind"] == "contact"), None)
     res = {"parameter": parameter, "from_value": from_value, "to_value": to_value,
            "X_start": start.X, "r_start": start.half_distance, "held_start": start.held,
-           "X_end": geometry.neck_radius(traj.final), "r_end": geometry.half_distance(traj.final),
+           "X_end": model.neck_radius(traj.final), "r_end": model.half_distance(traj.final),
            "held_end": bool(traj.held[-1]), "t_contact": contact, "t_end": traj.t_end,
            "status": traj.status, "events": traj.events, "frames": frames, "spacing": spacing,
            "steps": traj.stats["trajectory_steps"]}
     end = Problem(target, start.problem.constraints.with_(hold=bool(traj.held[-1])))
     res["residual_end"] = end.residual(end.free(traj.final))
-    if not model.twist and model.K2 == 0.0 and traj.held[-1]:
-        res["cell_radius"] = _cell_radius(traj.final)
-        res["cell_radius_theory"] = model.P / (4.0 * model.K * math.sin(2.0 * math.pi / model.N) ** 2)
+    if traj.held[-1]:
+        res.update(model.split_checks(traj.final))
     out.results = res
     out.tables += [ft, tt]
     out.stats.update(traj.stats)
     out.plot_data = {"times": traj.times, "states": traj.states, "held": traj.held, "trace": traj.trace,
                      "events": traj.events, "parameter": parameter, "from_value": from_value,
-                     "to_value": to_value, "twist": model.twist}
+                     "to_value": to_value, "model": target}
     return out

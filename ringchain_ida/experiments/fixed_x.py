@@ -20,10 +20,10 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.optimize import brentq, minimize_scalar
 
-from ..model.params import RingChain
+from ..model.base import Model
 from ..model.problem import Constraints, Problem
 from ..solvers.errors import SolverError
-from ..solvers.stability import full_space_stability, stability
+from ..solvers.stability import label
 from ..solvers.steady import SteadySolver, SteadyState
 
 
@@ -31,7 +31,7 @@ from ..solvers.steady import SteadySolver, SteadyState
 class FixedXScanner:
     """Fixed-X steady states with warm starts from the nearest state solved so far."""
 
-    model: RingChain
+    model: Model
     parameter: str
     base: Constraints
     solver: SteadySolver
@@ -150,9 +150,4 @@ class FixedXScanner:
         st = self.state(X, p)
         m = self.model.with_(**{self.parameter: p})
         free = Problem(m, self.base.with_(fixed_X=None, hold=False))
-        sym = stability(free, st.r)
-        full = full_space_stability(free, st.r, symmetric=sym)
-        # The symmetric spectrum is part of the full one: an unstable symmetric state is unstable in full.
-        lead_full = max(full.leading.real, sym.leading.real)
-        return {"stable": sym.stable, "leading": sym.leading.real,
-                "stable_full": full.stable and sym.stable, "leading_full": lead_full}
+        return label(free, st.r, full_space=True).as_dict()

@@ -1,40 +1,38 @@
-"""Base states of the paper's experiments: the circle, the spheroid, the twisted problem."""
+"""Base states of the experiments: the model's reference state and the constraints that refer to it."""
 
 from __future__ import annotations
 
 import numpy as np
 
-from ..model import geometry
-from ..model.params import RingChain
+from ..model.base import Model
 from ..model.problem import Constraints
 from ..solvers.steady import SteadySolver, SteadyState
 
 
-def spheroid(model: RingChain, solver: SteadySolver | None = None, symmetry: str = "quarter") -> SteadyState:
-    """The F = 0 steady state of Eq. (6) (planar, z = 0), relaxed from the circle of Eq. (3).
+def reference_state(model: Model, solver: SteadySolver | None = None) -> SteadyState:
+    """The F = 0 steady state of ``model.reference_model()``, relaxed from its initial state.
 
-    With K'' = 0 it is the circle; with K'' > 0 an ellipse elongated along y (Fig. 4b).
-    Its (x_i0, y_i0) are the reference positions that Eq. (7) clamps and rotates.
+    For the ring chain: the planar spheroid of Eq. (6) (the circle when K'' = 0, an ellipse
+    elongated along y when K'' > 0, Fig. 4b), whose (x_i0, y_i0) Eq. (7) clamps and rotates.
+    It is mirror symmetric, so it is computed in the symmetric unknowns where the model
+    allows them (in the full ring its Jacobian has zero modes).
     """
     solver = solver or SteadySolver()
-    base = model.with_(F=0.0, phi0=0.0, twist=False)
-    r0 = geometry.circle(model.N, base.circle_radius)
-    return solver.solve(base, r0, Constraints(symmetry=symmetry))
+    base = model.reference_model()
+    try:
+        base.symmetry_group("quarter")
+        symmetry = "quarter"
+    except ValueError:
+        symmetry = "half"
+    return solver.solve(base, base.initial_state(), Constraints(symmetry=symmetry))
 
 
-def base_constraints(model: RingChain, symmetry: str, ref: np.ndarray | None) -> Constraints:
-    """The constraints every state of an experiment shares (clamps for the twist problem)."""
-    return Constraints(symmetry=symmetry, clamp_ref=ref if model.twist else None)
+def start_state(model: Model, solver: SteadySolver, symmetry: str) -> tuple[np.ndarray, Constraints]:
+    """The state an experiment starts from and its constraints (in the unknowns ``symmetry``).
 
-
-def start_state(model: RingChain, solver: SteadySolver, symmetry: str) -> tuple[np.ndarray, Constraints]:
-    """The state an experiment starts from and its constraints.
-
-    Planar problems start from the F = 0 spheroid (the circle when K'' = 0).  The
-    twist problem starts from the same spheroid, untwisted (phi0 = 0), and clamps
-    its end regions (Eq. 7): the reference is that spheroid.  The spheroid is mirror
-    symmetric, so it is always computed in the symmetric unknowns (in the full ring its
-    Jacobian has zero modes); the experiment then uses ``symmetry``.
+    Every experiment starts from the reference state (``reference_state``); it is also
+    the clamp reference of the constraints (the twist model clamps its end regions, Eq. 7;
+    other models ignore it).
     """
-    sph = spheroid(model, solver, "quarter" if model.N % 4 == 0 else symmetry)
-    return sph.r.copy(), base_constraints(model, symmetry, sph.r)
+    ref = reference_state(model, solver)
+    return ref.r.copy(), Constraints(symmetry=symmetry, clamp_ref=ref.r)

@@ -14,24 +14,21 @@ from concurrent.futures import Executor
 import numpy as np
 from scipy.optimize import brentq
 
-from ..model import geometry
-from ..model.params import RingChain
+from ..model import geometry, theory
+from ..model.base import Model
 from ..model.problem import Constraints
 from ..solvers.steady import SteadySolver, SteadyState
-from . import theory
 from .base import ExperimentAborted, ExperimentResult, Table, no_progress
 from .fixed_x import FixedXScanner
 from .states import start_state
 from .sweep import LegAborted, critical_from_legs, grid, instability_onset, leg_table, run_leg
-
-UNITS = {"F": "force", "phi0": "rad", "P": "force", "K_prime": "force/length"}
 
 
 def _key(v: float) -> str:
     return f"{v:g}"
 
 
-def _ramp(model: RingChain, parameter: str, target: float, solver: SteadySolver, symmetry: str,
+def _ramp(model: Model, parameter: str, target: float, solver: SteadySolver, symmetry: str,
           step: float) -> tuple[SteadyState, Constraints]:
     """The steady state at ``parameter = target``, reached quasi-statically from 0."""
     r0, c = start_state(model, solver, symmetry)
@@ -45,7 +42,7 @@ def _ramp(model: RingChain, parameter: str, target: float, solver: SteadySolver,
     return st, c
 
 
-def radius_vs_P(model: RingChain, Ps: list[float], solver: SteadySolver, symmetry: str) -> ExperimentResult:
+def radius_vs_P(model: Model, Ps: list[float], solver: SteadySolver, symmetry: str) -> ExperimentResult:
     """Fig. 1(b): the relaxed circle radius R(P) against Eq. (3), from a circle of 0.7 R."""
     out = ExperimentResult()
     t = Table("radius", ["P", "R", "R_theory", "R_continuum", "relative_error"],
@@ -54,7 +51,7 @@ def radius_vs_P(model: RingChain, Ps: list[float], solver: SteadySolver, symmetr
     for P in Ps:
         m = model.with_(P=P, F=0.0)
         R_th = theory.circle_radius(m.N, m.K, P)
-        st = solver.solve(m, geometry.circle(m.N, 0.7 * R_th), Constraints(symmetry=symmetry))
+        st = solver.solve(m, 0.7 * m.initial_state(), Constraints(symmetry=symmetry))
         R = geometry.mean_radius(st.r)
         e = abs(R - R_th) / R_th
         t.add(P, R, R_th, theory.circle_radius_continuum(m.N, m.K, P), e)
@@ -65,18 +62,17 @@ def radius_vs_P(model: RingChain, Ps: list[float], solver: SteadySolver, symmetr
                    "radius_continuum": {_key(P): theory.circle_radius_continuum(model.N, model.K, P)
                                         for P in Ps}}
     out.tables.append(t)
-    out.plot_data["radius_table"] = t.rows
     return out
 
 
-def profiles(model: RingChain, parameter: str, values: list[float], solver: SteadySolver,
+def profiles(model: Model, parameter: str, values: list[float], solver: SteadySolver,
              symmetry: str, step: float = 0.05) -> ExperimentResult:
     """Steady profiles at the given values, each continued quasi-statically from the last."""
     out = ExperimentResult()
     st, _ = _ramp(model, parameter, 0.0, solver, symmetry, step)
     prev = 0.0
     t = Table("profiles", [parameter, "i", "x", "y", "z", "r_i"],
-              [UNITS.get(parameter, "1"), "1", "length", "length", "length", "length"])
+              [model.parameter_unit(parameter), "1", "length", "length", "length", "length"])
     summary = {}
     for v in values:
         if v != prev:
@@ -86,8 +82,8 @@ def profiles(model: RingChain, parameter: str, values: list[float], solver: Stea
         prev = v
         rr = st.r
         rho = np.hypot(rr[:, 0], rr[:, 2])
-        for i in range(model.N):
-            t.add(v, i + 1, rr[i, 0], rr[i, 1], rr[i, 2], rho[i])
+        idx = np.arange(1, rr.shape[0] + 1)
+        t.extend(np.column_stack([np.full(rr.shape[0], float(v)), idx, rr, rho]))
         summary[_key(v)] = {"X": st.X, "r": st.half_distance, "held": st.held,
                             "area": geometry.profile_area(rr),
                             "aspect_ratio": float(np.ptp(rr[:, 1]) / (2.0 * rho.max()))}
@@ -97,7 +93,7 @@ def profiles(model: RingChain, parameter: str, values: list[float], solver: Stea
     return out
 
 
-def sweep_study(model: RingChain, parameter: str, start: float, stop: float, step: float,
+def sweep_study(model: Model, parameter: str, start: float, stop: float, step: float,
                 back_to: float | None, solver: SteadySolver, symmetry: str, *,
                 with_stability: bool = False, accelerate: bool = True, progress=no_progress,
                 ramp_step: float | None = None) -> ExperimentResult:
@@ -139,11 +135,9 @@ def _sweep_tables(out: ExperimentResult, legs: dict, parameter: str) -> None:
     for name, leg in legs.items():
         direction = "up" if name != "down" else "down"
         out.tables.append(leg_table(f"sweep_{name}", leg, direction))
-        out.plot_data[f"sweep_{name}"] = [[p.value, p.X, p.r, p.held, p.leading_full if p.leading_full
-                                           is not None else np.nan] for p in leg.points]
 
 
-def fixed_x_study(model: RingChain, parameter: str, curves: list[float], X_min: float | None, X_max: float | None,
+def fixed_x_study(model: Model, parameter: str, curves: list[float], X_min: float | None, X_max: float | None,
                   X_points: int, solver: SteadySolver, symmetry: str, *,
                   fold: bool = True, release: bool = True, labels: bool = True,
                   p_max: float | None = None, progress=no_progress) -> ExperimentResult:
@@ -151,17 +145,18 @@ def fixed_x_study(model: RingChain, parameter: str, curves: list[float], X_min: 
     out = ExperimentResult()
     r0, c = start_state(model, solver, symmetry)
     sc = FixedXScanner(model, parameter, c, solver, r0)
-    X0 = float(np.hypot(r0[0, 0], r0[0, 2]))  # the neck radius of the untwisted, unforced state
+    X0 = model.neck_radius(r0)  # the neck radius of the untwisted, unforced state
     X_max = 0.98 * X0 if X_max is None else X_max
     X_min = 0.005 * X0 if X_min is None else X_min
     Xs = np.linspace(X_max, X_min, X_points)
-    hi = p_max or {"F": 4.0 * model.force_scale, "phi0": np.pi}.get(parameter, 10.0)
+    hi = p_max or model.parameter_range(parameter)[1]
     bracket = (0.0, float(hi))
     # Warm the cache along the branch from the untwisted / unforced state.
     if parameter == "phi0":
         for p in np.linspace(0.0, max([*curves, 1.0]), 8):
             sc.v(X_max, float(p))
-    vt = Table("v_of_X", [parameter, "X", "v"], [UNITS[parameter], "length", "length/time"])
+    unit = model.parameter_unit(parameter)
+    vt = Table("v_of_X", [parameter, "X", "v"], [unit, "length", "length/time"])
     zeros = {}
     for p in progress(curves, total=len(curves), desc="v(X) curves"):
         vs = np.array([sc.v(float(X), float(p)) for X in Xs])
@@ -170,18 +165,15 @@ def fixed_x_study(model: RingChain, parameter: str, curves: list[float], X_min: 
         zeros[_key(p)] = sc.zeros(float(p), Xs, vs)
         out.plot_data.setdefault("v_curves", {})[_key(p)] = [Xs.tolist(), vs.tolist()]
     bt = Table("stationary_branch", ["X", parameter, "stable", "leading", "stable_full", "leading_full"],
-               ["length", UNITS[parameter], "bool", "1/time", "bool", "1/time"])
+               ["length", unit, "bool", "1/time", "bool", "1/time"])
     ps = sc.branch(Xs, bracket, progress)
     ps[ps < 0] = np.nan  # stationary only under a pulling force (F < 0), outside the model
-    rows = []
     for X, p in zip(Xs, ps, strict=True):
         if not np.isfinite(p):
             continue
         lab = sc.label(float(X), float(p)) if labels else {"stable": np.nan, "leading": np.nan,
                                                             "stable_full": np.nan, "leading_full": np.nan}
         bt.add(X, p, lab["stable"], lab["leading"], lab["stable_full"], lab["leading_full"])
-        rows.append([float(X), float(p), lab["stable"], lab["stable_full"]])
-    out.plot_data["branch"] = rows
     res: dict = {"zeros": zeros}
     if release or fold:
         last = ps[np.isfinite(ps)]
@@ -189,7 +181,7 @@ def fixed_x_study(model: RingChain, parameter: str, curves: list[float], X_min: 
         slope = sc.contact_slope(X0, bracket, rp)
     if release:
         res[f"release_{parameter}"] = rp
-        res.update(_release_theory(model, parameter, sc, rp))
+        res.update(model.closed_forms(parameter, sc.state(0.0, 0.0).r if parameter == "phi0" else None))
         res["contact_slope"] = slope
     if fold:
         finite = np.where(np.isfinite(ps), ps, -np.inf)
@@ -212,20 +204,7 @@ def fixed_x_study(model: RingChain, parameter: str, curves: list[float], X_min: 
     return out
 
 
-def _release_theory(model: RingChain, parameter: str, sc: FixedXScanner, rp: float) -> dict:
-    """The independent closed-form release threshold (``theory``) next to the computed one."""
-    if parameter == "F" and model.K2 == 0.0:
-        return {"release_theory": theory.release_force_estimate(model.N, model.P),
-                "remerging_eq5": theory.remerging_force_eq5(model.N, model.P),
-                "remerging_continuum": theory.remerging_force_continuum(model.N, model.P)}
-    if parameter == "phi0":
-        held = sc.state(0.0, 0.0)
-        x2, y2 = float(held.r[1, 0]), float(held.r[1, 1])
-        return {"release_theory": theory.twist_release_angle(model.K, model.P, x2, y2)}
-    return {}
-
-
-def critical_point(model: RingChain, parameter: str, v: float, driven: str, solver: SteadySolver,
+def critical_point(model: Model, parameter: str, v: float, driven: str, solver: SteadySolver,
                    symmetry: str, X_points: int = 40, p_max: float | None = None) -> dict:
     """Exact fold and release of ``driven`` at ``parameter = v`` (one row of ``critical_study``)."""
     m = model.with_(**{parameter: int(round(v)) if parameter == "N" else float(v)})
@@ -235,11 +214,11 @@ def critical_point(model: RingChain, parameter: str, v: float, driven: str, solv
     return {parameter: float(v), "upper": up, "lower": lo, "fold_X": r.get("fold_X"),
             "width": (up - lo) if (up is not None and lo is not None) else 0.0,
             "contact_slope": r.get("contact_slope"),
-            "theory_NP_2pi": theory.remerging_force_continuum(m.N, m.P) if driven == "F" else None,
+            "theory_NP_2pi": m.closed_forms(driven).get("theory_NP_2pi"),
             "release_theory": r.get("release_theory")}
 
 
-def critical_study(model: RingChain, parameter: str, values: list[float], driven: str,
+def critical_study(model: Model, parameter: str, values: list[float], driven: str,
                    solver: SteadySolver, symmetry: str, progress=no_progress, *, X_points: int = 40,
                    p_max: float | None = None, refine_closing: bool = False,
                    executor: Executor | None = None) -> ExperimentResult:
@@ -258,8 +237,9 @@ def critical_study(model: RingChain, parameter: str, values: list[float], driven
     out = ExperimentResult()
     t = Table(f"critical_vs_{parameter}", [parameter, f"upper_{driven}", f"lower_{driven}", "fold_X", "width",
                                            "contact_slope", "theory_NP_2pi", "release_theory"],
-              [UNITS.get(parameter, "1"), UNITS[driven], UNITS[driven], "length", UNITS[driven],
-               f"{UNITS[driven]}/length", UNITS[driven], UNITS[driven]])
+              [model.parameter_unit(parameter), *[model.parameter_unit(driven)] * 2, "length",
+               model.parameter_unit(driven), f"{model.parameter_unit(driven)}/length",
+               *[model.parameter_unit(driven)] * 2])
 
     def one(v: float) -> dict:
         return critical_point(model, parameter, v, driven, solver, symmetry, X_points, p_max)
@@ -269,7 +249,7 @@ def critical_study(model: RingChain, parameter: str, values: list[float], driven
     else:
         # One solver per task: its Newton polishers hold SUNDIALS state (threads must not share it).
         futures = [executor.submit(critical_point, model, parameter, float(v), driven,
-                                   SteadySolver(**solver.options), symmetry, X_points, p_max) for v in values]
+                                   SteadySolver(solver.options), symmetry, X_points, p_max) for v in values]
         rows = [f.result() for f in progress(futures, total=len(futures), desc=f"critical vs {parameter}")]
     for row in rows:
         t.add(*[np.nan if x is None else x for x in row.values()])
@@ -327,7 +307,7 @@ def _n_limit(rows: list[dict], driven: str) -> dict:
     return out
 
 
-def continuation_study(model: RingChain, parameter: str, solver: SteadySolver, symmetry: str, *,
+def continuation_study(model: Model, parameter: str, solver: SteadySolver, symmetry: str, *,
                        p_max: float | None = None, ds_max: float = 0.05, full_space: bool = False,
                        compare_at: list[float] | None = None) -> ExperimentResult:
     """Pseudo-arclength continuation of the branch from ``parameter`` = 0 (``continuation``).
@@ -336,20 +316,22 @@ def continuation_study(model: RingChain, parameter: str, solver: SteadySolver, s
     and X on the first (open) segment at the values ``compare_at`` (Newton at fixed p
     from the nearest branch point) for cross-checks against sweeps and fixed-X scans.
     """
-    from .continuation import continue_ringchain
+    from .continuation import continue_model
 
     out = ExperimentResult()
     r0, c = start_state(model, solver, symmetry)
     m0 = model.with_(**{parameter: 0.0})
     st = solver.solve(m0, r0, c)
-    hi = p_max or {"F": 4.0 * model.force_scale, "phi0": np.pi}.get(parameter, 10.0)
-    cont = continue_ringchain(m0, parameter, st, p_range=(0.0, float(hi)), ds_max=ds_max, full_space=full_space)
-    t = Table("branch", ["segment", parameter, "X", "stable"], ["0 free/1 held", UNITS[parameter], "length", "bool"])
-    rows = []
+    hi = p_max or model.parameter_range(parameter)[1]
+    cont = continue_model(m0, parameter, st, p_range=(0.0, float(hi)), ds_max=ds_max, full_space=full_space,
+                          ftol=solver.options.tol)
+    t = Table("branch", ["segment", parameter, "X", "stable"],
+              ["0 free/1 held", model.parameter_unit(parameter), "length", "bool"])
+    rows = []  # one per branch point
     for seg in cont.segments:
         st_ = seg.branch.stable
         for i, p in enumerate(seg.branch.p):
-            X = geometry.neck_radius(seg.r(i))
+            X = model.neck_radius(seg.r(i))
             t.add(seg.kind == "held", p, X, st_[i])
             rows.append([p, X, float(st_[i]), seg.kind == "held"])
     res: dict = {"summary": {k: v for k, v in cont.summary().items() if k != "stats"}}
@@ -378,13 +360,17 @@ def continuation_study(model: RingChain, parameter: str, solver: SteadySolver, s
                 i = int(part[np.argmin(np.abs(pb[part] - pc))])
                 n = seg.branch.states[i].size
                 sol = corr.solve(np.asarray(seg.branch.states[i]), float(pc), np.zeros(n), 1.0, polish=2)
-                out[_key(pc)] = geometry.neck_radius(seg.family.full(sol.y, float(pc)))
+                out[_key(pc)] = model.neck_radius(seg.family.full(sol.y, float(pc)))
             return out
 
         res["X_at"] = X_on(rising)
         res["X_unstable_at"] = X_on(returning)  # the branch beyond the fold, back towards the contact
     out.results = res
     out.tables.append(t)
-    out.plot_data["continuation"] = rows
     out.stats["continuation_points"] = len(rows)
+    out.stats["continuation_newton_iters"] = sum(seg.branch.stats.get("corrector_newton_iters", 0)
+                                                 for seg in cont.segments)
+    out.stats["continuation_max_residual"] = max(
+        float(np.max(np.abs(seg.family.G(y, p)))) / model.force_scale
+        for seg in cont.segments for y, p in zip(seg.branch.states, seg.branch.p, strict=True) if y is not None)
     return out

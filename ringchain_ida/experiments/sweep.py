@@ -16,10 +16,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..model.params import RingChain
+from ..model.base import Model
+from ..solvers import contacts
 from ..solvers.errors import SolverError
-from ..solvers.relax import contact_gap, release_force
-from ..solvers.stability import Stability, full_space_stability, stability
+from ..solvers.stability import Label, label
 from ..solvers.steady import SteadySolver, SteadyState
 from .base import Table, no_progress
 
@@ -35,6 +35,7 @@ class SweepPoint:
     leading: float | None = None
     leading_full: float | None = None
     sector: tuple[int, int] | None = None  # symmetry sector of the leading full-space eigenvalue
+    sectors: list[tuple[int, int]] = field(default_factory=list)  # all sectors tied for it
 
 
 @dataclass
@@ -56,8 +57,8 @@ class LegAborted(Exception):
         self.reason, self.leg = reason, leg
 
 
-def _newton_step(solver: SteadySolver, model: RingChain, prev: SteadyState,
-                 v0: np.ndarray | None = None) -> tuple[SteadyState, Stability] | None:
+def _newton_step(solver: SteadySolver, model: Model, prev: SteadyState,
+                 v0: np.ndarray | None = None) -> tuple[SteadyState, Label] | None:
     """Newton from the previous state; None unless the result is a stable, rule-abiding state."""
     c = prev.problem.constraints
     try:
@@ -66,13 +67,10 @@ def _newton_step(solver: SteadySolver, model: RingChain, prev: SteadyState,
         return None
     if st.stages[-1].get("newton_iters", 99) > 6:
         return None
-    if c.fixed_X is None:
-        if not c.hold and contact_gap(st.problem, st.r) <= 0:
-            return None
-        if c.hold and release_force(st.problem, st.r) > 0:
-            return None
-    stab = stability(st.problem, st.r, v0=v0)
-    return (st, stab) if stab.stable else None
+    if contacts.violation(st.problem, st.r) is not None:
+        return None
+    lab = label(st.problem, st.r, v0=v0)
+    return (st, lab) if lab.stable else None
 
 
 def _classify(prev: SweepPoint, cur: SweepPoint) -> str | None:
@@ -85,7 +83,7 @@ def _classify(prev: SweepPoint, cur: SweepPoint) -> str | None:
 
 
 def run_leg(
-    model: RingChain,
+    model: Model,
     parameter: str,
     values: Sequence[float],
     start: SteadyState,
@@ -112,7 +110,7 @@ def run_leg(
     return leg
 
 
-def _steps(leg: SweepLeg, model: RingChain, parameter: str, values: Sequence[float], solver: SteadySolver,
+def _steps(leg: SweepLeg, model: Model, parameter: str, values: Sequence[float], solver: SteadySolver,
            accelerate: bool, with_stability: bool, keep_states: bool, progress, desc: str) -> None:
     prev = leg.last
     prev_pt: SweepPoint | None = None
@@ -131,11 +129,12 @@ def _steps(leg: SweepLeg, model: RingChain, parameter: str, values: Sequence[flo
                 raise SolverError(exc.stage, exc.flag, f"{exc.meaning} (at {parameter} = {v:g})") from exc
         pt = SweepPoint(float(v), st.X, st.half_distance, st.held, st.residual, method)
         if with_stability:
-            sym = stab or stability(st.problem, st.r)
-            pt.leading = sym.leading.real
-            if not st.held:  # the open branch (the held one is a rigid rotation of the untwisted cells)
-                full = full_space_stability(st.problem, st.r, symmetric=sym)
-                pt.leading_full, pt.sector = full.leading.real, full.sector
+            # the full space on the open branch only (the held one is a rigid rotation of the untwisted cells)
+            lab = label(st.problem, st.r, full_space=not st.held, symmetric=stab.symmetric if stab else None)
+            pt.leading = lab.leading
+            if lab.leading_full is not None:
+                pt.leading_full, pt.sector = lab.leading_full, lab.sectors[0] if lab.sectors else None
+                pt.sectors = list(lab.sectors)
         if prev_pt is not None:
             kind = _classify(prev_pt, pt)
             if kind:
@@ -156,7 +155,7 @@ def grid(start: float, stop: float, step: float) -> np.ndarray:
 
 
 def leg_table(name: str, leg: SweepLeg, direction: str) -> Table:
-    unit = "rad" if leg.parameter == "phi0" else "force"
+    unit = {"phi0": "rad"}.get(leg.parameter, "force")
     t = Table(name, [leg.parameter, "X", "r", "held", "residual", "newton", "leading", "leading_full",
                      "direction"],
               [unit, "length", "length", "bool", "force_scale", "bool", "1/time", "1/time", "+1 up/-1 down"])
@@ -195,5 +194,6 @@ def instability_onset(leg: SweepLeg) -> dict | None:
     for p in leg.points:
         if p.leading_full is not None and not p.held and p.leading_full > 0:
             return {"value": p.value, "X": p.X, "leading_full": p.leading_full,
-                    "sector": list(p.sector) if p.sector else None}
+                    "sector": list(p.sector) if p.sector else None,
+                    "sectors": [list(s) for s in p.sectors]}
     return None

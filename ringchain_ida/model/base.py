@@ -17,6 +17,8 @@ summed).  ``jacobian_blocks(r, rows)`` has shape (S, len(rows), 3, 3), block k o
 being d f_j / d r_{nbr[k, j]}.  ``forces(r, rows)`` is dr/dt at ``rows`` (all if None),
 shape (len(rows), 3).  Only ``rows`` need be computed; every other row of r is read.
 
+``structure_key()`` is equal for models with the same sites and stencil (a cache key).
+
 Ordering.  ``band_position()`` (n_sites,) ints: unknowns are ordered by the position of
 their site, so that S J A is banded (for a ring: interleave 1, N, 2, N-1, ...).
 
@@ -35,9 +37,15 @@ Observables.  ``neck_radius(r)`` (X of the figures), ``half_distance(r)`` (r of 
 ``pair_force(r)`` (v = dx_1/dt of the fixed-X condition), the contact rule's
 ``contact_gap(r)`` (>= 0 open, the hold starts when it reaches 0) and
 ``release_force(r)`` (the hold ends when it rises above 0), ``dG_dp(name, r)`` (the
-derivative of the forces in a parameter, for continuation), ``initial_state()``,
+exact derivative (n_sites, 3) of the forces in a parameter in which they are affine,
+e.g. F; None otherwise, and continuation then differences), ``initial_state()``,
 ``reference_model()`` (the model whose F = 0 steady state every experiment starts
-from and the twist clamps refer to).
+from and the twist clamps refer to), ``profile_2d(r)`` and ``profile_xlabel`` (the
+closed curve a figure draws).
+
+Parameters.  ``parameter_scale(name)`` (the natural unit of a parameter, e.g. the force
+scale for F), ``parameter_range(name)`` (the default range a study explores) and
+``parameter_unit(name)`` (the unit's name in tables).
 """
 
 from __future__ import annotations
@@ -78,6 +86,7 @@ class Model(ABC):
     """Base class of every model (see the module docstring for the contract)."""
 
     kind: ClassVar[str]
+    FIELD_DOCS: ClassVar[dict[str, str]] = {}  # one line per parameter: the config reference
 
     # --- sites and stencil ------------------------------------------------------------
     @property
@@ -139,6 +148,38 @@ class Model(ABC):
 
     @abstractmethod
     def dG_dp(self, name: str, r: np.ndarray) -> np.ndarray | None: ...
+
+    @abstractmethod
+    def parameter_scale(self, name: str) -> float: ...
+
+    @abstractmethod
+    def parameter_range(self, name: str) -> tuple[float, float]: ...
+
+    @abstractmethod
+    def parameter_unit(self, name: str) -> str: ...
+
+    @abstractmethod
+    def profile_2d(self, r: np.ndarray) -> tuple[np.ndarray, np.ndarray]: ...
+
+    profile_xlabel: ClassVar[str] = "$x$"
+
+    def split_checks(self, r: np.ndarray) -> dict[str, float]:
+        """Closed-form checks of a held (split) state ``r``, e.g. the cells' radius (none by default)."""
+        return {}
+
+    def closed_forms(self, parameter: str, held: np.ndarray | None = None) -> dict[str, float]:
+        """Closed-form values to check the numerics against (none by default).
+
+        ``held``: the model's held (contact) state at the parameter's zero, if a form needs it.
+        """
+        return {}
+
+    def structure_key(self) -> tuple:
+        """Hashable: equal for two models with the same sites, stencil and symmetry group.
+
+        Override when a parameter changes the stencil (e.g. an optional longer-range term).
+        """
+        return (type(self), self.n_sites)
 
     # --- parameters -----------------------------------------------------------------
     def with_(self, **changes: Any) -> Model:

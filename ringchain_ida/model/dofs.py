@@ -1,4 +1,4 @@
-"""The free unknowns: which coordinates of r (N x 3) a solver moves, and in what order.
+"""The free unknowns: which coordinates of r (n_sites x 3) a solver moves, and in what order.
 
 Every variant of the paper is the same force field with some coordinates not free:
 the frozen z of the planar problems, the clamped end regions (Eq. 7), the contact
@@ -8,7 +8,9 @@ full state, plus the selection S of the force rows that are y's own equations, s
 
     dy/dt = S f(A y + b),      dJ_y = S J A.
 
-Symmetry (``symmetry=``):
+Everything model-specific comes from the model (``model.base``): its stencil
+(``neighbours``), its symmetry group, the band ordering of its sites, and its pins.
+For the ring chain the symmetries (``symmetry=``) are:
   "quarter"  the default.  States invariant under S1: i -> N+2-i with
              (x, y, z) -> (x, -y, -z) (the mirror through the forced pair) and
              S2: i -> N/2+2-i with (x, y, z) -> (-x, y, -z).  The unknowns are the
@@ -19,8 +21,8 @@ Symmetry (``symmetry=``):
              x-translation remains a zero mode when K'' = 0.
   "none"     the full space (interleaved order 1, N, 2, N-1, ...).  Zero modes stay:
              fine for time relaxation and spectra, singular for Newton.
-In every case the unknowns are ordered by the interleaved position of their
-particle, so the Jacobian S J A is banded (bandwidths from ``bandwidths``).
+In every case the unknowns are ordered by the band position of their site, so the
+Jacobian S J A is banded (bandwidths from ``bandwidths``).
 """
 
 from __future__ import annotations
@@ -30,47 +32,36 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.sparse as sp
 
-from .forces import full_pattern
-
-SYMMETRIES = ("quarter", "half", "none")
-
-
-def interleaved_position(N: int) -> np.ndarray:
-    """Position of particle m in the order 0, N-1, 1, N-2, ... (1, N, 2, N-1, ... 1-based)."""
-    m = np.arange(N)
-    return np.where(m < N // 2, 2 * m, 2 * (N - m) - 1)
-
-
-def _images(N: int, symmetry: str) -> tuple[np.ndarray, list[tuple[np.ndarray, np.ndarray]]]:
-    """Representative particles and, per symmetry element, (image index, coordinate signs)."""
-    m = np.arange(N)
-    ident = (m, np.ones(3))
-    s1 = ((N - m) % N, np.array([1.0, -1.0, -1.0]))
-    s2 = ((N // 2 - m) % N, np.array([-1.0, 1.0, -1.0]))
-    s12 = ((N // 2 + m) % N, np.array([-1.0, -1.0, 1.0]))
-    if symmetry == "none":
-        return m, [ident]
-    if symmetry == "half":
-        return np.arange(N // 2 + 1), [ident, s1]
-    if symmetry == "quarter":
-        if N % 4:
-            raise ValueError(f"symmetry 'quarter' needs N divisible by 4, got N={N}")
-        return np.arange(N // 4 + 1), [ident, s1, s2, s12]
-    raise ValueError(f"symmetry must be one of {SYMMETRIES}, got {symmetry!r}")
-
+from .base import Model
+from .chain import SYMMETRIES, interleaved_position  # noqa: F401  (re-exported)
 
 _STRUCTURES: dict[tuple, dict] = {}
 _MAX_CACHED = 32
 
 
-def _structure(N: int, symmetry: str, pin_mask: np.ndarray, sector: tuple[int, int] = (1, 1)) -> dict:
+def full_pattern(nbr: np.ndarray, rows: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Row and column indices (flat 3m + c) of every entry of ``jacobian_blocks``, in its order.
+
+    ``nbr`` is the model's stencil table (S, n_sites); ``rows`` the sites whose blocks are given.
+    """
+    m = np.arange(nbr.shape[1]) if rows is None else np.asarray(rows)
+    cols_site = nbr[:, m]  # (S, n)
+    c = np.arange(3)
+    rows_ = 3 * m[None, :, None, None] + c[None, None, :, None] + 0 * cols_site[:, :, None, None]
+    cols = 3 * cols_site[:, :, None, None] + c[None, None, None, :] + 0 * m[None, :, None, None]
+    rows_, cols = np.broadcast_arrays(rows_, cols)
+    return rows_.ravel().copy(), cols.ravel().copy()
+
+
+def _structure(model: Model, symmetry: str, pin_mask: np.ndarray, sector: tuple[int, int] = (1, 1)) -> dict:
     """Everything of a DofMap that depends on which coordinates are free, not on pin values.
 
     ``sector`` (chi1, chi2): the characters of S1 and S2.  (1, 1) is the symmetric subspace;
     the others are the perturbations odd under S1 and/or S2, with which the full-space
     Jacobian at a symmetric state splits into four quarter-size blocks (for spectra only).
     """
-    reps, group = _images(N, symmetry)
+    N = model.n_sites
+    reps, group = model.symmetry_group(symmetry)
     chi = [1.0, float(sector[0]), float(sector[1]), float(sector[0] * sector[1])]
     group = [(img, sgn * chi[k]) for k, (img, sgn) in enumerate(group)]
     # A representative coordinate is fixed at 0 if a symmetry maps its particle
@@ -81,7 +72,7 @@ def _structure(N: int, symmetry: str, pin_mask: np.ndarray, sector: tuple[int, i
         forced_zero |= self_map[:, None] & (sgn[None, :] < 0)
     fixed = pin_mask[reps] | forced_zero
     free_rc = np.argwhere(~fixed)  # (n, 2): rep index, component
-    pos = interleaved_position(N)[reps[free_rc[:, 0]]]
+    pos = model.band_position()[reps[free_rc[:, 0]]]
     free_rc = free_rc[np.lexsort((free_rc[:, 1], pos))]
     n = free_rc.shape[0]
     col_index = -np.ones((reps.size, 3), int)
@@ -103,7 +94,7 @@ def _structure(N: int, symmetry: str, pin_mask: np.ndarray, sector: tuple[int, i
     particles = np.unique(rows // 3)
     local = np.searchsorted(particles, rows // 3) * 3 + rows % 3
     # The sparse map from the Jacobian blocks of the active particles to S J A (CSC order).
-    frow, fcol = full_pattern(N, particles)
+    frow, fcol = full_pattern(model.neighbours(), particles)
     row_inv = -np.ones(3 * N, int)
     row_inv[rows] = np.arange(n)
     k, l = row_inv[frow], col_of[fcol]
@@ -121,13 +112,14 @@ def _structure(N: int, symmetry: str, pin_mask: np.ndarray, sector: tuple[int, i
 
 @dataclass
 class DofMap:
-    """Free unknowns y of the full state r (N x 3): r = A y + b, dy/dt = S f.
+    """Free unknowns y of the full state r (n_sites x 3): r = A y + b, dy/dt = S f.
 
-    Build with ``DofMap.build(N, symmetry, pin_mask, pin_values)``: ``pin_mask``
-    (N, 3) marks coordinates held at ``pin_values``; pins must respect the symmetry
-    (they are read at the representative particle and mirrored).  Only the forces on
-    ``particles`` (those owning an unknown) are ever needed; the structure is cached
-    per (N, symmetry, mask), so a new pin value (a new phi0, a new X) costs O(N).
+    Build with ``DofMap.build(model, symmetry, pin_mask, pin_values)``: ``pin_mask``
+    (n_sites, 3) marks coordinates held at ``pin_values``; pins must respect the symmetry
+    (they are read at the representative site and mirrored).  Only the forces on
+    ``particles`` (the sites owning an unknown) are ever needed; the structure is cached
+    per (``model.structure_key()``, symmetry, mask), so a new pin value (a new phi0, a new X)
+    costs O(N).  ``N`` is the number of sites.
     """
 
     N: int
@@ -149,22 +141,23 @@ class DofMap:
     @classmethod
     def build(
         cls,
-        N: int,
+        model: Model,
         symmetry: str = "quarter",
         pin_mask: np.ndarray | None = None,
         pin_values: np.ndarray | None = None,
         sector: tuple[int, int] = (1, 1),
     ) -> DofMap:
+        N = model.n_sites
         pin_mask = np.zeros((N, 3), bool) if pin_mask is None else np.asarray(pin_mask, bool)
         pin_values = np.zeros((N, 3)) if pin_values is None else np.asarray(pin_values, float)
         if symmetry == "none":
             sector = (1, 1)
         elif symmetry == "half":
             sector = (sector[0], 1)
-        key = (N, symmetry, pin_mask.tobytes(), tuple(sector))
+        key = (model.structure_key(), symmetry, pin_mask.tobytes(), tuple(sector))
         st = _STRUCTURES.get(key)
         if st is None:
-            st = _structure(N, symmetry, pin_mask, tuple(sector))
+            st = _structure(model, symmetry, pin_mask, tuple(sector))
             if len(_STRUCTURES) >= _MAX_CACHED:
                 _STRUCTURES.pop(next(iter(_STRUCTURES)))
             _STRUCTURES[key] = st
@@ -202,3 +195,10 @@ class DofMap:
         coo = self.pattern.tocoo()
         d = coo.row - coo.col
         return int(max(d.max(), 0)), int(max(-d.min(), 0))
+
+
+def full_jacobian(model: Model, r: np.ndarray) -> sp.csr_matrix:
+    """The full (3 n_sites)^2 Jacobian of ``model.forces`` at r as a scipy CSR matrix (tests, spectra)."""
+    rows, cols = full_pattern(model.neighbours())
+    n = 3 * model.n_sites
+    return sp.csr_matrix((model.jacobian_blocks(r).ravel(), (rows, cols)), shape=(n, n))

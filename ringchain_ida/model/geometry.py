@@ -1,10 +1,8 @@
-"""Initial states and observables: circle, clamp regions, R, r, X, area, profile, energy."""
+"""Geometry of a single ring: circle, clamp regions, R, r, X, area, profile."""
 
 from __future__ import annotations
 
 import numpy as np
-
-from .params import RingChain
 
 
 def circle(N: int, R: float) -> np.ndarray:
@@ -88,9 +86,3 @@ def profile_area(r: np.ndarray) -> float:
 def profile(r: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The profile (r_i, y_i) with r_i = sqrt(x_i^2 + z_i^2) (Figs. 5, 7)."""
     return np.hypot(r[:, 0], r[:, 2]), r[:, 1].copy()
-
-
-def energy(model: RingChain, r: np.ndarray) -> float:
-    """E = K/2 sum |r_{i+1} - r_i|^2 - P V, Eq. (2) (planar area V)."""
-    d = np.roll(r, -1, axis=0) - r
-    return float(0.5 * model.K * np.sum(d * d) - model.P * enclosed_area(r))

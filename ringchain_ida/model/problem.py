@@ -6,10 +6,8 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from .base import Model, ParameterError
 from .dofs import DofMap
-from .forces import forces, jacobian_blocks
-from .geometry import clamp_mask, clamp_positions
-from .params import ParameterError, RingChain
 
 
 @dataclass(frozen=True, eq=False)
@@ -19,12 +17,12 @@ class Constraints:
     symmetry   "quarter" (default: the paper's mirror-symmetric states), "half", "none"
     sector     (chi1, chi2), characters of the two mirrors: (1, 1) the symmetric states; the
                other sectors are perturbations odd under S1 and/or S2 (spectra only)
-    hold       the contact hold: i = 1 and N/2 + 1 held on the axis, x = 0 (and z = 0
-               in the twist problem), the paper's stand-in for short-range repulsion
+    hold       the contact hold (the model's contact sites held on the axis), the paper's
+               stand-in for a short-range repulsion
     fixed_X    the fixed-X condition of Figs. 3 and 6b: x_1 = -x_{N/2+1} = X,
                y = z = 0 on both; everything else relaxes
-    clamp_ref  the F = 0, phi0 = 0 spheroid (N, 3) whose end regions Eq. (7) clamps,
-               rotated by +/- phi0 (twist problems only)
+    clamp_ref  the reference state (the F = 0 steady state of ``model.reference_model()``),
+               whose end regions the twist model clamps (Eq. 7); other models ignore it
     """
 
     symmetry: str = "quarter"
@@ -33,50 +31,26 @@ class Constraints:
     fixed_X: float | None = None
     clamp_ref: np.ndarray | None = None
 
+    def __post_init__(self) -> None:
+        if self.hold and self.fixed_X is not None:
+            raise ParameterError("hold and fixed_X exclude each other")
+
     def with_(self, **changes) -> Constraints:
         return replace(self, **changes)
 
 
 class Problem:
-    """The reduced ODE of a ``RingChain`` under ``Constraints``.
+    """The reduced ODE of a ``Model`` under ``Constraints``.
 
     ``rhs(y)`` is dy/dt, ``jac(y)`` the CSC data of its Jacobian on ``dofs.pattern``.
     """
 
-    def __init__(self, model: RingChain, constraints: Constraints | None = None) -> None:
+    def __init__(self, model: Model, constraints: Constraints | None = None) -> None:
         c = constraints or Constraints()
-        N = model.N
-        if c.symmetry == "quarter" and N % 4:
-            raise ParameterError(f"N must be divisible by 4 for the symmetric states, got {N}")
-        if c.hold and c.fixed_X is not None:
-            raise ParameterError("hold and fixed_X exclude each other")
-        mask = np.zeros((N, 3), bool)
-        vals = np.zeros((N, 3))
-        if not model.twist:
-            mask[:, 2] = True  # planar problems: z = 0 (Eqs. 1-6)
-        if model.twist:
-            if c.clamp_ref is None:
-                raise ParameterError("the twist problem needs clamp_ref (the F=0 spheroid)")
-            if N % 4:
-                raise ParameterError(f"N must be divisible by 4 for the twist problem, got {N}")
-            if model.clamp_rule != "symmetric" and c.symmetry != "none":
-                raise ParameterError(f"clamp_rule {model.clamp_rule!r} breaks the mirror symmetry: "
-                                     "use the full-ring unknowns (solver.symmetry: none)")
-            cm = clamp_mask(N, model.clamp_rule)
-            mask[cm] = True
-            vals[cm] = clamp_positions(np.asarray(c.clamp_ref), model.phi0)[cm]
-        pair = [0, N // 2]
-        if c.hold:
-            mask[pair, 0] = True
-            mask[pair, 2] = True
-        if c.fixed_X is not None:
-            mask[pair] = True
-            vals[pair] = 0.0
-            vals[0, 0], vals[N // 2, 0] = c.fixed_X, -c.fixed_X
+        mask, vals = model.pins(c)
         self.model = model
         self.constraints = c
-        self.dofs = DofMap.build(N, c.symmetry, mask, vals, c.sector)
-        self._blocks = None
+        self.dofs = DofMap.build(model, c.symmetry, mask, vals, c.sector)
 
     # --- the ODE ----------------------------------------------------------------
     def full(self, y: np.ndarray) -> np.ndarray:
@@ -87,34 +61,32 @@ class Problem:
 
     def rhs(self, y: np.ndarray) -> np.ndarray:
         """dy/dt = S f(A y + b)."""
-        return self.dofs.reduce_forces(forces(self.model, self.full(y), self.dofs.particles))
+        return self.dofs.reduce_forces(self.model.forces(self.full(y), self.dofs.particles))
 
     def jac(self, y: np.ndarray) -> np.ndarray:
         """CSC data of d(dy/dt)/dy = S J A on ``self.dofs.pattern``."""
-        return self.dofs.reduce_jacobian(jacobian_blocks(self.model, self.full(y), self.dofs.particles))
+        return self.jac_at(self.full(y))
+
+    def jac_at(self, r: np.ndarray) -> np.ndarray:
+        """CSC data of S J A evaluated at the full state r (for a sector, r is the symmetric state)."""
+        return self.dofs.reduce_jacobian(self.model.jacobian_blocks(r, self.dofs.particles))
 
     def jac_matrix(self, y: np.ndarray):
         """S J A as a scipy CSC matrix."""
-        J = self.dofs.pattern.copy()
-        J.data = self.jac(y)
-        return J
+        return self.jac_matrix_at(self.full(y))
 
     def jac_matrix_at(self, r: np.ndarray):
-        """S J A evaluated at the full state r (for a sector, r is the symmetric state)."""
+        """S J A at the full state r as a scipy CSC matrix."""
         J = self.dofs.pattern.copy()
-        J.data = self.dofs.reduce_jacobian(jacobian_blocks(self.model, r, self.dofs.particles))
+        J.data = self.jac_at(r)
         return J
+
+    def reduce(self, d: np.ndarray) -> np.ndarray:
+        """A full per-site field (n_sites, 3) (e.g. dG/dp) on the unknowns' rows."""
+        return self.dofs.reduce_forces(d)
 
     # --- diagnostics ------------------------------------------------------------
     def residual(self, y: np.ndarray) -> float:
         """max |dy/dt| over the unknowns, relative to ``model.force_scale``."""
         f = self.rhs(y)
         return float(np.max(np.abs(f)) / self.model.force_scale) if f.size else 0.0
-
-    def pair_force(self, r: np.ndarray) -> float:
-        """f_x on particle i = 1 from the full force (Eq. 4): v = dx_1/dt of Figs. 3, 6b.
-
-        On the contact hold this is the net force on the held particle: it is
-        released when this points outward (> 0).
-        """
-        return float(forces(self.model, r)[0, 0])

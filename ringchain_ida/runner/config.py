@@ -16,7 +16,7 @@ from typing import Any
 import yaml
 from pydantic import ValidationError
 
-from .schema import Config
+from .schema import MODEL_KEYS, MODEL_SECTIONS, Config
 
 _INDEX = re.compile(r"\[(-?\d+)\]")
 
@@ -134,8 +134,9 @@ def _location(loc: tuple[Any, ...], data: Any, last_missing: bool) -> list[str |
             node = node[part]
         elif isinstance(node, dict) and last and last_missing:
             out.append(part)  # a missing or unknown key: not in the data, but the field
-        elif isinstance(part, str) and isinstance(node, dict) and node.get("kind") == part:
-            continue  # the discriminated union's tag (panels[i].kind)
+        elif isinstance(part, str) and isinstance(node, dict) and node.get("kind", part in MODEL_SECTIONS) in (
+                part, True):
+            continue  # the discriminated union's tag (panels[i].kind, model.kind, planar by default)
         elif isinstance(part, str) and not last:
             continue  # a union member's name, e.g. 'float' in value: float | str
         elif isinstance(part, str) and not isinstance(node, dict):
@@ -170,7 +171,17 @@ def describe_validation_error(exc: ValidationError, data: Any) -> tuple[str, str
     loc = _location(tuple(err["loc"]), data, err["type"] in ("missing", "extra_forbidden"))
     if err["type"] in ("union_tag_invalid", "union_tag_not_found"):
         loc.append("kind")
-    return _dotted(loc) or "config", _message(err)
+    msg = _message(err)
+    first = msg.split(" ", 1)[0]
+    if loc == ["model"] and first in MODEL_KEYS:  # the model class's own check names its parameter first
+        loc.append(first)
+    m = _PATH_PREFIX.match(msg)
+    if not loc and m:  # a config-level check that names its field: "panels[0].to_value: ..."
+        return m.group(1), msg[m.end():]
+    return _dotted(loc) or "config", msg
+
+
+_PATH_PREFIX = re.compile(r"^([A-Za-z_]\w*(?:\[\d+\]|\.[A-Za-z_]\w*)*): ")
 
 
 # ---------------------------------------------------------------------------------------------

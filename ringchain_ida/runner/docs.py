@@ -77,6 +77,8 @@ def type_name(ann: Any) -> str:
         return "one of " + ", ".join(f"`{json.dumps(v)}`" for v in get_args(ann))
     if origin in (Union, types.UnionType):
         args = get_args(ann)
+        if all(_is_model(a) and issubclass(a, schema.ModelSection) for a in args) and len(args) > 1:
+            return "a model (by `kind`, default `planar`)"
         if all(_is_model(a) or get_origin(a) is typing.Annotated for a in args) and len(args) > 1:
             return "a panel (by `kind`)"
         names = [type_name(a) for a in args if a is not type(None)]
@@ -167,8 +169,7 @@ def section_title(model: type[BaseModel]) -> str:
 
 def panel_kinds() -> list[type[BaseModel]]:
     """The panel classes of the ``Panel`` union, in its order."""
-    union = get_args(schema.Panel)[0]
-    return list(get_args(union))
+    return list(schema.PANELS)
 
 
 def _kind_of(panel: type[BaseModel]) -> str:
@@ -188,6 +189,13 @@ def generate() -> str:
         out += [f"## {section_title(m)}", ""]
         if _doc(m):
             out += [_doc(m), ""]
+        if m is schema.ModelSection:
+            for kind, sec in schema.MODEL_SECTIONS.items():
+                out += [f"### model kind {kind}", ""]
+                if _doc(sec):
+                    out += [_doc(sec), ""]
+                out += [*field_rows(sec), ""]
+            continue
         out += [*field_rows(m), ""]
     out += ["## panels[]", "",
             "Each entry of `panels` is one computation; its `kind` selects which keys it takes. "

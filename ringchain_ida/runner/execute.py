@@ -1,60 +1,34 @@
-"""Run a validated ``Config``: each panel's study, merged into one ``ExperimentResult``."""
+"""Run a validated ``Config``: each panel's study (``kinds.KINDS``), merged into one ``ExperimentResult``."""
 
 from __future__ import annotations
 
 import time
 from concurrent.futures import Executor
 
-from ..experiments import dynamics, studies
 from ..experiments.base import ExperimentAborted, ExperimentResult, no_progress
-from ..model.params import RingChain
+from ..model.base import Model
 from ..solvers.errors import SolverError
+from ..solvers.options import SolverOptions
 from ..solvers.steady import SteadySolver
-from .schema import (
-    Config,
-    ContinuationPanel,
-    CriticalPanel,
-    FixedXPanel,
-    MoviePanel,
-    ProfilesPanel,
-    RadiusPanel,
-    SweepPanel,
-)
+from .kinds import KINDS, RunContext
+from .schema import Config
 
 
-def panel_model(config: Config, panel) -> RingChain:
+def panel_model(config: Config, panel) -> Model:
     """The panel's model: the config's ``model`` with the panel's overrides."""
-    return RingChain(**{**config.model.model_dump(), **panel.model})
+    return config.panel_model(panel)
+
+
+def solver_options(config: Config) -> SolverOptions:
+    """The one ``SolverOptions`` of a config (its ``solver`` section), passed whole to every stage."""
+    return SolverOptions(**config.solver.model_dump())
 
 
 def run_panel(config: Config, panel, solver: SteadySolver, progress=no_progress,
               executor: Executor | None = None) -> ExperimentResult:
-    """One panel's study (dispatch on its kind)."""
-    m = panel_model(config, panel)
-    sym = config.solver.symmetry
-    if isinstance(panel, RadiusPanel):
-        return studies.radius_vs_P(m, panel.P, solver, sym)
-    if isinstance(panel, ProfilesPanel):
-        return studies.profiles(m, panel.parameter, panel.values, solver, sym)
-    if isinstance(panel, SweepPanel):
-        return studies.sweep_study(m, panel.parameter, panel.start, panel.stop, panel.step, panel.back_to,
-                                   solver, sym, with_stability=panel.stability, progress=progress)
-    if isinstance(panel, FixedXPanel):
-        return studies.fixed_x_study(m, panel.parameter, panel.curves, panel.X_min, panel.X_max,
-                                     panel.X_points, solver, sym, fold=panel.fold, p_max=panel.p_max,
-                                     release=panel.release, progress=progress)
-    if isinstance(panel, CriticalPanel):
-        return studies.critical_study(m, panel.parameter, panel.values, panel.driven, solver, sym,
-                                      progress=progress, X_points=panel.X_points, p_max=panel.p_max,
-                                      refine_closing=panel.refine_closing, executor=executor)
-    if isinstance(panel, MoviePanel):
-        return dynamics.movie_study(m, panel.parameter, panel.from_value, panel.to_value, solver, sym,
-                                    frames=panel.frames, spacing=panel.spacing, t_max=panel.t_max,
-                                    ramp_step=panel.ramp_step)
-    if isinstance(panel, ContinuationPanel):
-        return studies.continuation_study(m, panel.parameter, solver, sym, p_max=panel.p_max, ds_max=panel.ds_max,
-                                          full_space=panel.full_space, compare_at=panel.compare_at)
-    raise TypeError(f"unknown panel kind {panel!r}")  # pragma: no cover - the schema forbids it
+    """One panel's study (``KINDS[panel.kind].run``)."""
+    ctx = RunContext(panel_model(config, panel), solver, solver.options.symmetry, progress, executor)
+    return KINDS[panel.kind].run(panel, ctx)
 
 
 def run_config(config: Config, progress=no_progress, executor: Executor | None = None) -> ExperimentResult:
@@ -63,8 +37,7 @@ def run_config(config: Config, progress=no_progress, executor: Executor | None =
     ``executor`` (any ``concurrent.futures.Executor``) parallelises the independent runs of a
     parameter study (``critical_vs`` panels); results equal the serial run's.
     """
-    s = config.solver
-    solver = SteadySolver(relax_tol=s.relax_tol, tol=s.tol, rtol=s.rtol, linsolver=s.linsolver, verify=s.verify)
+    solver = SteadySolver(solver_options(config))
     total = ExperimentResult()
     for panel in config.panels:
         t0 = time.perf_counter()
@@ -84,7 +57,7 @@ def run_config(config: Config, progress=no_progress, executor: Executor | None =
 
 
 def _tag(res: ExperimentResult, panel_id: str) -> None:
-    """Prefix table names and plot data with the panel id."""
+    """Keep the panel's tables by name in its plot data, then prefix table names with the panel id."""
+    res.plot_data = {panel_id: {**res.plot_data, "tables": {t.name: t for t in res.tables}}}
     for t in res.tables:
         t.name = f"{panel_id}_{t.name}"
-    res.plot_data = {panel_id: res.plot_data}

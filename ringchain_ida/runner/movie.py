@@ -13,7 +13,7 @@ Files of a ``movie`` panel ``<id>`` (written by ``write_movie`` into the results
 ``<id>_strip.png``       ``snapshots`` frames side by side: 3D view above, profile below
 ``<id>_trajectory.npz``  ``t`` (frames,), ``r`` (frames, N, 3), ``held`` (frames,), ``trace``
                          (steps, 5: t, X, r, held, path length), ``parameter``, ``from_value``,
-                         ``to_value``, ``twist``; ``numpy.load(path)`` reads it
+                         ``to_value``, ``kind`` (the model kind); ``numpy.load(path)`` reads it
 """
 
 from __future__ import annotations
@@ -45,17 +45,10 @@ def meridian(r: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return np.hypot(r[idx, 0], r[idx, 2]), r[idx, 1]
 
 
-def signed_profile(r: np.ndarray, twist: bool) -> tuple[np.ndarray, np.ndarray]:
-    """The closed 2D profile: (x_i, y_i) in the plane, (+/- r_i, y_i) by side when twisted."""
-    r = np.asarray(r)
-    if twist:
-        N = r.shape[0]
-        side = np.sign(np.cos(2 * np.pi * np.arange(N) / N))
-        side[side == 0] = 1.0
-        x = np.hypot(r[:, 0], r[:, 2]) * side
-    else:
-        x = r[:, 0]
-    return np.append(x, x[0]), np.append(r[:, 1], r[0, 1])
+def signed_profile(r: np.ndarray, model) -> tuple[np.ndarray, np.ndarray]:
+    """The closed 2D profile of the model (``Model.profile_2d``): (x_i, y_i), or (+/- r_i, y_i) when twisted."""
+    x, y = model.profile_2d(np.asarray(r))
+    return np.append(x, x[0]), np.append(y, y[0])
 
 
 def extent(states: np.ndarray) -> tuple[float, float, float]:
@@ -109,13 +102,13 @@ def membrane_3d(ax, r: np.ndarray, *, limits: tuple[float, float, float] | None 
     return out
 
 
-def profile_2d(ax, r: np.ndarray, twist: bool, *, limits: tuple[float, float, float] | None = None,
+def profile_2d(ax, r: np.ndarray, model, *, limits: tuple[float, float, float] | None = None,
                ref: np.ndarray | None = None, setup: bool = True, **kw: Any) -> list:
     """The 2D profile of ``r`` (and of ``ref``, faint, when ``setup``), with fixed limits if given."""
     out = []
     if ref is not None and setup:
-        out += ax.plot(*signed_profile(ref, twist), lw=0.8, ls="--", color="0.6")
-    xs, ys = signed_profile(r, twist)
+        out += ax.plot(*signed_profile(ref, model), lw=0.8, ls="--", color="0.6")
+    xs, ys = signed_profile(r, model)
     out += ax.plot(xs, ys, **{"lw": 1.3, "color": "tab:blue", **kw})
     N = np.asarray(r).shape[0]
     out += ax.plot(xs[[0, N // 2]], ys[[0, N // 2]], "o", ms=3, color="tab:red")
@@ -126,7 +119,7 @@ def profile_2d(ax, r: np.ndarray, twist: bool, *, limits: tuple[float, float, fl
             ax.set_xlim(-ext - pad, ext + pad)
             ax.set_ylim(y0 - pad, y1 + pad)
         ax.set_aspect("equal", adjustable="box")
-        ax.set_xlabel("$r_i$ (signed by side)" if twist else "$x_i$", fontsize=8)
+        ax.set_xlabel(model.profile_xlabel, fontsize=8)
         ax.set_ylabel("$y_i$", fontsize=8)
         ax.tick_params(labelsize=7)
     return out
@@ -162,14 +155,14 @@ def write_npz(path: Path, data: dict[str, Any]) -> Path:
                             parameter=np.asarray(str(data.get("parameter", ""))),
                             from_value=np.asarray(float(data.get("from_value", np.nan))),
                             to_value=np.asarray(float(data.get("to_value", np.nan))),
-                            twist=np.asarray(bool(data.get("twist", False))))
+                            kind=np.asarray(str(data["model"].kind)))
     return path
 
 
 def write_animation(path: Path, data: dict[str, Any], *, fps: int = 12, dpi: int = 80, title: str = "",
                     writer: str = "pillow") -> Path:
     """The frames as an animation: profile (left) and 3D membrane (right) at each output time."""
-    states, twist = np.asarray(data["states"]), bool(data.get("twist", False))
+    states, model = np.asarray(data["states"]), data["model"]
     lim = extent(states)
     fig = plt.figure(figsize=(8.0, 4.2))
     a1 = fig.add_subplot(1, 2, 1)
@@ -184,7 +177,7 @@ def write_animation(path: Path, data: dict[str, Any], *, fps: int = 12, dpi: int
             for artist in drawn:
                 artist.remove()
             first = k == 0
-            drawn = profile_2d(a1, states[k], twist, limits=lim, ref=states[0], setup=first)
+            drawn = profile_2d(a1, states[k], model, limits=lim, ref=states[0], setup=first)
             if first:
                 drawn = drawn[1:]  # keep the reference profile
             drawn += membrane_3d(a2, states[k], limits=lim, setup=first)
@@ -196,7 +189,7 @@ def write_animation(path: Path, data: dict[str, Any], *, fps: int = 12, dpi: int
 
 def write_strip(path: Path, data: dict[str, Any], *, snapshots: int = 6, dpi: int = 120, title: str = "") -> Path:
     """A PNG strip of snapshots: 3D membrane above, profile below, time under each."""
-    states, twist = np.asarray(data["states"]), bool(data.get("twist", False))
+    states, model = np.asarray(data["states"]), data["model"]
     lim = extent(states)
     idx = snapshot_indices(states.shape[0], snapshots)
     n = len(idx)
@@ -206,7 +199,7 @@ def write_strip(path: Path, data: dict[str, Any], *, snapshots: int = 6, dpi: in
         membrane_3d(a, states[k], limits=lim)
         a.set_title(_label(data, k), fontsize=7)
         b = fig.add_subplot(2, n, n + j + 1)
-        profile_2d(b, states[k], twist, limits=lim, ref=states[0])
+        profile_2d(b, states[k], model, limits=lim, ref=states[0])
     fig.suptitle(f"{title}  {_what(data)}", fontsize=10)
     fig.subplots_adjust(left=0.04, right=0.99, bottom=0.08, top=0.9, wspace=0.3, hspace=0.1)
     fig.savefig(path, dpi=dpi)
@@ -249,7 +242,7 @@ def draw_panel(fig, specs: Sequence, panel, data: dict[str, Any], outdir: Path, 
         for a in (a1, a2):
             a.set_title(f"{panel.id}: no data", fontsize=9)
         return []
-    states, twist = np.asarray(data["states"]), bool(data.get("twist", False))
+    states, model = np.asarray(data["states"]), data["model"]
     tr = np.asarray(data["trace"], float)
     times = np.asarray(data["times"], float)
     a1.plot(tr[:, 0], tr[:, 1], lw=1.2, label="$X(t)$ (CVODE steps)")
@@ -267,7 +260,7 @@ def draw_panel(fig, specs: Sequence, panel, data: dict[str, Any], outdir: Path, 
     cmap = plt.get_cmap("viridis")
     for j, k in enumerate(idx):
         col = cmap(j / max(len(idx) - 1, 1))
-        profile_2d(a2, states[k], twist, limits=lim, color=col, lw=1.0, setup=j == 0)
+        profile_2d(a2, states[k], model, limits=lim, color=col, lw=1.0, setup=j == 0)
         a1.plot([times[k]], [fX[k]], "o", ms=6, mfc="none", color=col)
     a2.set_title(f"{panel.id}: snapshots (circled in X(t))", fontsize=9)
     membrane_3d(a3, states[-1], limits=lim)

@@ -8,11 +8,15 @@ the reference documentation of the config format.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import re
+import typing
 from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, create_model, field_validator, model_validator
+
+from ..model import MODELS, Model, ParameterError, make_model
 
 MAX_POINTS = 100_000
 _NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")
@@ -23,34 +27,66 @@ class Strict(BaseModel):
 
 
 class ModelSection(Strict):
-    """The ring chain's parameters, named as in the paper (Eqs. 1-8)."""
+    """The model: ``kind`` selects the class (``model.MODELS``), the rest are its parameters (Eqs. 1-8).
 
-    N: int = Field(1000, description="number of particles (>= 16, divisible by 4 for the symmetric states)")
-    K: float = Field(64.0, gt=0, description="spring constant K of Eq. (1)")
-    P: float = Field(0.01, ge=0, description="pressure-like force P of Eq. (1)")
-    K_prime: float = Field(0.0, ge=0, description="K' of the virtual chain; K'' = 4 K' sin^2(pi/N), Eq. (6)")
-    F: float = Field(0.0, ge=0, description="ring-constriction force F on i = 1, N/2+1, Eq. (4)")
-    phi0: float = Field(0.0, description="twist angle phi0 of the clamped end regions, Eq. (7) [rad]")
-    twist: bool = Field(False, description="the 3D twist problem of Eq. (8) instead of the planar Eq. (6)")
-    clamp_rule: Literal["symmetric", "integer"] = Field(
-        "symmetric", description="Eq. (7)'s clamp bounds: on i-1, centred (symmetric); or on i in integer "
-        "arithmetic (integer: off-centre by one particle, needs solver.symmetry: none)")
+    Generated from each model class's dataclass fields, so a new model needs no schema code;
+    the values are validated by the model class itself (one place).  The key ``twist: true``
+    of earlier configs still means ``kind: twist``.
+    """
 
-    @field_validator("N")
-    @classmethod
-    def _n(cls, v: int) -> int:
-        if v < 16:
-            raise ValueError(f"N must be at least 16, got {v}")
-        if v % 4:
-            raise ValueError(f"N must be divisible by 4 (forced pair i=1, N/2+1 and the mirror symmetry), got {v}")
+    kind: str = Field("planar", description="the model: " + ", ".join(sorted(MODELS)))
+
+    def build(self) -> Model:
+        """The model object of this section."""
+        return make_model(self.kind, **self.model_dump(exclude={"kind"}))
+
+    @model_validator(mode="after")
+    def _valid(self) -> ModelSection:
+        try:
+            self.build()
+        except ParameterError as exc:
+            raise ValueError(str(exc)) from None
+        return self
+
+
+def _section(cls: type[Model]) -> type[ModelSection]:
+    """The pydantic section of a model class: its dataclass fields with their defaults and FIELD_DOCS."""
+    hints = typing.get_type_hints(cls)
+    spec: dict[str, Any] = {"kind": (Literal[cls.kind], Field(cls.kind, description=f"the {cls.kind} model"))}
+    for f in dataclasses.fields(cls):
+        default = f.default if f.default is not dataclasses.MISSING else 1000 if f.name == "N" else ...
+        spec[f.name] = (hints[f.name], Field(default, description=cls.FIELD_DOCS.get(f.name, "")))
+    return create_model(f"{cls.__name__}Section", __base__=ModelSection, __doc__=(cls.__doc__ or "").strip(),
+                        **spec)
+
+
+MODEL_SECTIONS: dict[str, type[ModelSection]] = {kind: _section(cls) for kind, cls in MODELS.items()}
+ModelUnion = Annotated[typing.Union[tuple(MODEL_SECTIONS.values())], Field(discriminator="kind")]  # noqa: UP007
+MODEL_KEYS = sorted({k for sec in MODEL_SECTIONS.values() for k in sec.model_fields} | {"twist"})
+
+
+def legacy_kind_override(v: dict[str, Any]) -> dict[str, Any]:
+    """A panel's overrides with ``twist`` turned into ``kind`` (no default kind: the config's stays)."""
+    if "twist" not in v:
+        return dict(v)
+    v = dict(v)
+    twist = v.pop("twist")
+    v.setdefault("kind", "twist" if twist else "planar")
+    return v
+
+
+def legacy_kind(v: Any) -> Any:
+    """``twist: true/false`` (the configs before model kinds) as ``kind: twist/planar``; default planar."""
+    if not isinstance(v, dict):
         return v
-
-    @field_validator("K", "P", "K_prime", "F", "phi0")
-    @classmethod
-    def _finite(cls, v: float) -> float:
-        if not math.isfinite(v):
-            raise ValueError("must be finite")
-        return v
+    v = dict(v)
+    if "twist" in v:
+        twist = v.pop("twist")
+        kind = "twist" if twist else "planar"
+        if v.setdefault("kind", kind) != kind:
+            raise ValueError(f"twist: {twist} contradicts kind: {v['kind']} (use kind only)")
+    v.setdefault("kind", "planar")
+    return v
 
 
 class SolverSection(Strict):
@@ -72,11 +108,10 @@ Overrides = dict[str, float]
 
 
 def _check_overrides(v: dict[str, Any]) -> dict[str, Any]:
-    allowed = set(ModelSection.model_fields)
+    """Panel-level model overrides: known keys (the config combines and validates them, ``Config``)."""
     for k in v:
-        if k not in allowed:
-            raise ValueError(f"unknown model parameter {k!r} (allowed: {', '.join(sorted(allowed))})")
-    ModelSection(**v)  # types and ranges
+        if k not in MODEL_KEYS:
+            raise ValueError(f"unknown model parameter {k!r} (allowed: {', '.join(MODEL_KEYS)})")
     return v
 
 
@@ -89,6 +124,10 @@ class PanelBase(Strict):
     @classmethod
     def _model(cls, v: dict[str, Any]) -> dict[str, Any]:
         return _check_overrides(v)
+
+    def parameter_values(self) -> dict[str, tuple[str, list[float]]]:
+        """The model-parameter values this panel visits: {field: (parameter, values)} (checked by ``Config``)."""
+        return {}
 
     @field_validator("id")
     @classmethod
@@ -119,6 +158,9 @@ class ProfilesPanel(PanelBase):
     parameter: Literal["F", "phi0", "P", "K_prime"]
     values: list[float] = Field(..., min_length=1)
 
+    def parameter_values(self) -> dict[str, tuple[str, list[float]]]:
+        return {"values": (self.parameter, self.values)}
+
 
 def _n_points(start: float, stop: float, step: float, what: str) -> int:
     if step == 0:
@@ -146,6 +188,12 @@ class SweepPanel(PanelBase):
     back_to: float | None = Field(None, description="if set, sweep back from stop to here (a hysteresis loop)")
     stability: bool = Field(False, description="label each point by the leading eigenvalues (symmetric and full space)")
 
+    def parameter_values(self) -> dict[str, tuple[str, list[float]]]:
+        out = {"start": (self.parameter, [self.start]), "stop": (self.parameter, [self.stop])}
+        if self.back_to is not None:
+            out["back_to"] = (self.parameter, [self.back_to])
+        return out
+
     @model_validator(mode="after")
     def _steps(self) -> SweepPanel:
         _n_points(self.start, self.stop, self.step, "sweep")
@@ -167,6 +215,9 @@ class FixedXPanel(PanelBase):
                                 "(default: pi for phi0, 4 x force scale for F)")
     fold: bool = Field(True, description="locate the fold (maximum of the parameter along the branch) exactly")
     release: bool = Field(True, description="locate the exact release threshold of the held (split/necked) state")
+
+    def parameter_values(self) -> dict[str, tuple[str, list[float]]]:
+        return {"curves": (self.parameter, self.curves)}
 
     @model_validator(mode="after")
     def _range(self) -> FixedXPanel:
@@ -219,12 +270,14 @@ class MoviePanel(PanelBase):
     snapshots: int = Field(6, ge=1, le=24, description="snapshots in the PNG strip")
     fps: int = Field(12, ge=1, le=60, description="frames per second of the animation")
 
+    def parameter_values(self) -> dict[str, tuple[str, list[float]]]:
+        return {"from_value": (self.parameter, [self.from_value]), "to_value": (self.parameter, [self.to_value])}
+
     @model_validator(mode="after")
     def _values(self) -> MoviePanel:
         for v in (self.from_value, self.to_value):
             if not math.isfinite(v):
                 raise ValueError(f"{self.parameter} values must be finite")
-            _check_overrides({self.parameter: v})
         return self
 
 
@@ -241,10 +294,10 @@ class ContinuationPanel(PanelBase):
                                     "branch is reported (cross-checks against sweeps)")
 
 
-Panel = Annotated[
-    RadiusPanel | ProfilesPanel | SweepPanel | FixedXPanel | CriticalPanel | MoviePanel | ContinuationPanel,
-    Field(discriminator="kind"),
-]
+PANELS: tuple[type[PanelBase], ...] = (RadiusPanel, ProfilesPanel, SweepPanel, FixedXPanel, CriticalPanel,
+                                       MoviePanel, ContinuationPanel)
+"""Every panel schema; ``kinds.KINDS`` pairs each with its study and drawing (a test checks they match)."""
+Panel = Annotated[typing.Union[PANELS], Field(discriminator="kind")]  # noqa: UP007
 
 
 class Expect(Strict):
@@ -270,7 +323,7 @@ class OutputSection(Strict):
 class Config(Strict):
     name: str = Field(..., description="results folder name: results/<name>/")
     title: str = Field("", description="what this config reproduces")
-    model: ModelSection = Field(default_factory=ModelSection)
+    model: ModelUnion = Field(default_factory=lambda: MODEL_SECTIONS["planar"]())
     solver: SolverSection = Field(default_factory=SolverSection)
     panels: list[Panel] = Field(..., min_length=1)
     expect: list[Expect] = Field(default_factory=list)
@@ -282,6 +335,52 @@ class Config(Strict):
         if not _NAME.match(v) or ".." in v:
             raise ValueError(f"must be a plain folder name (no '/' or '..'), got {v!r}")
         return v
+
+    @field_validator("model", mode="before")
+    @classmethod
+    def _legacy(cls, v: Any) -> Any:
+        return legacy_kind(v)
+
+    def panel_model(self, panel: PanelBase) -> Model:
+        """The panel's model: the config's ``model`` with the panel's overrides (validated here)."""
+        merged = legacy_kind({**self.model.model_dump(), **legacy_kind_override(panel.model)})
+        sec = MODEL_SECTIONS.get(merged["kind"])
+        if sec is None:
+            raise ValueError(f"panel {panel.id}: model.kind must be one of {sorted(MODEL_SECTIONS)}")
+        known = set(sec.model_fields)
+        extra = sorted(set(merged) - known)
+        if extra:
+            raise ValueError(f"panel {panel.id}: model kind {merged['kind']!r} has no parameter {extra[0]!r}")
+        try:
+            return sec(**merged).build()
+        except ValidationError as exc:  # one line, the first problem (the model's own message)
+            err = exc.errors()[0]
+            msg = str(err["msg"]).removeprefix("Value error, ")
+            raise ParameterError(msg if err["type"] == "value_error" else f"{err['loc'][-1]}: {msg}") from None
+
+    @model_validator(mode="after")
+    def _models(self) -> Config:
+        """Every panel's model, and every parameter value a panel visits, is a valid model."""
+        try:
+            self.model.build().symmetry_group(self.solver.symmetry)
+        except ParameterError as exc:
+            first = str(exc).split(" ", 1)[0]
+            raise ValueError(f"model.{first}: {exc}" if first in MODEL_KEYS else f"model: {exc}") from None
+        for i, p in enumerate(self.panels):
+            try:
+                m = self.panel_model(p)
+                m.symmetry_group(self.solver.symmetry)
+            except (ParameterError, ValueError) as exc:
+                first = str(exc).split(" ", 1)[0]
+                where = f"panels[{i}].model.{first}" if first in MODEL_KEYS else f"panels[{i}].model"
+                raise ValueError(f"{where}: {exc}") from None
+            for name, (parameter, values) in p.parameter_values().items():
+                for v in values:
+                    try:
+                        m.with_(**{parameter: v})
+                    except (ParameterError, TypeError) as exc:
+                        raise ValueError(f"panels[{i}].{name}: {exc}") from None
+        return self
 
     @model_validator(mode="after")
     def _ids(self) -> Config:

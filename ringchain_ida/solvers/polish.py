@@ -92,7 +92,7 @@ class NewtonPolisher:
 
     def _set_scales(self) -> None:
         model = self.problem.model
-        core.N_VConst(1.0 / max(model.circle_radius, 1e-12), self.uscale)
+        core.N_VConst(1.0 / model.length_scale, self.uscale)
         core.N_VConst(1.0 / model.force_scale, self.fscale)
 
     def retarget(self, problem: Problem) -> bool:
@@ -152,7 +152,3 @@ class NewtonPolisher:
         res2 = self.problem.residual(y2)
         return (y2, res2) if res2 < res else (y, res)
 
-
-def polish(problem: Problem, y0: np.ndarray, *, ftol: float = 1e-10, **kw) -> PolishResult:
-    """One Newton polish of y0 (builds a ``NewtonPolisher``; reuse one for sweeps)."""
-    return NewtonPolisher(problem, ftol=ftol, **kw).solve(y0)

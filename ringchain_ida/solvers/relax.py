@@ -6,9 +6,8 @@ analytic Jacobian through scikit-sundae's 1D CSC template on the banded pattern 
 Jacobian by difference quotients (no (3N)^2 template either).  scikit-sundae's band
 path with a user jacfn allocates a dense (3N)^2 array, so it is never used here.
 
-Contact and release are CVODE root-finding events (see ``contact_gap`` and
-``release_force``); the steady state is declared on the residual max|dy/dt| /
-force_scale after each internal step.
+Contact and release are CVODE root-finding events (the rule is ``contacts``); the
+steady state is declared on the residual max|dy/dt| / force_scale after each internal step.
 """
 
 from __future__ import annotations
@@ -21,8 +20,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from sksundae.cvode import CVODE
 
-from ..model.forces import forces
 from ..model.problem import Problem
+from .contacts import CONTACT, RELEASE, event_function, starts_switched
 from .errors import SolverError
 
 
@@ -35,34 +34,6 @@ class RelaxResult:
     residual: float
     status: str
     stats: dict = field(default_factory=dict)
-
-
-def contact_gap(problem: Problem, r: np.ndarray) -> float:
-    """(x_1 - x_{N/2+1}) / 2: the event that starts the contact hold when it falls to 0.
-
-    In the symmetric states this is x_1 (= X, the neck radius, as z_1 = 0).
-    """
-    return 0.5 * float(r[0, 0] - r[problem.model.N // 2, 0])
-
-
-def release_force(problem: Problem, r: np.ndarray) -> float:
-    """(f_x(1) - f_x(N/2+1)) / 2 on the held pair: the hold ends when it rises above 0.
-
-    That is the net force on the held particles pointing outward (away from the
-    partner); in the symmetric states it is f_x on i = 1 (``Problem.pair_force``).
-    """
-    f = forces(problem.model, r)
-    return 0.5 * float(f[0, 0] - f[problem.model.N // 2, 0])
-
-
-def event_function(problem: Problem) -> Callable[[np.ndarray], float] | None:
-    """The scalar event of this problem (None under the fixed-X condition)."""
-    c = problem.constraints
-    if c.fixed_X is not None:
-        return None
-    if c.hold:
-        return lambda y: release_force(problem, problem.full(y))
-    return lambda y: contact_gap(problem, problem.full(y))
 
 
 def relax(
@@ -80,14 +51,14 @@ def relax(
 ) -> RelaxResult:
     """Integrate from y0 until the residual falls below ``tol`` or an event fires.
 
-    ``atol`` defaults to rtol times the circle radius (the length scale).
+    ``atol`` defaults to rtol times the model's length scale.
     ``observer(t, y)`` is called after every internal step (for movies).
     """
     model = problem.model
     n = problem.dofs.n
     y0 = np.asarray(y0, float)
     if atol is None:
-        atol = rtol * max(model.circle_radius, 1e-12)
+        atol = rtol * model.length_scale
     wall0 = time.perf_counter()
 
     def rhsfn(t, y, yp):
@@ -109,14 +80,10 @@ def relax(
 
     g = event_function(problem) if events else None
     if g is not None:
-        g0 = g(y0)
         held = problem.constraints.hold
-        # On the axis with no hold (just released), contact only if pushed inward.
-        inward = (not held and g0 == 0.0
-                  and release_force(problem, problem.full(y0)) <= 0.0)
-        if (held and g0 > 0) or (not held and g0 < 0) or inward:
-            return RelaxResult(y0.copy(), 0.0, problem.residual(y0),
-                               "release" if held else "contact", {"steps": 0})
+        due = starts_switched(problem, y0)
+        if due is not None:
+            return RelaxResult(y0.copy(), 0.0, problem.residual(y0), due, {"steps": 0})
 
         def eventsfn(t, y, ev):
             ev[0] = g(y)
@@ -144,7 +111,7 @@ def relax(
         if observer is not None:
             observer(t, y)
         if out.status == 2:
-            status = "release" if problem.constraints.hold else "contact"
+            status = RELEASE if problem.constraints.hold else CONTACT
             break
         if problem.residual(y) <= tol:
             status = "steady"

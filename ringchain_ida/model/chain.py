@@ -1,0 +1,346 @@
+"""The single ring chain of Eqs. (1), (4), (6) and (8): the code that planar and twist share.
+
+Index convention: the paper numbers particles i = 1..N; this package stores them
+0-based, m = i - 1, so particle i = 1 is row 0 and the forced partner i = N/2 + 1
+is row N/2.  Particle m sits at angle theta_m = 2 pi m / N on the initial circle
+(counter-clockwise), so i = 1 is at theta = 0 and i = N/4 + 1 at the top.
+
+The stencil is m, m + 1, m - 1 (mod N): the Jacobian is cyclic block-tridiagonal and
+banded in the interleaved order 1, N, 2, N-1, ...  A subclass supplies the vector e
+of the pressure term (``normal_field``) and its own pins (``_model_pins``).
+"""
+
+from __future__ import annotations
+
+import math
+from abc import abstractmethod
+from dataclasses import dataclass
+from typing import Any, ClassVar
+
+import numpy as np
+
+from . import geometry, theory
+from .base import Model, ParameterError
+
+SYMMETRIES = ("quarter", "half", "none")
+
+
+def interleaved_position(N: int) -> np.ndarray:
+    """Position of particle m in the order 0, N-1, 1, N-2, ... (1, N, 2, N-1, ... 1-based)."""
+    m = np.arange(N)
+    return np.where(m < N // 2, 2 * m, 2 * (N - m) - 1)
+
+
+def mirror_group(N: int, symmetry: str) -> tuple[np.ndarray, list[tuple[np.ndarray, np.ndarray]]]:
+    """Representatives and images [e, S1, S2, S1 S2] of a ring of N particles (see ``dofs``).
+
+    S1: i -> N+2-i with (x, y, z) -> (x, -y, -z) (the mirror through the forced pair);
+    S2: i -> N/2+2-i with (x, y, z) -> (-x, y, -z).
+    """
+    m = np.arange(N)
+    ident = (m, np.ones(3))
+    s1 = ((N - m) % N, np.array([1.0, -1.0, -1.0]))
+    s2 = ((N // 2 - m) % N, np.array([-1.0, 1.0, -1.0]))
+    s12 = ((N // 2 + m) % N, np.array([-1.0, -1.0, 1.0]))
+    if symmetry == "none":
+        return m, [ident]
+    if symmetry == "half":
+        return np.arange(N // 2 + 1), [ident, s1]
+    if symmetry == "quarter":
+        if N % 4:
+            raise ParameterError(f"N must be divisible by 4 for the symmetric states (symmetry 'quarter'), got N={N}")
+        return np.arange(N // 4 + 1), [ident, s1, s2, s12]
+    raise ParameterError(f"symmetry must be one of {SYMMETRIES}, got {symmetry!r}")
+
+
+def _cross_matrix(a: np.ndarray) -> np.ndarray:
+    """[a]_x per row: [a]_x b = a x b; a has shape (n, 3), result (n, 3, 3)."""
+    c = np.zeros(a.shape[:-1] + (3, 3))
+    c[..., 0, 1] = -a[..., 2]
+    c[..., 0, 2] = a[..., 1]
+    c[..., 1, 0] = a[..., 2]
+    c[..., 1, 2] = -a[..., 0]
+    c[..., 2, 0] = -a[..., 1]
+    c[..., 2, 1] = a[..., 0]
+    return c
+
+
+@dataclass(frozen=True)
+class RingChain(Model):
+    """The ring chain: N particles, springs K, pressure P, squeeze K'' and constriction F.
+
+    N        number of particles (even, at least 16; divisible by 4 for the symmetric states)
+    K        spring constant of the chain, Eq. (1)
+    P        strength of the pressure-like force, Eq. (1) (> 0: it sets the length scale R)
+    K_prime  spring constant K' of the virtual circular chain; the squeeze is
+             K2 = K'' = 4 K' sin^2(pi/N) (N' = N as in the paper), Eq. (6)
+    F        ring-constriction force on i = 1 and i = N/2 + 1, Eq. (4)
+    phi0     twist angle of the clamped end regions, Eq. (7) (twist model only)
+    clamp_rule  how Eq. (7)'s index bounds are read (see ``geometry.clamp_mask``)
+    """
+
+    FIELD_DOCS: ClassVar[dict[str, str]] = {
+        "N": "number of particles (>= 16, even; divisible by 4 for the symmetric states and the twist)",
+        "K": "spring constant K of Eq. (1) (> 0)",
+        "P": "pressure-like force P of Eq. (1) (> 0: it sets the length scale R = P / (4 K sin^2(pi/N)))",
+        "K_prime": "K' of the virtual chain; K'' = 4 K' sin^2(pi/N), Eq. (6) (>= 0)",
+        "F": "ring-constriction force F on i = 1, N/2+1, Eq. (4) (>= 0)",
+        "phi0": "twist angle phi0 of the clamped end regions, Eq. (7) (twist model) [rad]",
+        "clamp_rule": "Eq. (7)'s clamp bounds: on i-1, centred (symmetric); or on i in integer arithmetic "
+                      "(integer: off-centre by one particle, needs solver.symmetry: none)",
+    }
+
+    N: int
+    K: float = 64.0
+    P: float = 0.01
+    K_prime: float = 0.0
+    F: float = 0.0
+    phi0: float = 0.0
+    clamp_rule: str = "symmetric"
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.N, int) or isinstance(self.N, bool):
+            raise ParameterError(f"N must be an integer, got {self.N!r}")
+        if self.N < 16:
+            raise ParameterError(f"N must be at least 16, got {self.N}")
+        if self.N % 2:
+            raise ParameterError(f"N must be even (forced pair i=1, N/2+1), got {self.N}")
+        self._check_finite(K=self.K, P=self.P, K_prime=self.K_prime, F=self.F, phi0=self.phi0)
+        if self.K <= 0:
+            raise ParameterError(f"K must be positive, got {self.K}")
+        if self.P < 0:
+            raise ParameterError(f"P must be non-negative, got {self.P}")
+        if self.K_prime < 0:
+            raise ParameterError(f"K_prime must be non-negative, got {self.K_prime}")
+        if self.F < 0:
+            raise ParameterError(f"F must be non-negative, got {self.F}")
+        if self.clamp_rule not in geometry.CLAMP_RULES:
+            raise ParameterError(f"clamp_rule must be one of {geometry.CLAMP_RULES}, got {self.clamp_rule!r}")
+
+    # --- derived parameters ---------------------------------------------------------
+    @property
+    def K2(self) -> float:
+        """K'' = 4 K' sin^2(pi/N), the squeeze constant of Eq. (6)."""
+        return 4.0 * self.K_prime * math.sin(math.pi / self.N) ** 2
+
+    @property
+    def circle_radius(self) -> float:
+        """R = P / (4 K sin^2(pi/N)), Eq. (3) (exact on the lattice, K'' = 0)."""
+        return self.P / (4.0 * self.K * math.sin(math.pi / self.N) ** 2)
+
+    # --- scales -----------------------------------------------------------------------
+    @property
+    def length_scale(self) -> float:
+        """The circle radius R of Eq. (3)."""
+        return max(self.circle_radius, 1e-12)
+
+    @property
+    def force_scale(self) -> float:
+        """Spring tension K 2 pi R / N of the circle: the scale of every force term."""
+        R = self.circle_radius if self.P > 0 else 1.0
+        return self.K * 2.0 * math.pi * R / self.N
+
+    @property
+    def rate_scale(self) -> float:
+        """4 K sin^2(pi/N): the slowest relaxation rate of the free circle (its breathing mode)."""
+        return 4.0 * self.K * math.sin(math.pi / self.N) ** 2
+
+    # --- sites, stencil, ordering, symmetry -----------------------------------------
+    @property
+    def n_sites(self) -> int:
+        return self.N
+
+    def neighbours(self) -> np.ndarray:
+        m = np.arange(self.N)
+        return np.stack([m, (m + 1) % self.N, (m - 1) % self.N])
+
+    def band_position(self) -> np.ndarray:
+        return interleaved_position(self.N)
+
+    def symmetry_group(self, symmetry: str) -> tuple[np.ndarray, list[tuple[np.ndarray, np.ndarray]]]:
+        return mirror_group(self.N, symmetry)
+
+    @property
+    def pair(self) -> list[int]:
+        """The forced pair i = 1 and i = N/2 + 1 (rows 0 and N/2)."""
+        return [0, self.N // 2]
+
+    def pins(self, constraints: Any) -> tuple[np.ndarray, np.ndarray]:
+        """Frozen coordinates: the model's own (``_model_pins``), the contact hold, fixed X."""
+        N = self.N
+        mask = np.zeros((N, 3), bool)
+        vals = np.zeros((N, 3))
+        self._model_pins(constraints, mask, vals)
+        pair = self.pair
+        if constraints.hold:  # the pair on the axis: x = 0 (and z = 0)
+            mask[pair, 0] = True
+            mask[pair, 2] = True
+        if constraints.fixed_X is not None:  # x_1 = -x_{N/2+1} = X, y = z = 0
+            mask[pair] = True
+            vals[pair] = 0.0
+            vals[0, 0], vals[N // 2, 0] = constraints.fixed_X, -constraints.fixed_X
+        return mask, vals
+
+    @abstractmethod
+    def _model_pins(self, constraints: Any, mask: np.ndarray, vals: np.ndarray) -> None: ...
+
+    # --- the force field ----------------------------------------------------------------
+    @abstractmethod
+    def normal_field(self, r: np.ndarray, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
+        """The vector e of the pressure term at ``rows`` and de/dr_i (None if constant)."""
+
+    def _rows(self, rows: np.ndarray | None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        N = self.N
+        m = np.arange(N) if rows is None else np.asarray(rows)
+        return m, (m + 1) % N, (m - 1) % N
+
+    @staticmethod
+    def _tangents(r: np.ndarray, m: np.ndarray, mp: np.ndarray, mm: np.ndarray):
+        """d_i = r_{i+1} - r_{i-1}, |d_i| and the unit vector u_i = d_i / |d_i| at particles m."""
+        d = r[mp] - r[mm]
+        nd = np.sqrt(np.einsum("ij,ij->i", d, d))
+        return d, nd, d / nd[:, None]
+
+    def forces(self, r: np.ndarray, rows: np.ndarray | None = None) -> np.ndarray:
+        """dr_i/dt, Eqs. (1), (4), (6), (8), at every particle (or at particles ``rows``).
+
+        K (r_{i+1} - 2 r_i + r_{i-1}) + P u_i x e_i - K'' (x_i, 0, z_i) -/+ F e_x (i = 1, N/2+1).
+        Clamps and contact holds are constraints on the unknowns, not forces.
+        """
+        N = self.N
+        m, mp, mm = self._rows(rows)
+        rm = r[m]
+        f = self.K * (r[mp] - 2.0 * rm + r[mm])
+        if self.P:
+            _, _, u = self._tangents(r, m, mp, mm)
+            e, _ = self.normal_field(r, m)
+            # u x e with e = (e_x, 0, e_z), written out (np.cross costs more than the arithmetic)
+            P = self.P
+            f[:, 0] += P * u[:, 1] * e[:, 2]
+            f[:, 1] += P * (u[:, 2] * e[:, 0] - u[:, 0] * e[:, 2])
+            f[:, 2] -= P * u[:, 1] * e[:, 0]
+        if self.K2:
+            f[:, 0] -= self.K2 * rm[:, 0]
+            f[:, 2] -= self.K2 * rm[:, 2]
+        if self.F:
+            f[m == 0, 0] -= self.F
+            f[m == N // 2, 0] += self.F
+        return f
+
+    def jacobian_blocks(self, r: np.ndarray, rows: np.ndarray | None = None) -> np.ndarray:
+        """The analytic Jacobian of ``forces``: blocks B (3, n, 3, 3) for the stencil m, m+1, m-1.
+
+        With u = d/|d| and g = u x e: dg/dd = -[e]_x (I - u u^T) / |d| = -([e]_x - (e x u) u^T) / |d|,
+        and where e depends on r_m (twist), dg/dr_m = [u]_x de/dr_m.
+        """
+        m, mp, mm = self._rows(rows)
+        B = np.zeros((3, m.size, 3, 3))
+        for b, val in ((0, -2.0 * self.K), (1, self.K), (2, self.K)):
+            B[b, :, 0, 0] = B[b, :, 1, 1] = B[b, :, 2, 2] = val
+        if self.P:
+            _, nd, u = self._tangents(r, m, mp, mm)
+            e, de = self.normal_field(r, m)
+            ex, ez = e[:, 0], e[:, 2]
+            w = np.stack([-ez * u[:, 1], ez * u[:, 0] - ex * u[:, 2], ex * u[:, 1]], axis=1)  # e x u (e_y = 0)
+            dg = -w[:, :, None] * u[:, None, :]
+            dg[:, 0, 1] -= ez
+            dg[:, 1, 0] += ez
+            dg[:, 1, 2] -= ex
+            dg[:, 2, 1] += ex
+            dg *= (-self.P / nd)[:, None, None]
+            B[1] += dg
+            B[2] -= dg
+            if de is not None:
+                B[0] += self.P * np.einsum("nij,njk->nik", _cross_matrix(u), de)
+        if self.K2:
+            B[0, :, 0, 0] -= self.K2
+            B[0, :, 2, 2] -= self.K2
+        return B
+
+    def dG_dp(self, name: str, r: np.ndarray) -> np.ndarray | None:
+        """d f / d F exactly (-e_x on i = 1, +e_x on i = N/2 + 1, Eq. 4); None for the others."""
+        if name != "F":
+            return None
+        d = np.zeros((self.N, 3))
+        d[0, 0], d[self.N // 2, 0] = -1.0, 1.0
+        return d
+
+    UNITS: ClassVar[dict[str, str]] = {"F": "force", "phi0": "rad", "P": "force", "K_prime": "force/length",
+                                       "K": "force/length", "N": "1"}
+
+    def parameter_scale(self, name: str) -> float:
+        """The natural unit of a parameter: F in the force scale, phi0 in rad, P in itself, K' in K."""
+        return {"F": self.force_scale, "phi0": 1.0, "P": max(self.P, 1e-12), "K_prime": self.K,
+                "K": self.K, "N": float(self.N)}[name]
+
+    def parameter_range(self, name: str) -> tuple[float, float]:
+        """The default range of a study: F in [0, 4 force scale], phi0 in [-pi, pi], P and K' up to 10x."""
+        if name == "F":
+            return 0.0, 4.0 * self.force_scale
+        if name == "phi0":
+            return -math.pi, math.pi
+        if name == "P":
+            return 0.0, 10.0 * self.P
+        if name == "K_prime":
+            return 0.0, 10.0 * max(self.K_prime, self.K)
+        raise ParameterError(f"no default range for parameter {name!r}")
+
+    def parameter_unit(self, name: str) -> str:
+        return self.UNITS.get(name, "1")
+
+    # --- states and observables ---------------------------------------------------------
+    def initial_state(self) -> np.ndarray:
+        """The circle of Eq. (3)."""
+        return geometry.circle(self.N, self.circle_radius)
+
+    def reference_model(self) -> Model:
+        """The planar, unforced chain whose steady state (the spheroid) every experiment starts from."""
+        from .planar import PlanarChain
+
+        return PlanarChain(N=self.N, K=self.K, P=self.P, K_prime=self.K_prime, clamp_rule=self.clamp_rule)
+
+    def neck_radius(self, r: np.ndarray) -> float:
+        """X = sqrt(x_1^2 + z_1^2), the distance of particle i = 1 from the y axis."""
+        return geometry.neck_radius(r)
+
+    def half_distance(self, r: np.ndarray) -> float:
+        """r = |r_1 - r_{N/2+1}| / 2, half the distance of the forced pair (Fig. 2b)."""
+        return geometry.half_distance(r)
+
+    def pair_force(self, r: np.ndarray) -> float:
+        """f_x on particle i = 1 (Eq. 4): v = dx_1/dt of Figs. 3, 6b; the release force when held."""
+        return float(self.forces(r, np.array([0]))[0, 0])
+
+    def contact_gap(self, r: np.ndarray) -> float:
+        """(x_1 - x_{N/2+1}) / 2: the hold starts when it falls to 0 (x_1 = X in symmetric states)."""
+        return 0.5 * float(r[0, 0] - r[self.N // 2, 0])
+
+    def release_force(self, r: np.ndarray) -> float:
+        """(f_x(1) - f_x(N/2+1)) / 2: the net outward force on the held pair; the hold ends above 0."""
+        f = self.forces(r, np.array(self.pair))
+        return 0.5 * float(f[0, 0] - f[1, 0])
+
+    def closed_forms(self, parameter: str, held: np.ndarray | None = None) -> dict[str, float]:
+        """Closed-form critical values of ``parameter`` (``theory``), to check the numerics against.
+
+        F (K'' = 0): the release P (cot(2 pi/N) + 1), Eq. (5) on the lattice and its continuum
+        form N P / (2 pi).  phi0: the release angle of the rigidly twisted held state, from
+        the untwisted held state ``held`` (its particle i = 2).
+        """
+        if parameter == "F":
+            out = {"theory_NP_2pi": theory.remerging_force_continuum(self.N, self.P)}
+            if self.K2 == 0.0:
+                out.update(release_theory=theory.release_force_estimate(self.N, self.P),
+                           remerging_eq5=theory.remerging_force_eq5(self.N, self.P),
+                           remerging_continuum=theory.remerging_force_continuum(self.N, self.P))
+            return out
+        if parameter == "phi0" and held is not None:
+            x2, y2 = float(held[1, 0]), float(held[1, 1])
+            return {"release_theory": theory.twist_release_angle(self.K, self.P, x2, y2)}
+        return {}
+
+    def profile_2d(self, r: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The closed curve drawn for a state: (x_i, y_i) (planar) or (+/- r_i, y_i) (twist)."""
+        return r[:, 0].copy(), r[:, 1].copy()
+
+    profile_xlabel = "$x_i$"
