@@ -49,6 +49,7 @@ from .testfunctions import (
     SingularityTest,
     det_sign,
     new_context,
+    param_derivative,
     quadratic_coefficient,
 )
 
@@ -229,8 +230,10 @@ class ExtendedNewton:
         return u, {"iters": iters, "lin_iters": lin, "residual": res, "flag": flag}
 
 
-def _Gp_columns(G: Callable, Gp: Callable | None, n_params: int, p_scale: np.ndarray, step: float = 1e-6) -> Callable:
-    """(y, params) -> dG/dp as (n, n_params): the user's Gp, or central differences."""
+def _Gp_columns(
+    G: Callable, Gp: Callable | None, n_params: int, p_scale: np.ndarray, p_min: np.ndarray, step: float = 1e-6
+) -> Callable:
+    """(y, params) -> dG/dp as (n, n_params): the user's Gp, or differences (one-sided at p_min)."""
     if Gp is not None:
         return lambda y, ps: np.asarray(Gp(y, *ps), float).reshape(y.size, n_params)
 
@@ -238,9 +241,7 @@ def _Gp_columns(G: Callable, Gp: Callable | None, n_params: int, p_scale: np.nda
         cols = []
         for j in range(n_params):
             h = step * max(abs(ps[j]), p_scale[j])
-            up, dn = list(ps), list(ps)
-            up[j], dn[j] = ps[j] + h, ps[j] - h
-            cols.append((np.asarray(G(y, *up), float) - np.asarray(G(y, *dn), float)) / (2.0 * h))
+            cols.append(param_derivative(lambda q: np.asarray(G(y, *q), float), ps, j, h, p_min[j]))
         return np.column_stack(cols)
 
     return fd
@@ -255,10 +256,12 @@ def _make_test(
     grad_p: Any,
     y_scale: Any,
     p_scale: Any,
+    p_min: Any,
     dense_max: int,
 ) -> SingularityTest:
+    opts = dict(grad_p=grad_p, y_scale=y_scale, p_scale=p_scale, p_min=p_min, dense_max=dense_max)
     if M is None:
-        return SingularityTest(J, grad="jacobian", grad_p=grad_p, y_scale=y_scale, p_scale=p_scale, dense_max=dense_max)
+        return SingularityTest(J, grad="jacobian", **opts)
     if grad is None:
         if dependence is not None:
             grad = "dependence"
@@ -266,9 +269,7 @@ def _make_test(
             grad = "full"
         else:
             raise ValueError("a general M needs grad= (a callable) or dependence= (a bandwidth or pattern)")
-    return SingularityTest(
-        M, grad=grad, dependence=dependence, grad_p=grad_p, y_scale=y_scale, p_scale=p_scale, dense_max=dense_max
-    )
+    return SingularityTest(M, grad=grad, dependence=dependence, **opts)
 
 
 class _Augmented:
@@ -387,6 +388,7 @@ def locate_singular(
     polish: int = 2,
     use_det: bool = True,
     bisections: int = 30,
+    p_min: float = -math.inf,
     dense_max: int = DENSE_MAX,
 ) -> list[SingularPoint]:
     """Where M(y, p) (default M = J: folds) is singular along the branch (states[i], ps[i]), each located to the
@@ -397,7 +399,8 @@ def locate_singular(
     A bracket is a sign change of g between consecutive points (same borders) or, with ``use_det``, of
     sign(det M); if g alone misses it (a nearby pole of g), it is narrowed by bisection of sign(det M) along
     the chord and the borders are re-initialised there.  ``g_scale``: the size of M's eigenvalues (default
-    max |M| at the first point) for the residual of the g row.  A bracket whose solve fails is returned
+    max |M| at the first point) for the residual of the g row.  ``p_min``: a lower bound of p (one-sided
+    differences there, e.g. for a stiffness >= 0).  A bracket whose solve fails is returned
     with p = nan and the error in ``stats["error"]``.  (A ``Branch`` needs ``keep_states=True``.)
     """
     states = [np.asarray(s, float) for s in states]
@@ -405,9 +408,10 @@ def locate_singular(
     n = states[0].size
     ys = np.broadcast_to(np.asarray(y_scale, float), (n,)).copy()
     psc = np.array([float(p_scale)])
-    test = _make_test(M, J, n, grad, dependence, grad_p, ys, psc, dense_max)
+    lo = np.array([float(p_min)])
+    test = _make_test(M, J, n, grad, dependence, grad_p, ys, psc, lo, dense_max)
     Mf = M if M is not None else J
-    Gpc = _Gp_columns(G, Gp, 1, psc)
+    Gpc = _Gp_columns(G, Gp, 1, psc, lo)
     if g_scale is None:
         g_scale = float(abs(sp.csc_matrix(Mf(states[0], ps[0]))).max()) or 1.0
     aug = _Augmented(
@@ -779,6 +783,7 @@ def continue_singular_curve(
     max_iters: int = 10,
     min_cos: float = 0.95,
     s_tol: float = 1e-12,
+    p_min: tuple[float, float] | None = None,
     dense_max: int = DENSE_MAX,
 ) -> SingularCurve:
     """Continue {G(y, p1, p2) = 0, g(M(y, p1, p2)) = 0} in (y, p1, p2) from a singular point near (y0, p1) at p2.
@@ -790,6 +795,7 @@ def continue_singular_curve(
     (located, Status.SUCCESS), a terminal event (EVENT), ``max_steps`` (MAX_STEPS) or a step below ``ds_min``
     (CORRECTOR_FAILED).  ``events``: CurveEvent(name, fn(y, p1, p2)); ``cusp`` (fold curves): the event "cusp"
     where the quadratic coefficient w.D^2G[v,v] changes sign.  Events are located to ``s_tol`` in arclength.
+    Parameter differences (G_p if not given, g_p) are one-sided at ``p_min`` (default: the box's lower ends).
     """
     wall0 = time.perf_counter()
     y0 = np.asarray(y0, float)
@@ -798,9 +804,10 @@ def continue_singular_curve(
     psc = np.asarray(p_scale, float).reshape(2)
     if cusp and M is not None:
         raise ValueError("the cusp test is for fold curves (M = J)")
-    test = _make_test(M, J, n, grad, dependence, grad_p, ys, psc, dense_max)
+    lo = np.array([p1_range[0], p2_range[0]], float) if p_min is None else np.asarray(p_min, float).reshape(2)
+    test = _make_test(M, J, n, grad, dependence, grad_p, ys, psc, lo, dense_max)
     Mf = M if M is not None else J
-    Gpc = _Gp_columns(G, Gp, 2, psc)
+    Gpc = _Gp_columns(G, Gp, 2, psc, lo)
     if g_scale is None:
         g_scale = float(abs(sp.csc_matrix(Mf(y0, p1, p2))).max()) or 1.0
     aug = _Augmented(

@@ -196,6 +196,22 @@ def bordered_test(
     return BorderedValue(float(0.5 * (g[0] + g2[0])), v, w, K.mode)
 
 
+def param_derivative(
+    f: Callable[[list], np.ndarray], params: Sequence[float], j: int, h: float, p_min: float = -np.inf
+):
+    """d f / d params[j]: central difference, or the one-sided second-order one if params[j] - h < p_min
+    (a parameter bounded below, e.g. a stiffness >= 0)."""
+
+    def at(dp: float):
+        q = list(params)
+        q[j] += dp
+        return f(q)
+
+    if params[j] - h < p_min:
+        return (-3.0 * at(0.0) + 4.0 * at(h) - at(2.0 * h)) / (2.0 * h)
+    return (at(h) - at(-h)) / (2.0 * h)
+
+
 def _perm_sign(perm: np.ndarray) -> int:
     """The sign of a permutation (from its cycle count)."""
     perm = np.asarray(perm)
@@ -289,7 +305,8 @@ class SingularityTest:
       "full"        one central difference per unknown (small n only);
       a callable    grad(y, params, v, w) -> the gradient (analytic).
     d/dp uses ``grad_p(y, params, v, w)`` if given, else a central difference per parameter.
-    ``y_scale``, ``p_scale`` scale the difference steps (``step`` relative).
+    ``y_scale``, ``p_scale`` scale the difference steps (``step`` relative); ``p_min`` (per parameter) makes
+    the parameter differences one-sided at a lower bound.
     """
 
     def __init__(
@@ -302,13 +319,14 @@ class SingularityTest:
         step: float = 1e-6,
         y_scale: float | np.ndarray = 1.0,
         p_scale: float | Sequence[float] = 1.0,
+        p_min: float | Sequence[float] = -np.inf,
         dense_max: int = DENSE_MAX,
     ) -> None:
         if grad == "dependence" and dependence is None:
             raise ValueError("grad='dependence' needs a dependence bandwidth or pattern")
         self.M, self.grad, self.grad_p, self.step = M, grad, grad_p, float(step)
         self.dependence = dependence
-        self.y_scale, self.p_scale = y_scale, p_scale
+        self.y_scale, self.p_scale, self.p_min = y_scale, p_scale, p_min
         self.dense_max = int(dense_max)
         self.b = self.c = None
         self.version = 0
@@ -391,12 +409,11 @@ class SingularityTest:
             gp = np.asarray(self.grad_p(y, params, v, w), float)
         else:
             ps = np.broadcast_to(np.asarray(self.p_scale, float), (len(params),))
+            lo = np.broadcast_to(np.asarray(self.p_min, float), (len(params),))
             gp = np.zeros(len(params))
-            for j, p in enumerate(params):
-                h = self.step * max(abs(p), ps[j])
-                up, dn = list(params), list(params)
-                up[j], dn[j] = p + h, p - h
-                gp[j] = w @ ((self.matrix(y, up) - self.matrix(y, dn)) @ v) / (2.0 * h)
+            for j in range(len(params)):
+                h = self.step * max(abs(params[j]), ps[j])
+                gp[j] = param_derivative(lambda q: w @ (self.matrix(y, q) @ v), params, j, h, lo[j])
         return -gy, -gp
 
     def _coloured(self, y: np.ndarray, params: tuple, v: np.ndarray, w: np.ndarray) -> np.ndarray:
