@@ -403,3 +403,17 @@ def test_branch_point_curve_in_two_parameters(branch_point) -> None:
     assert c.status is Status.SUCCESS and c.p2[-1] == pytest.approx(0.4, abs=1e-12)
     assert np.max(np.abs(c.p1 - SIGMA * c.p1**2 - c.p2**2)) < 1e-8
     assert np.max(np.abs(c.states - (c.p1 + SIGMA * c.p1**2)[:, None])) < 1e-9
+
+
+def test_branch_switching_refuses_a_two_dimensional_kernel() -> None:
+    """Two identical odd modes (u, u') -> (p - u^2) (u, u'): the kernel at p = 0 is 2-D, the branch along one
+    mode is not unique in this space; switch_branch says so instead of returning a wrong coefficient."""
+
+    def G(y, p):
+        return (p - y @ y) * y
+
+    def J(y, p):
+        return sp.csc_matrix((p - y @ y) * np.eye(2) - 2 * np.outer(y, y))
+
+    with pytest.raises(ValueError, match="no simple kernel"):
+        switch_branch(G, J, lambda y, p: y.copy(), np.zeros(2), 0.0, np.array([1.0, 0.0]))

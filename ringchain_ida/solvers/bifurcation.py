@@ -559,8 +559,10 @@ def switch_branch(
     ``amplitude`` a (default 1e-2 max y_scale): the hyperplanes v.(y - y*) = +/-a, +/-2a.  ``delta``: the
     arclength to the symmetric-branch points on each side (tangent [[J, w], [v^T, 0]] (t_y, mu) = (-G_p, 0),
     t_p = 1), where the critical eigenvalue is estimated as -g(J) (w.v) (borders w, v) and ``stability`` is
-    called.  ``max_steps`` > 0 continues both halves with ``pseudo_arclength`` (``ds``, ``ds_min``, ``ds_max``,
-    ``p_range``, ``events``, ``stability`` as labeller, observable = s; ``continuation``: more keywords).
+    called.  Raises ValueError if the kernel of J at the point is not one-dimensional (e.g. a mode of a 2-D
+    irreducible representation: use the fixed space of its isotropy).  ``max_steps`` > 0 continues both halves
+    with ``pseudo_arclength`` (``ds``, ``ds_min``, ``ds_max``, ``p_range``, ``events``, ``stability`` as
+    labeller, observable = s; ``continuation``: more keywords).
     """
     from ..experiments.continuation import pseudo_arclength  # the lead moves it to solvers/
 
@@ -575,13 +577,28 @@ def switch_branch(
     # Null vectors of J at the point (borders from the mode).
     test = SingularityTest(J, grad="jacobian", y_scale=ys, p_scale=p_scale, dense_max=dense_max)
     test.set_borders(v, v)
-    tv = test.value(y_star, (p_star,))
-    test.update(tv)
-    tv = test.value(y_star, (p_star,))
+    kernel = (
+        f"J at p* = {p_star:.10g} has no simple kernel along the mode (its kernel has dimension >= 2, or v"
+        " lies in its range): switch in the fixed-point space of the mode's isotropy subgroup, where the"
+        " kernel is one-dimensional"
+    )
+    try:
+        tv = test.value(y_star, (p_star,))
+        test.update(tv)
+        tv = test.value(y_star, (p_star,))
+    except SolverError as exc:
+        raise ValueError(f"{kernel} ({exc})") from exc
     w = tv.w / np.linalg.norm(tv.w)
     test.set_borders(w, v)
     wv = float(w @ v)
     msgs = []
+    # [[J, w], [v^T, 0]] is regular iff the kernel of J is simple: else no unique bifurcating branch here.
+    J0 = sp.csc_matrix(J(y_star, p_star))
+    lu = BandLU(new_context(), n) if n > dense_max else None
+    K = Bordered(J0, w, v, np.zeros((1, 1)), lu=lu, dense_max=dense_max)
+    sigma = _smallest_singular(K, n) / max(abs(J0).max(), 1e-300)
+    if not sigma > 1e-8:
+        raise ValueError(f"{kernel} (smallest singular value of [[J, w], [v^T, 0]]: {sigma:.1e} x max|J|)")
     # Points on the bifurcating branch at amplitudes +/-a, +/-2a.
     t_y = v / corr.norm(v, 0.0)
     pts: list[tuple[float, float, np.ndarray]] = []
@@ -598,9 +615,6 @@ def switch_branch(
         a2_sides[sgn] = float(np.linalg.solve(np.column_stack([s2, s2**2]), dp[sl])[0])
     a2 = float(coeffs[1])
     # The symmetric branch on both sides: tangent, critical eigenvalue, the caller's stability.
-    J0 = sp.csc_matrix(J(y_star, p_star))
-    lu = BandLU(new_context(), n) if n > dense_max else None
-    K = Bordered(J0, w, v, np.zeros((1, 1)), lu=lu, dense_max=dense_max)
     gp0 = np.asarray(Gpf(y_star, p_star), float)
     yp, mu = K.solve(-gp0, 0.0)
     if abs(mu[0]) > 1e-6 * max(np.linalg.norm(gp0), 1e-300):
@@ -652,6 +666,23 @@ def switch_branch(
             out.branches[sgn] = pseudo_arclength(G, J, Gp, y0, p0, tangent0=(sgn * v, 0.0), **kw)
     out.message = "; ".join(msgs)
     return out
+
+
+def _smallest_singular(K: Bordered, n: int, iters: int = 3) -> float:
+    """An estimate of the smallest singular value of K by inverse iteration (0 if K is singular)."""
+    x = np.cos(np.arange(n + 1) * 1.7 + 0.3)
+    x /= np.linalg.norm(x)
+    try:
+        for _ in range(iters):
+            x_y, x_q = K.solve(x[:n], x[n:])
+            z = np.concatenate([x_y, x_q])
+            nz = np.linalg.norm(z)
+            if not np.isfinite(nz) or nz == 0.0:
+                return 0.0
+            x = z / nz
+    except (SolverError, np.linalg.LinAlgError):
+        return 0.0
+    return float(1.0 / nz)
 
 
 def _pitchfork_normal_form(

@@ -33,6 +33,7 @@ uses a dense LU.  Updating b <- w / |w|, c <- v / |v| keeps the orientation (b_o
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
@@ -59,6 +60,16 @@ def new_context():
         raise SolverError(STAGE, flag, "SUNContext_Create failed")
     core.SUNContext_ClearErrHandlers(ctx)
     return ctx
+
+
+def _dense_lu(K: np.ndarray):
+    """scipy's LU of a dense K; an exactly singular K raises SolverError."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", sla.LinAlgWarning)
+        try:
+            return sla.lu_factor(K, check_finite=False)
+        except sla.LinAlgWarning as exc:
+            raise SolverError(STAGE, None, f"bordered matrix singular: {exc}") from exc
 
 
 class Bordered:
@@ -94,7 +105,7 @@ class Bordered:
         self._lu = None
         if m <= dense_max:
             self.mode = "dense"
-            self._lu = sla.lu_factor(self._dense(), check_finite=False)
+            self._lu = _dense_lu(self._dense())
         elif lu is not None and lu.factor(self.M) == 0:
             self.mode = "band"
             self.band = lu
@@ -165,7 +176,7 @@ class Bordered:
             out = object.__new__(Bordered)
             out.M, out.B, out.C, out.D = self.M.T.tocsc(), self.C, self.B, self.D.T
             out.m, out.k, out.rtol, out.mode = self.m, self.k, self.rtol, "dense"
-            out._lu = sla.lu_factor(out._dense(), check_finite=False)
+            out._lu = _dense_lu(out._dense())
             return out
         return Bordered(self.M.T, self.C, self.B, self.D.T, lu=lu, dense_max=dense_max, rtol=self.rtol)
 
