@@ -12,7 +12,6 @@ import numpy as np
 import pytest
 import scipy.sparse as sp
 
-from ringchain_ida.experiments.continuation import pseudo_arclength
 from ringchain_ida.solvers.bifurcation import (
     CurveEvent,
     Status,
@@ -20,6 +19,7 @@ from ringchain_ida.solvers.bifurcation import (
     locate_singular,
     switch_branch,
 )
+from ringchain_ida.solvers.palc import pseudo_arclength
 from ringchain_ida.solvers.testfunctions import SingularityTest, det_sign
 
 # --- normal forms in banded coordinates -------------------------------------------------------

@@ -50,7 +50,8 @@ def test_every_key_of_every_model_and_panel_kind_is_documented() -> None:
 
 def test_row_contents() -> None:
     text = docs.generate()
-    assert "| `phi0` | number | 0.0 |  | rad | twist angle phi0 of the clamped end regions, Eq. (7) (twist model) |" in text
+    phi0 = "| `phi0` | number | 0.0 |  | rad | twist angle phi0 of the clamped end regions, Eq. (7) (twist model) |"
+    assert phi0 in text
     assert "| `K` | number | 64.0 |  |  | spring constant K of Eq. (1) (> 0) |" in text
     assert '| `spacing` | one of `"linear"`, `"geometric"`, `"motion"` | "linear" |' in text
     assert "| `t_max` | number or null | null | > 0 | time |" in text

@@ -4,9 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from scipy.optimize import linear_sum_assignment
 
 from ringchain_ida.model import ParameterError, ring_chain
 from ringchain_ida.model.dofs import DofMap, full_jacobian, interleaved_position
+from ringchain_ida.model.geometry import circle
 from ringchain_ida.model.problem import Constraints, Problem
 
 
@@ -178,3 +180,31 @@ def test_quarter_needs_N_divisible_by_4():
 def test_unknown_symmetry_rejected():
     with pytest.raises(ValueError, match="symmetry"):
         DofMap.build(ring_chain(N=16), "octant")
+
+
+@pytest.mark.parametrize("symmetry, sectors", [("s2", [(1, 1), (1, -1)]), ("s12", [(1, 1), (-1, 1)]),
+                                               ("half", [(1, 1), (-1, 1)])])
+def test_subgroup_spectrum_is_the_union_of_its_quarter_sectors(symmetry, sectors):
+    """At a quarter-symmetric state, a subgroup's sector has exactly the eigenvalues of the quarter sectors
+    that restrict to it (same characters on the subgroup's elements): the isotropy spaces of branch switching."""
+    N = 32
+    m = ring_chain(twist=True, N=N, K=1.0, P=0.5, K_prime=25.0, phi0=0.9)
+    ref = circle(N, 1.0)
+    ref[:, 0] *= 0.6
+    c = Constraints(clamp_ref=ref)
+    st = Problem(m, c)
+    r = st.full(st.free(ref) + 0.01 * np.sin(np.arange(st.dofs.n)))
+    for sec in sectors:
+        sub = np.linalg.eigvals(Problem(m, c.with_(symmetry=symmetry, sector=sec)).jac_matrix_at(r).toarray())
+        # the quarter sectors that restrict to this subgroup sector
+        _, group = m.symmetry_group(symmetry)
+        want = tuple(sec[0] ** a * sec[1] ** b for _, _, (a, b) in group)
+        parts = []
+        for q in m.sectors("quarter"):
+            if tuple(q[0] ** a * q[1] ** b for _, _, (a, b) in group) == want:
+                parts.append(np.linalg.eigvals(Problem(m, c.with_(sector=q)).jac_matrix_at(r).toarray()))
+        union = np.concatenate(parts)
+        assert sub.size == union.size
+        # match the two multisets (degenerate pairs make any sort order fragile)
+        i, j = linear_sum_assignment(np.abs(sub[:, None] - union[None, :]))
+        assert np.abs(sub[i] - union[j]).max() < 1e-9 * np.abs(union).max()

@@ -24,8 +24,8 @@ their site, so that S J A is banded (for a ring: interleave 1, N, 2, N-1, ...).
 
 Symmetry.  ``symmetry_group(symmetry)`` returns (reps, group): the representative sites
 and, per group element (identity first), (image site index (n_sites,), coordinate signs
-(3,)).  The group elements are ordered [e, S1, S2, S1 S2] so that a sector (chi1, chi2)
-has the characters [1, chi1, chi2, chi1 chi2].
+(3,), (a, b)) for the element S1^a S2^b, whose character in the sector (chi1, chi2) is
+chi1^a chi2^b.  ``sectors(symmetry)`` lists the distinct sectors, (1, 1) first.
 
 Constraints.  ``pins(constraints)`` returns (mask (n_sites, 3) bool, values (n_sites, 3)):
 the coordinates held fixed (frozen z, clamps, contact holds, fixed X) and their values.
@@ -107,6 +107,9 @@ class Model(ABC):
 
     @abstractmethod
     def symmetry_group(self, symmetry: str) -> tuple[np.ndarray, list[tuple[np.ndarray, np.ndarray]]]: ...
+
+    @abstractmethod
+    def sectors(self, symmetry: str) -> list[tuple[int, int]]: ...
 
     @abstractmethod
     def pins(self, constraints: Any) -> tuple[np.ndarray, np.ndarray]: ...

@@ -22,7 +22,11 @@ import numpy as np
 from . import geometry, theory
 from .base import Model, ParameterError
 
-SYMMETRIES = ("quarter", "half", "none")
+SYMMETRIES = ("quarter", "half", "s2", "s12", "none")
+
+# The distinct sectors (chi1, chi2) of each symmetry: the characters of S1 and S2 that its elements see.
+SECTORS = {"quarter": [(1, 1), (-1, 1), (1, -1), (-1, -1)], "half": [(1, 1), (-1, 1)], "s2": [(1, 1), (1, -1)],
+           "s12": [(1, 1), (-1, 1)], "none": [(1, 1)]}
 
 
 def interleaved_position(N: int) -> np.ndarray:
@@ -31,25 +35,31 @@ def interleaved_position(N: int) -> np.ndarray:
     return np.where(m < N // 2, 2 * m, 2 * (N - m) - 1)
 
 
-def mirror_group(N: int, symmetry: str) -> tuple[np.ndarray, list[tuple[np.ndarray, np.ndarray]]]:
-    """Representatives and images [e, S1, S2, S1 S2] of a ring of N particles (see ``dofs``).
+def mirror_group(N: int, symmetry: str) -> tuple[np.ndarray, list[tuple[np.ndarray, np.ndarray, tuple[int, int]]]]:
+    """Representatives and group elements (image, coordinate signs, (a, b) for S1^a S2^b) of a ring of N.
 
     S1: i -> N+2-i with (x, y, z) -> (x, -y, -z) (the mirror through the forced pair);
-    S2: i -> N/2+2-i with (x, y, z) -> (-x, y, -z).
+    S2: i -> N/2+2-i with (x, y, z) -> (-x, y, -z).  Symmetries: "quarter" {e, S1, S2, S1 S2},
+    "half" {e, S1}, "s2" {e, S2}, "s12" {e, S1 S2} (the rotation by pi about y), "none" {e}.
+    "s2" and "s12" are the isotropy subgroups of the twist's symmetry-breaking modes.
     """
     m = np.arange(N)
-    ident = (m, np.ones(3))
-    s1 = ((N - m) % N, np.array([1.0, -1.0, -1.0]))
-    s2 = ((N // 2 - m) % N, np.array([-1.0, 1.0, -1.0]))
-    s12 = ((N // 2 + m) % N, np.array([-1.0, -1.0, 1.0]))
+    ident = (m, np.ones(3), (0, 0))
+    s1 = ((N - m) % N, np.array([1.0, -1.0, -1.0]), (1, 0))
+    s2 = ((N // 2 - m) % N, np.array([-1.0, 1.0, -1.0]), (0, 1))
+    s12 = ((N // 2 + m) % N, np.array([-1.0, -1.0, 1.0]), (1, 1))
     if symmetry == "none":
         return m, [ident]
     if symmetry == "half":
         return np.arange(N // 2 + 1), [ident, s1]
+    if symmetry in ("quarter", "s2") and N % 4:
+        raise ParameterError(f"N must be divisible by 4 for the symmetric states (symmetry {symmetry!r}), got N={N}")
     if symmetry == "quarter":
-        if N % 4:
-            raise ParameterError(f"N must be divisible by 4 for the symmetric states (symmetry 'quarter'), got N={N}")
         return np.arange(N // 4 + 1), [ident, s1, s2, s12]
+    if symmetry == "s2":
+        return np.arange(N // 4, 3 * N // 4 + 1), [ident, s2]
+    if symmetry == "s12":
+        return np.arange(N // 2), [ident, s12]
     raise ParameterError(f"symmetry must be one of {SYMMETRIES}, got {symmetry!r}")
 
 
@@ -157,8 +167,13 @@ class RingChain(Model):
     def band_position(self) -> np.ndarray:
         return interleaved_position(self.N)
 
-    def symmetry_group(self, symmetry: str) -> tuple[np.ndarray, list[tuple[np.ndarray, np.ndarray]]]:
+    def symmetry_group(self, symmetry: str) -> tuple[np.ndarray, list[tuple[np.ndarray, np.ndarray, tuple[int, int]]]]:
         return mirror_group(self.N, symmetry)
+
+    def sectors(self, symmetry: str) -> list[tuple[int, int]]:
+        """The distinct sectors (chi1, chi2) of ``symmetry``, the symmetric one (1, 1) first."""
+        mirror_group(self.N, symmetry)  # validates
+        return SECTORS[symmetry]
 
     @property
     def pair(self) -> list[int]:

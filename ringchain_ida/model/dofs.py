@@ -62,8 +62,7 @@ def _structure(model: Model, symmetry: str, pin_mask: np.ndarray, sector: tuple[
     """
     N = model.n_sites
     reps, group = model.symmetry_group(symmetry)
-    chi = [1.0, float(sector[0]), float(sector[1]), float(sector[0] * sector[1])]
-    group = [(img, sgn * chi[k]) for k, (img, sgn) in enumerate(group)]
+    group = [(img, sgn * float(sector[0] ** a * sector[1] ** b)) for img, sgn, (a, b) in group]
     # A representative coordinate is fixed at 0 if a symmetry maps its particle
     # to itself with a sign flip on that coordinate.
     forced_zero = np.zeros((reps.size, 3), bool)
@@ -110,6 +109,20 @@ def _structure(model: Model, symmetry: str, pin_mask: np.ndarray, sector: tuple[
                 jac_map=jac_map, pattern=pattern, reps=reps, b_src=b_src, b_sign=b_sign)
 
 
+def _canonical_sector(model: Model, symmetry: str, sector: tuple[int, int]) -> tuple[int, int]:
+    """The listed sector of ``symmetry`` with the same characters on its elements as ``sector``."""
+    _, group = model.symmetry_group(symmetry)
+
+    def chars(s: tuple[int, int]) -> tuple[int, ...]:
+        return tuple(s[0] ** a * s[1] ** b for _, _, (a, b) in group)
+
+    want = chars(sector)
+    for s in model.sectors(symmetry):
+        if chars(s) == want:
+            return s
+    raise ValueError(f"sector {sector} is not a sector of symmetry {symmetry!r}")
+
+
 @dataclass
 class DofMap:
     """Free unknowns y of the full state r (n_sites x 3): r = A y + b, dy/dt = S f.
@@ -150,10 +163,7 @@ class DofMap:
         N = model.n_sites
         pin_mask = np.zeros((N, 3), bool) if pin_mask is None else np.asarray(pin_mask, bool)
         pin_values = np.zeros((N, 3)) if pin_values is None else np.asarray(pin_values, float)
-        if symmetry == "none":
-            sector = (1, 1)
-        elif symmetry == "half":
-            sector = (sector[0], 1)
+        sector = _canonical_sector(model, symmetry, tuple(sector))
         key = (model.structure_key(), symmetry, pin_mask.tobytes(), tuple(sector))
         st = _STRUCTURES.get(key)
         if st is None:

@@ -42,6 +42,7 @@ from sundials4py import core, kinsol
 
 from .bordered import BandLU, BorderedCorrector, finite_difference_Gp
 from .errors import SolverError
+from .palc import pseudo_arclength
 from .testfunctions import (
     DENSE_MAX,
     Bordered,
@@ -564,7 +565,6 @@ def switch_branch(
     with ``pseudo_arclength`` (``ds``, ``ds_min``, ``ds_max``, ``p_range``, ``events``, ``stability`` as
     labeller, observable = s; ``continuation``: more keywords).
     """
-    from ..experiments.continuation import pseudo_arclength  # the lead moves it to solvers/
 
     y_star = np.asarray(lift_state(y_star, p_star) if lift_state else y_star, float)
     v = np.asarray(lift_mode(mode, p_star) if lift_mode else mode, float)

@@ -125,7 +125,6 @@ def _fixed_start(n: int) -> np.ndarray:
 TIE = 1e-8  # sectors whose leading rates differ by less than TIE x |rate| (+ 1e-10 rate_scale) are tied
 
 
-SECTORS = {"quarter": [(1, 1), (-1, 1), (1, -1), (-1, -1)], "half": [(1, 1), (-1, 1)], "none": [(1, 1)]}
 
 
 def full_space_stability(problem: Problem, r: np.ndarray, k: int = LEADING_K,
@@ -141,7 +140,7 @@ def full_space_stability(problem: Problem, r: np.ndarray, k: int = LEADING_K,
     """
     c = problem.constraints
     vals, zero, leads = [], [], []
-    for sec in SECTORS[c.symmetry]:
+    for sec in problem.model.sectors(c.symmetry):
         if sec == (1, 1) and symmetric is not None and c.sector == (1, 1):
             st = symmetric
         else:
