@@ -110,11 +110,16 @@ class ModelFamily:
         return pr.model.release_force(pr.full(y))
 
     def labeller(self, full_space: bool, k: int = 6) -> Callable[[np.ndarray, float], dict]:
-        """``solvers.stability.label`` per point (symmetric unknowns, and the full space by sectors)."""
+        """``solvers.stability.label`` per point (symmetric unknowns, and the full space by sectors).
+
+        Each label warm-starts from the previous one (a continuation labels nearby points in order).
+        """
+        last: list = [None]
 
         def label(y: np.ndarray, p: float) -> dict:
             pr = self.shape_problem(p)
-            return stability_label(pr, pr.full(y), full_space=full_space, k=k).as_dict()
+            last[0] = stability_label(pr, pr.full(y), full_space=full_space, k=k, warm=last[0])
+            return last[0].as_dict()
 
         return label
 

@@ -23,7 +23,7 @@ from scipy.optimize import brentq, minimize_scalar
 from ..model.base import Model
 from ..model.problem import Constraints, Problem
 from ..solvers.errors import SolverError
-from ..solvers.stability import label
+from ..solvers.stability import Label, label
 from ..solvers.steady import SteadySolver, SteadyState
 
 
@@ -38,6 +38,7 @@ class FixedXScanner:
     seed: np.ndarray
     _cache: list[tuple[float, float, np.ndarray, SteadyState]] = field(default_factory=list)
     evaluations: int = 0
+    _last_label: Label | None = None
 
     def _guess(self, X: float, p: float) -> np.ndarray:
         if not self._cache:
@@ -150,4 +151,5 @@ class FixedXScanner:
         st = self.state(X, p)
         m = self.model.with_(**{self.parameter: p})
         free = Problem(m, self.base.with_(fixed_X=None, hold=False))
-        return label(free, st.r, full_space=True).as_dict()
+        self._last_label = label(free, st.r, full_space=True, warm=self._last_label)  # warm along the branch
+        return self._last_label.as_dict()

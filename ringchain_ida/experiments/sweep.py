@@ -58,8 +58,11 @@ class LegAborted(Exception):
 
 
 def _newton_step(solver: SteadySolver, model: Model, prev: SteadyState,
-                 v0: np.ndarray | None = None) -> tuple[SteadyState, Label] | None:
-    """Newton from the previous state; None unless the result is a stable, rule-abiding state."""
+                 warm: Label | None = None) -> tuple[SteadyState, Label] | None:
+    """Newton from the previous state; None unless the result is a stable, rule-abiding state.
+
+    ``warm``: the previous point's label (its spectrum warm-starts this one's, ``stability.label``).
+    """
     c = prev.problem.constraints
     try:
         st = solver.polish_only(model, prev.r, c)
@@ -69,7 +72,7 @@ def _newton_step(solver: SteadySolver, model: Model, prev: SteadyState,
         return None
     if contacts.violation(st.problem, st.r) is not None:
         return None
-    lab = label(st.problem, st.r, v0=v0)
+    lab = label(st.problem, st.r, warm=warm)
     return (st, lab) if lab.stable else None
 
 
@@ -114,13 +117,14 @@ def _steps(leg: SweepLeg, model: Model, parameter: str, values: Sequence[float],
            accelerate: bool, with_stability: bool, keep_states: bool, progress, desc: str) -> None:
     prev = leg.last
     prev_pt: SweepPoint | None = None
-    v0 = None
+    warm: Label | None = None  # the previous point's label: a warm start for this one's spectrum
     for v in progress(values, total=len(values), desc=desc):
         m = model.with_(**{parameter: float(v)})
-        accepted = _newton_step(solver, m, prev, v0) if accelerate else None
+        accepted = _newton_step(solver, m, prev, warm) if accelerate else None
         method = "newton"
         st, stab = accepted if accepted is not None else (None, None)
-        v0 = stab.start if stab is not None else None
+        if stab is not None and not with_stability:
+            warm = stab
         if st is None:
             method = "relax"
             try:
@@ -130,7 +134,9 @@ def _steps(leg: SweepLeg, model: Model, parameter: str, values: Sequence[float],
         pt = SweepPoint(float(v), st.X, st.half_distance, st.held, st.residual, method)
         if with_stability:
             # the full space on the open branch only (the held one is a rigid rotation of the untwisted cells)
-            lab = label(st.problem, st.r, full_space=not st.held, symmetric=stab.symmetric if stab else None)
+            lab = label(st.problem, st.r, full_space=not st.held, symmetric=stab.symmetric if stab else None,
+                        warm=warm)
+            warm = lab
             pt.leading = lab.leading
             if lab.leading_full is not None:
                 pt.leading_full, pt.sector = lab.leading_full, lab.sectors[0] if lab.sectors else None

@@ -12,6 +12,7 @@ of the pressure term (``normal_field``) and its own pins (``_model_pins``).
 
 from __future__ import annotations
 
+import functools
 import math
 from abc import abstractmethod
 from dataclasses import dataclass
@@ -35,6 +36,7 @@ def interleaved_position(N: int) -> np.ndarray:
     return np.where(m < N // 2, 2 * m, 2 * (N - m) - 1)
 
 
+@functools.lru_cache(maxsize=64)
 def mirror_group(N: int, symmetry: str) -> tuple[np.ndarray, list[tuple[np.ndarray, np.ndarray, tuple[int, int]]]]:
     """Representatives and group elements (image, coordinate signs, (a, b) for S1^a S2^b) of a ring of N.
 
@@ -42,12 +44,16 @@ def mirror_group(N: int, symmetry: str) -> tuple[np.ndarray, list[tuple[np.ndarr
     S2: i -> N/2+2-i with (x, y, z) -> (-x, y, -z).  Symmetries: "quarter" {e, S1, S2, S1 S2},
     "half" {e, S1}, "s2" {e, S2}, "s12" {e, S1 S2} (the rotation by pi about y), "none" {e}.
     "s2" and "s12" are the isotropy subgroups of the twist's symmetry-breaking modes.
+    Cached (read-only arrays).
     """
     m = np.arange(N)
+    m.flags.writeable = False
     ident = (m, np.ones(3), (0, 0))
     s1 = ((N - m) % N, np.array([1.0, -1.0, -1.0]), (1, 0))
     s2 = ((N // 2 - m) % N, np.array([-1.0, 1.0, -1.0]), (0, 1))
     s12 = ((N // 2 + m) % N, np.array([-1.0, -1.0, 1.0]), (1, 1))
+    for img in (s1[0], s2[0], s12[0]):
+        img.flags.writeable = False
     if symmetry == "none":
         return m, [ident]
     if symmetry == "half":

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 from typing import Any
 
@@ -14,6 +15,7 @@ from .chain import RingChain
 _EPS_RHO = 1e-300
 
 
+@functools.lru_cache(maxsize=64)
 def pressure_sign(N: int) -> np.ndarray:
     """The sign s_i of e_t, Eq. (8): + for i <= N/4 and i >= 3N/4 + 1, - for N/4 + 1 <= i <= 3N/4.
 
@@ -21,7 +23,9 @@ def pressure_sign(N: int) -> np.ndarray:
     e_t = e_z on both halves, so Eq. (8) reduces to Eq. (1) there.
     """
     m = np.arange(N)
-    return np.where((4 * m < N) | (4 * m >= 3 * N), 1.0, -1.0)
+    s = np.where((4 * m < N) | (4 * m >= 3 * N), 1.0, -1.0)
+    s.flags.writeable = False  # cached
+    return s
 
 
 @register

@@ -12,6 +12,15 @@ zero.  The rates are in units of 1/time; ``rate_scale`` is the model's
 ``label`` is the one stability verdict every path uses (steady solver checks aside):
 the symmetric unknowns and, optionally, the full space sector by sector.  ARPACK starts
 from a fixed vector, so results are reproducible run to run.
+
+Along a branch (sweeps, scans, continuation) a label is warm-started from the previous
+point's (``warm=``): a block of shift-inverted subspace iteration from the previous point's
+invariant subspace (one sparse LU of J - sigma I, a few block solves, a small Rayleigh-Ritz
+eigenproblem), accepted only when the leading Ritz pair has a residual |J x - theta x| <=
+1e-9 rate_scale |x| (the threshold of the stability verdict) and the other kept pairs 1e-4
+rate_scale, with MARGIN extra vectors beyond the kept ones; otherwise ARPACK runs as from
+scratch.  A nearby state's slow eigenvectors are a near-
+invariant subspace, so two or three iterations suffice: about one Newton solve's cost.
 """
 
 from __future__ import annotations
@@ -19,6 +28,8 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+import scipy.linalg as sla
+import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from ..model.problem import Problem
@@ -34,6 +45,9 @@ class Stability:
     start: np.ndarray | None = None  # a Krylov start vector for the next, nearby state
     sector: tuple[int, int] | None = None  # the symmetry sector of the leading eigenvalue (full space)
     sectors: list[tuple[int, int]] = field(default_factory=list)  # every sector tied with the leading one
+    basis: np.ndarray | None = field(default=None, repr=False)  # orthonormal slow subspace (warm starts)
+    per_sector: dict = field(default_factory=dict, repr=False)  # full space: each sector's result
+    method: str = "arpack"
 
     @property
     def leading(self) -> complex:
@@ -86,11 +100,43 @@ LEADING_K = 6  # eigenvalues sought near 0: with fewer, a positive one farther f
 #               two negative ones can be missed (seen with k = 2 on the twist branch near X -> 0)
 
 
-def stability(problem: Problem, r: np.ndarray, k: int = LEADING_K, v0: np.ndarray | None = None) -> Stability:
+MARGIN = 8  # extra subspace vectors beyond the kept eigenvalues (warm starts)
+WARM_ITERS = 6
+WARM_TOL = 1e-9  # Ritz residual |J x - theta x| / |x| of the leading pair accepted, in units of rate_scale
+WARM_TOL_REST = 1e-4  # ... of the other kept pairs (they only order the spectrum; their values are far more
+#                       accurate than their residuals: Rayleigh-Ritz errors are quadratic in the residual)
+
+
+def _warm_eigs(J: sp.csc_matrix, sigma: float, basis: np.ndarray, kk: int, scale: float
+               ) -> tuple[np.ndarray, np.ndarray] | None:
+    """The kk eigenvalues of J nearest sigma by subspace iteration on (J - sigma)^-1 from ``basis``.
+
+    Returns (eigenvalues, new orthonormal basis) or None when not converged to WARM_TOL.
+    """
+    n, m = basis.shape
+    if m < kk + MARGIN or n != J.shape[0]:
+        return None
+    lu = spla.splu((J - sigma * sp.identity(n, format="csc")).tocsc())
+    Q = basis
+    for _ in range(WARM_ITERS):
+        Q, _ = np.linalg.qr(lu.solve(Q))
+        JQ = J @ Q
+        theta, S = sla.eig(Q.T @ JQ)
+        order = np.argsort(np.abs(theta - sigma))[:kk]
+        X = Q @ S[:, order]
+        res = np.linalg.norm(JQ @ S[:, order] - X * theta[order], axis=0) / np.linalg.norm(X, axis=0)
+        lead = int(np.argmax(theta[order].real))
+        if res[lead] <= WARM_TOL * scale and res.max() <= WARM_TOL_REST * scale:
+            return theta[order], Q
+    return None
+
+
+def stability(problem: Problem, r: np.ndarray, k: int = LEADING_K, v0: np.ndarray | None = None,
+              warm: Stability | None = None) -> Stability:
     """The k leading eigenvalues of the Jacobian at the steady state r, zero modes removed.
 
-    ``v0``: the ``start`` of a nearby state's result (same unknowns) speeds up ARPACK
-    (about 3x along a sweep); it does not change what is computed.
+    ``warm``: a nearby state's result in the same unknowns (see the module docstring); ``v0``
+    an ARPACK start vector.  Neither changes what is computed, only how fast.
     """
     J = problem.jac_matrix_at(r).tocsc()
     n = J.shape[0]
@@ -99,22 +145,34 @@ def stability(problem: Problem, r: np.ndarray, k: int = LEADING_K, v0: np.ndarra
     zero = [name for name, v in rigid_modes(problem, r).items()
             if np.linalg.norm(J @ v) <= 1e-9 * jnorm * np.linalg.norm(v)]
     kk = min(k + len(zero), n - 2)
-    start = None
+    start = basis = None
+    method = "dense"
     if n <= 400:
         vals = np.linalg.eigvals(J.toarray())
     else:
         sigma = 0.0137 * scale  # off every exact eigenvalue, near the slow end
-        if v0 is None or v0.shape != (n,):
-            v0 = _fixed_start(n)
-        vals, vecs = spla.eigs(J, k=kk, sigma=sigma, which="LM", tol=1e-10, maxiter=5000, v0=v0)
-        start = np.real(vecs @ np.ones(vecs.shape[1]))  # a mix of the leading modes
+        got = _warm_eigs(J, sigma, warm.basis, kk, scale) if warm is not None and warm.basis is not None else None
+        if got is not None:
+            vals, basis = got
+            method = "warm"
+        else:
+            if v0 is None or v0.shape != (n,):
+                v0 = warm.start if warm is not None and warm.start is not None and warm.start.shape == (n,) \
+                    else _fixed_start(n)
+            m = min(kk + MARGIN, n - 2)
+            vals, vecs = spla.eigs(J, k=m, sigma=sigma, which="LM", tol=1e-10, maxiter=5000, v0=v0)
+            near = np.argsort(np.abs(vals - sigma))
+            vals = vals[near[:kk]]
+            basis = sla.orth(np.column_stack([vecs.real, vecs.imag]), rcond=1e-10)  # real span of the modes
+            method = "arpack"
+        start = np.real(basis @ np.ones(basis.shape[1]))  # a mix of the leading modes
     vals = np.asarray(vals, complex)
     # Remove as many eigenvalues nearest 0 as there are exact zero modes.
     if zero:
         order = np.argsort(np.abs(vals))
         vals = np.delete(vals, order[: len(zero)])
     vals = vals[np.argsort(-vals.real)][:k]
-    return Stability(vals, zero, scale, start)
+    return Stability(vals, zero, scale, start, basis=basis, method=method)
 
 
 def _fixed_start(n: int) -> np.ndarray:
@@ -128,7 +186,7 @@ TIE = 1e-8  # sectors whose leading rates differ by less than TIE x |rate| (+ 1e
 
 
 def full_space_stability(problem: Problem, r: np.ndarray, k: int = LEADING_K,
-                         symmetric: Stability | None = None) -> Stability:
+                         symmetric: Stability | None = None, warm: Stability | None = None) -> Stability:
     """Stability in the full space of a mirror-symmetric state r, sector by sector.
 
     At a state invariant under S1 and S2 the full-space Jacobian is block diagonal in the
@@ -136,15 +194,18 @@ def full_space_stability(problem: Problem, r: np.ndarray, k: int = LEADING_K,
     size of the quarter problem.  The leading eigenvalue over the sectors is the full-space
     one, and its sector says which symmetry an instability breaks: (-1, -1) is odd under
     both mirrors, like a rigid rotation about z; (1, -1) like a translation along x.
-    ``symmetric``: the (1, 1) result if already computed.
+    ``symmetric``: the (1, 1) result if already computed; ``warm``: a nearby state's full-space result.
     """
     c = problem.constraints
     vals, zero, leads = [], [], []
+    per: dict = {}
     for sec in problem.model.sectors(c.symmetry):
         if sec == (1, 1) and symmetric is not None and c.sector == (1, 1):
             st = symmetric
         else:
-            st = stability(Problem(problem.model, c.with_(sector=sec)), r, k)
+            st = stability(Problem(problem.model, c.with_(sector=sec)), r, k,
+                           warm=warm.per_sector.get(sec) if warm is not None else None)
+        per[sec] = st
         vals.append(st.eigenvalues)
         zero += [f"{z} {sec}" for z in st.zero_modes] if sec != (1, 1) else st.zero_modes
         if st.eigenvalues.size:
@@ -153,11 +214,11 @@ def full_space_stability(problem: Problem, r: np.ndarray, k: int = LEADING_K,
     allv = allv[np.argsort(-allv.real)][:k]
     scale = problem.model.rate_scale
     if not leads:
-        return Stability(allv, zero, scale)
+        return Stability(allv, zero, scale, per_sector=per)
     best = max(leads, key=lambda x: x[0])  # the first sector wins a tie: deterministic
     tol = TIE * abs(best[0]) + 1e-10 * scale
     tied = [sec for lead, sec in leads if best[0] - lead <= tol]
-    return Stability(allv, zero, scale, None, best[1], tied)
+    return Stability(allv, zero, scale, None, best[1], tied, per_sector=per)
 
 
 @dataclass(frozen=True)
@@ -175,6 +236,7 @@ class Label:
     leading_full: float | None = None
     sectors: tuple[tuple[int, int], ...] = ()
     symmetric: Stability | None = field(default=None, repr=False, compare=False)  # for reuse
+    full: Stability | None = field(default=None, repr=False, compare=False)  # for warm starts
 
     @property
     def start(self) -> np.ndarray | None:
@@ -189,15 +251,16 @@ class Label:
 
 
 def label(problem: Problem, r: np.ndarray, *, full_space: bool = False, symmetric: Stability | None = None,
-          v0: np.ndarray | None = None, k: int = LEADING_K) -> Label:
+          v0: np.ndarray | None = None, k: int = LEADING_K, warm: Label | None = None) -> Label:
     """The one stability label: ``stability`` in ``problem``'s unknowns, then sector by sector.
 
-    ``symmetric``: the result in ``problem``'s unknowns if already computed; ``v0`` a warm start.
+    ``symmetric``: the result in ``problem``'s unknowns if already computed; ``warm``: the label of a
+    nearby state in the same unknowns (a warm start, see the module docstring); ``v0`` an ARPACK start.
     """
-    sym = symmetric or stability(problem, r, k, v0)
+    sym = symmetric or stability(problem, r, k, v0, warm=warm.symmetric if warm is not None else None)
     if not full_space:
         return Label(sym.stable, sym.leading.real, symmetric=sym)
-    full = full_space_stability(problem, r, k, symmetric=sym)
+    full = full_space_stability(problem, r, k, symmetric=sym, warm=warm.full if warm is not None else None)
     lead = max(full.leading.real, sym.leading.real)
     return Label(sym.stable, sym.leading.real, bool(full.stable and sym.stable), lead,
-                 tuple(full.sectors), symmetric=sym)
+                 tuple(full.sectors), symmetric=sym, full=full)

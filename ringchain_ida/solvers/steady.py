@@ -21,7 +21,7 @@ from .errors import SolverError
 from .options import SolverOptions
 from .polish import NewtonPolisher
 from .relax import relax
-from .stability import stability
+from .stability import Stability, stability
 
 
 @dataclass
@@ -90,6 +90,7 @@ class SteadySolver:
         opts = options or SolverOptions()
         self.options = opts.with_(**overrides) if overrides else opts
         self._polishers: dict[tuple, NewtonPolisher] = {}
+        self._spectra: dict[tuple, Stability] = {}  # the last verified spectrum per set of unknowns (warm starts)
 
     def __reduce__(self):
         return (SteadySolver, (self.options,))
@@ -167,9 +168,14 @@ class SteadySolver:
         broken = contacts.violation(problem, r)
         if broken is not None:
             return broken, r
-        if self.options.verify and not stability(problem, r).stable:
-            stages.append({"stage": "unstable"})
-            return "unstable", r
+        if self.options.verify:
+            c = problem.constraints
+            key = (problem.model.structure_key(), c.symmetry, c.sector, c.hold, c.fixed_X is not None)
+            st = stability(problem, r, warm=self._spectra.get(key))
+            self._spectra[key] = st
+            if not st.stable:
+                stages.append({"stage": "unstable"})
+                return "unstable", r
         return "ok", r
 
 
