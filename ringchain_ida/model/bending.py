@@ -32,7 +32,14 @@ with the exact 2 x 2 matrix (``ring_mode_matrix``; phi = 2 pi / N)
 M being the discrete Laplacian in these coordinates (eigenvalues -(2 sin((q -/+ 1) phi / 2))^2 on
 (1, -/+ 1)), Pi the linearised pressure direction u x e_z (Eq. 1), and P / R = 4 K sin^2(phi/2) +
 16 kappa sin^4(phi/2) / a0^3 the circle's balance.  q = 0 (B) is the rotation and q = 1 (1, -1) the
-translation, both with rate 0.
+translation, both with rate 0.  The bending term is diagonal on (1, -/+ 1) (the Cartesian modes
+q -/+ 1), so the trace of J(q), the sum of the two rates of mode q, is linear in kappa.
+
+Static stiffness.  Holding the radial mode and letting the tangential one relax (kappa = 0), the
+chain settles exactly where no bond stretches to first order (J_BA / J_BB = sin(phi/2) cos(q phi/2) /
+(cos(phi/2) sin(q phi/2)), the ratio of the bond-stretch vector), and the force per radial
+displacement is k(q) = 4 K (sin^2(q phi/2) - sin^2(phi/2)) (``ring_static_stiffness``; K phi^2 (q^2 - 1)
+in the continuum), whatever bond-stretch stiffness is added.
 """
 
 from __future__ import annotations
@@ -115,3 +122,9 @@ def ring_mode_matrix(N: int, K: float, q: int | np.ndarray, kappa: float = 0.0, 
     s2 = math.sin(phi / 2) ** 2
     p_over_R = 4.0 * K * s2 + 16.0 * kappa * s2 * s2 / a0**3
     return K * M + p_over_R * Pi - (kappa / a0**3) * (M @ M)
+
+
+def ring_static_stiffness(N: int, K: float, q: int | np.ndarray) -> np.ndarray:
+    """k(q) = 4 K (sin^2(q pi/N) - sin^2(pi/N)): Schur complement -(J_AA - J_AB J_BA / J_BB) of J(q), kappa = 0."""
+    q = np.asarray(q, float)
+    return 4.0 * K * (np.sin(q * np.pi / N) ** 2 - math.sin(math.pi / N) ** 2)
