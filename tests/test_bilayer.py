@@ -37,7 +37,7 @@ from ringchain_ida.model.bilayer import (
     fourier_blocks,
     full_jacobian,
     kappa_rigid,
-    ladder_bending_rate,
+    ladder_bending_stiffness,
     ring_factor,
     static_radial_stiffness,
     two_circles,
@@ -486,7 +486,7 @@ def test_bilayer_rates_do_not_show_bending(K_h):
     bare = 4 * model.K * np.sin(qs * phi / 2) ** 2
     dev = np.abs(-slow / bare - 1)
     assert dev.max() < 0.025 and dev[-1] < 0.005
-    bend = ladder_bending_rate(model.K, K_h, model.bond, model.h, qs * phi)
+    bend = ladder_bending_stiffness(model.K, K_h, model.bond, model.h, qs * phi)
     assert bend[-1] > 0.4 * bare[-1]  # 0.47 (K_h = K, slip-softened) and 1.1 (K_h = 100 K) of the tension
 
 

@@ -34,10 +34,12 @@ Bending rigidity (docs/bilayer.md): with rigid shear coupling the leaflets at +/
 -/+ (h/2) c, each with stretch modulus K a (zero rest length: tension K a and dT/d(strain) = K a), so
 kappa_inf = 2 (K a)(h/2)^2 = K a h^2 / 2.  Finite K_h lets the leaflets slip: shear modulus
 G = 2 K_h a h^2 / d0^2 per length, and kappa(k) = kappa_inf / (1 + kappa_inf k^2 / G), i.e.
-kappa_inf / (1 + (K d0^2 / 4 K_h) k^2).  On the lattice (flat ladder, exact):
-rate_bend(k) = (8 kappa_inf / a^3) sin^4(k/2) / (cos^2(k/2) + mu sin^2(k/2)), mu = K d0^2 / (K_h a^2).
-Planar: this is the in-plane bending; twist: the same for the meridian's curvature, while bending out
-of the ladder's plane and its torsion cost nothing in the coupling at quadratic order.
+kappa_inf / (1 + (K d0^2 / 4 K_h) k^2).  On the lattice (flat ladder, exact) the static bending
+stiffness per particle is b(k) = (8 kappa_inf / a^3) sin^4(k/2) / (cos^2(k/2) + mu sin^2(k/2)),
+mu = K d0^2 / (K_h a^2).  It is static: the free relaxation rates do not show it (the leaflets are
+isotropic, so the unsheared bending-plus-slip mode relaxes at the bare leaflet rate).  Planar: this
+is the in-plane bending; twist: the same for the meridian's curvature, while bending out of the
+ladder's plane and its torsion cost nothing in the coupling at quadratic order.
 """
 
 from __future__ import annotations
@@ -298,12 +300,13 @@ def kappa_effective(K: float, K_h: float, a: float, h: float, k: float | np.ndar
     return kr / (1.0 + kr * np.asarray(k, float) ** 2 / shear_modulus(K_h, a, h))
 
 
-def ladder_bending_rate(K: float, K_h: float, a: float, h: float, k: float | np.ndarray):
-    """Exact bending part of the normal-mode rate of the flat ladder at k (radians per site).
+def ladder_bending_stiffness(K: float, K_h: float, a: float, h: float, k: float | np.ndarray):
+    """b(k): the bending part of the flat ladder's static normal stiffness per particle at k (radians per site).
 
-    (8 kappa_inf / a^3) sin^4(k/2) / (cos^2(k/2) + mu sin^2(k/2)), mu = K (a^2 + h^2) / (K_h a^2): the
-    rigid lattice factor (2 sin(k/2))^4 / cos^2(k/2) and the slip; kappa k^4 a / 2 in the continuum
-    (drag 2 per site).
+    Exact for the linearised ladder (W held, slip relaxed): (8 kappa_inf / a^3) sin^4(k/2) /
+    (cos^2(k/2) + mu sin^2(k/2)), mu = K (a^2 + h^2) / (K_h a^2): the rigid lattice factor
+    (2 sin(k/2))^4 / cos^2(k/2) and the slip; kappa k^4 a / 2 in the continuum (2 particles per site).
+    In units of a rate (force per displacement per particle); it is not a free relaxation rate.
     """
     k = np.asarray(k, float)
     s2, c2 = np.sin(k / 2) ** 2, np.cos(k / 2) ** 2
