@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 from scipy.optimize import least_squares
 
-from ringchain_ida.model import geometry
+from ringchain_ida.model import geometry, ring_chain
 from ringchain_ida.model.base import MODELS, ParameterError, make_model
 from ringchain_ida.model.bending import (
     bending_blocks,
@@ -42,9 +42,7 @@ from ringchain_ida.model.bilayer import (
     static_radial_stiffness,
     two_circles,
 )
-from ringchain_ida.model.forces import forces as chain_forces
-from ringchain_ida.model.forces import full_jacobian as chain_jacobian
-from ringchain_ida.model.params import RingChain
+from ringchain_ida.model.dofs import full_jacobian as chain_jacobian
 
 N_FD = 64  # Jacobian checks: 6N = 384 unknowns
 
@@ -259,13 +257,13 @@ def test_uncoupled_leaflets_are_single_chains(split, twist, rng):
     model = BilayerChain(N=N, K=1.0, P=0.5, K_prime=25.0, F=0.7, K_h=0.0, h=0.3, twist=twist, pressure_split=split)
     r = random_bilayer(rng, N)
     f = model.forces(r)
-    outer = RingChain(N=N, K=1.0, P=model.P_outer, K_prime=25.0, F=0.7, twist=twist)
-    assert np.abs(f[:N] - chain_forces(outer, r[:N])).max() < 1e-14
+    outer = ring_chain(N=N, K=1.0, P=model.P_outer, K_prime=25.0, F=0.7, twist=twist)
+    assert np.abs(f[:N] - outer.forces(r[:N])).max() < 1e-14
     if split == "outer":
         assert model.P_outer == 0.5  # the same N, K, P, K' as the single chain
     else:
-        inner = RingChain(N=N, K=1.0, P=model.P_inner, K_prime=25.0, F=0.0, twist=twist)
-        assert np.abs(f[N:] - chain_forces(inner, r[N:])).max() < 1e-14
+        inner = ring_chain(N=N, K=1.0, P=model.P_inner, K_prime=25.0, F=0.0, twist=twist)
+        assert np.abs(f[N:] - inner.forces(r[N:])).max() < 1e-14
 
 
 def test_thin_limit_is_the_single_chain_with_doubled_springs(rng):
@@ -277,7 +275,7 @@ def test_thin_limit_is_the_single_chain_with_doubled_springs(rng):
     r[:, 2] = 0.0
     f = model.forces(np.concatenate([r, r]))
     pair = f[:N] + f[N:]
-    single = chain_forces(RingChain(N=N, K=2.0, P=0.5, K_prime=50.0, F=0.7), r)
+    single = ring_chain(N=N, K=2.0, P=0.5, K_prime=50.0, F=0.7).forces(r)
     b = np.roll(r, -1, axis=0) - r
     ell = np.linalg.norm(b, axis=1)
     t = 2.0 * model.K_h * (1.0 - model.diagonal_rest / ell)[:, None] * b  # tension of bond m, m+1
@@ -311,7 +309,7 @@ def test_registered_and_validated():
 def _symmetrize(model: BilayerChain, r: np.ndarray) -> np.ndarray:
     _, group = model.symmetry_group("quarter")
     out = np.zeros_like(r)
-    for img, sgn in group:
+    for img, sgn, _ in group:
         out[img] += r * sgn
     return out / len(group)
 
@@ -330,7 +328,7 @@ def test_forces_are_mirror_equivariant(twist, rng):
         ok[[N // 4, 3 * N // 4, N + N // 4, N + 3 * N // 4]] = False
     reps, group = model.symmetry_group("quarter")
     assert np.array_equal(reps, np.r_[0 : N // 4 + 1, N : N + N // 4 + 1])
-    for img, sgn in group:
+    for img, sgn, _ in group:
         assert np.abs(f[img] - f * sgn)[ok].max() < 1e-13
     assert model.symmetry_group("half")[0].size == 2 * (N // 2 + 1) and len(model.symmetry_group("none")[1]) == 1
 
@@ -376,8 +374,7 @@ def test_observables_and_dG_dF(rng):
     assert np.abs(diff - d).max() < 1e-13 * np.abs(model.forces(s)).max()
     assert d[0, 0] == -1.0 and d[N // 2, 0] == 1.0 and np.count_nonzero(d) == 2
     assert model.dG_dp("phi0", s) is None
-    with pytest.raises(ParameterError):
-        model.dG_dp("P", s)
+    assert model.dG_dp("P", s) is None  # not affine (P moves the coupling's rest lengths): differenced
     s[N, 0], s[N + N // 2, 0] = 0.2, -0.5
     assert model.contact_gap(s) == 0.2
     f = model.forces(s)
@@ -414,8 +411,8 @@ def test_single_chain_bending_spectrum():
     kappa = 0.4 * K * a0**3 / (4 * math.sin(10 * phi) ** 2)  # bending ~ 40 % of the springs' rate at q = 20
     R = circle_radius(N, K, P, kappa, a0)
     r = geometry.circle(N, R)
-    assert np.abs(chain_forces(RingChain(N=N, K=K, P=P), r) + bending_forces(r, kappa, a0)).max() < 1e-12 * K * R * s
-    J = chain_jacobian(RingChain(N=N, K=K, P=P), r).toarray()
+    assert np.abs(ring_chain(N=N, K=K, P=P).forces(r) + bending_forces(r, kappa, a0)).max() < 1e-12 * K * R * s
+    J = chain_jacobian(ring_chain(N=N, K=K, P=P), r).toarray()
     J += stencil_matrix(bending_neighbours(N), bending_blocks(r, kappa, a0))
     keep = np.flatnonzero(np.arange(3 * N) % 3 != 2)
     ev, V = np.linalg.eig(J[np.ix_(keep, keep)])

@@ -3,7 +3,9 @@
 Each model module registers its class (``@register``); importing it here is the one registry line.
 """
 
+from . import bilayer  # noqa: F401  (registers the bilayer kind)
 from .base import MODELS, Model, ParameterError, make_model, register
+from .bilayer import BilayerChain
 from .chain import RingChain
 from .planar import PlanarChain
 from .twist import TwistChain
@@ -14,5 +16,5 @@ def ring_chain(twist: bool = False, **params) -> RingChain:
     return (TwistChain if twist else PlanarChain)(**params)
 
 
-__all__ = ["MODELS", "Model", "ParameterError", "PlanarChain", "RingChain", "TwistChain", "make_model", "register",
-           "ring_chain"]
+__all__ = ["MODELS", "BilayerChain", "Model", "ParameterError", "PlanarChain", "RingChain", "TwistChain",
+           "make_model", "register", "ring_chain"]

@@ -166,6 +166,10 @@ class Model(ABC):
 
     profile_xlabel: ClassVar[str] = "$x$"
 
+    def chains(self, r: np.ndarray) -> list[np.ndarray]:
+        """The closed chains a figure draws (the whole state for a single chain)."""
+        return [r]
+
     def split_checks(self, r: np.ndarray) -> dict[str, float]:
         """Closed-form checks of a held (split) state ``r``, e.g. the cells' radius (none by default)."""
         return {}

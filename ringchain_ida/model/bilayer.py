@@ -52,9 +52,9 @@ import numpy as np
 import scipy.sparse as sp
 
 from .base import Model, ParameterError, register
-from .dofs import interleaved_position
-from .forces import pressure_sign
+from .chain import SECTORS, RingChain, interleaved_position, mirror_group
 from .geometry import clamp_mask
+from .twist import pressure_sign
 
 _EPS_RHO = 1e-300
 SPLITS = ("balanced", "outer")
@@ -466,29 +466,19 @@ class BilayerChain(Model):
     def band_position(self) -> np.ndarray:
         return bilayer_band_position(self.N)
 
-    def symmetry_group(self, symmetry: str) -> tuple[np.ndarray, list[tuple[np.ndarray, np.ndarray]]]:
-        """The mirrors S1: m -> -m, (1, -1, -1) and S2: m -> N/2 - m, (-1, 1, -1) on both leaflets."""
+    def symmetry_group(self, symmetry: str) -> tuple[np.ndarray, list[tuple[np.ndarray, np.ndarray, tuple[int, int]]]]:
+        """The single chain's mirrors (``chain.mirror_group``: S1, S2 and their subgroups) on both leaflets."""
         N = self.N
-        m = np.arange(N)
+        reps, group = mirror_group(N, symmetry)
 
         def both(a: np.ndarray) -> np.ndarray:
             return np.concatenate([a, N + a])
 
-        group = [
-            (np.arange(2 * N), np.ones(3)),
-            (both((N - m) % N), np.array([1.0, -1.0, -1.0])),
-            (both((N // 2 - m) % N), np.array([-1.0, 1.0, -1.0])),
-            (both((N // 2 + m) % N), np.array([-1.0, -1.0, 1.0])),
-        ]
-        if symmetry == "none":
-            return np.arange(2 * N), group[:1]
-        if symmetry == "half":
-            return both(np.arange(N // 2 + 1)), group[:2]
-        if symmetry == "quarter":
-            if N % 4:
-                raise ParameterError(f"symmetry 'quarter' needs N divisible by 4, got N={N}")
-            return both(np.arange(N // 4 + 1)), group
-        raise ParameterError(f"symmetry must be one of ('quarter', 'half', 'none'), got {symmetry!r}")
+        return both(reps), [(both(img), sgn, ab) for img, sgn, ab in group]
+
+    def sectors(self, symmetry: str) -> list[tuple[int, int]]:
+        mirror_group(self.N, symmetry)
+        return SECTORS[symmetry]
 
     @property
     def contact_sites(self) -> np.ndarray:
@@ -601,11 +591,54 @@ class BilayerChain(Model):
         return float(0.5 * (f[0, 0] - f[1, 0]))
 
     def dG_dp(self, name: str, r: np.ndarray) -> np.ndarray | None:
-        """d f / d F: -e_x on row 0, +e_x on row N/2 (Eq. 4, exact: f is affine in F); phi0 acts through pins."""
+        """d f / d F: -e_x on row 0, +e_x on row N/2 (Eq. 4, exact: f is affine in F); None for the others
+        (phi0 acts through pins; P and h also move the coupling's rest lengths: differenced)."""
         if name == "F":
             d = np.zeros((2 * self.N, 3))
             d[0, 0], d[self.N // 2, 0] = -1.0, 1.0
             return d
+        return None
+
+    # --- contract: parameters and drawing -------------------------------------------
+    UNITS: ClassVar[dict[str, str]] = {**RingChain.UNITS, "K_h": "force/length", "h": "length"}
+    FIELD_DOCS: ClassVar[dict[str, str]] = {
+        **RingChain.FIELD_DOCS,
+        "K_h": "spring constant of the rungs and diagonals between the leaflets (>= 0)",
+        "h": "leaflet distance of the reference circle, the rungs' rest length (0 <= h < P/(4K sin^2(pi/N))) "
+             "[length]",
+        "twist": "the twisted bilayer (Eq. 8 on both leaflets, both leaflets clamped, Eq. 7)",
+        "pressure_split": "balanced: P_o : P_i = R_o : R_i (an unstressed coupling on the reference circle); "
+                          "outer: all of P on the outer leaflet",
+    }
+
+    def parameter_scale(self, name: str) -> float:
+        """F in the force scale, phi0 in rad, P in itself, K' and K_h in K, h in the length scale."""
+        return {"F": self.force_scale, "phi0": 1.0, "P": self.P, "K_prime": self.K, "K": self.K, "K_h": self.K,
+                "h": self.length_scale, "N": float(self.N)}[name]
+
+    def parameter_range(self, name: str) -> tuple[float, float]:
+        if name == "F":
+            return 0.0, 4.0 * self.force_scale
         if name == "phi0":
-            return None
-        raise ParameterError(f"dG_dp: no derivative for parameter {name!r} (only 'F'; 'phi0' acts through pins)")
+            return -math.pi, math.pi
+        if name in ("P", "K_prime", "K_h"):
+            return 0.0, 10.0 * max(getattr(self, name), self.K if name != "P" else self.P)
+        raise ParameterError(f"no default range for parameter {name!r}")
+
+    def parameter_unit(self, name: str) -> str:
+        return self.UNITS.get(name, "1")
+
+    def profile_2d(self, r: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The outer leaflet's profile: (x_i, y_i), or (+/- r_i, y_i) signed by side when twisted."""
+        o = r[: self.N]
+        if self.twist:
+            return np.hypot(o[:, 0], o[:, 2]) * pressure_sign(self.N), o[:, 1].copy()
+        return o[:, 0].copy(), o[:, 1].copy()
+
+    @property
+    def profile_xlabel(self) -> str:  # type: ignore[override]
+        return "$r_i$ (signed by side)" if self.twist else "$x_i$"
+
+    def chains(self, r: np.ndarray) -> list[np.ndarray]:
+        """The two leaflets, outer first (each a closed ring of N sites)."""
+        return [r[: self.N], r[self.N :]]
