@@ -7,7 +7,7 @@ is row N/2.  Particle m sits at angle theta_m = 2 pi m / N on the initial circle
 
 The stencil is m, m + 1, m - 1 (mod N): the Jacobian is cyclic block-tridiagonal and
 banded in the interleaved order 1, N, 2, N-1, ...  A subclass supplies the vector e
-of the pressure term (``normal_field``) and its own pins (``_model_pins``).
+of the pressure term (``TWISTED_PRESSURE``: e_z or e_t) and its own pins (``_model_pins``).
 """
 
 from __future__ import annotations
@@ -20,8 +20,23 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from . import geometry, theory
+from . import geometry, kernels, theory
 from .base import Model, ParameterError
+
+_NO_SIGN = np.ones(1)
+
+
+@functools.lru_cache(maxsize=64)
+def kernels_sign(N: int) -> np.ndarray:
+    """s_i of Eq. (8): + for i <= N/4 and i >= 3N/4 + 1, - for N/4 + 1 <= i <= 3N/4 (m = i - 1).
+
+    In the z = 0 plane this makes e_t = e_z on both halves, so Eq. (8) reduces to Eq. (1) there.
+    """
+    m = np.arange(N)
+    s = np.where((4 * m < N) | (4 * m >= 3 * N), 1.0, -1.0)
+    s.flags.writeable = False  # cached
+    return s
+
 
 SYMMETRIES = ("quarter", "half", "s2", "s12", "none")
 
@@ -67,18 +82,6 @@ def mirror_group(N: int, symmetry: str) -> tuple[np.ndarray, list[tuple[np.ndarr
     if symmetry == "s12":
         return np.arange(N // 2), [ident, s12]
     raise ParameterError(f"symmetry must be one of {SYMMETRIES}, got {symmetry!r}")
-
-
-def _cross_matrix(a: np.ndarray) -> np.ndarray:
-    """[a]_x per row: [a]_x b = a x b; a has shape (n, 3), result (n, 3, 3)."""
-    c = np.zeros(a.shape[:-1] + (3, 3))
-    c[..., 0, 1] = -a[..., 2]
-    c[..., 0, 2] = a[..., 1]
-    c[..., 1, 0] = a[..., 2]
-    c[..., 1, 2] = -a[..., 0]
-    c[..., 2, 0] = -a[..., 1]
-    c[..., 2, 1] = a[..., 0]
-    return c
 
 
 @dataclass(frozen=True)
@@ -206,77 +209,32 @@ class RingChain(Model):
     def _model_pins(self, constraints: Any, mask: np.ndarray, vals: np.ndarray) -> None: ...
 
     # --- the force field ----------------------------------------------------------------
-    @abstractmethod
-    def normal_field(self, r: np.ndarray, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
-        """The vector e of the pressure term at ``rows`` and de/dr_i (None if constant)."""
+    TWISTED_PRESSURE: ClassVar[bool] = False  # e = e_t of Eq. (8) (True) or e_z of Eq. (1) (False)
 
-    def _rows(self, rows: np.ndarray | None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        N = self.N
-        m = np.arange(N) if rows is None else np.asarray(rows)
-        return m, (m + 1) % N, (m - 1) % N
-
-    @staticmethod
-    def _tangents(r: np.ndarray, m: np.ndarray, mp: np.ndarray, mm: np.ndarray):
-        """d_i = r_{i+1} - r_{i-1}, |d_i| and the unit vector u_i = d_i / |d_i| at particles m."""
-        d = r[mp] - r[mm]
-        nd = np.sqrt(np.einsum("ij,ij->i", d, d))
-        return d, nd, d / nd[:, None]
+    def _kernel_args(self, rows: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
+        m = np.arange(self.N) if rows is None else np.asarray(rows, dtype=np.int64)
+        sign = kernels_sign(self.N) if self.TWISTED_PRESSURE else _NO_SIGN
+        return m, sign
 
     def forces(self, r: np.ndarray, rows: np.ndarray | None = None) -> np.ndarray:
         """dr_i/dt, Eqs. (1), (4), (6), (8), at every particle (or at particles ``rows``).
 
-        K (r_{i+1} - 2 r_i + r_{i-1}) + P u_i x e_i - K'' (x_i, 0, z_i) -/+ F e_x (i = 1, N/2+1).
-        Clamps and contact holds are constraints on the unknowns, not forces.
+        K (r_{i+1} - 2 r_i + r_{i-1}) + P u_i x e_i - K'' (x_i, 0, z_i) -/+ F e_x (i = 1, N/2+1)
+        (``kernels.chain_forces``).  Clamps and contact holds are constraints on the unknowns, not forces.
         """
-        N = self.N
-        m, mp, mm = self._rows(rows)
-        rm = r[m]
-        f = self.K * (r[mp] - 2.0 * rm + r[mm])
-        if self.P:
-            _, _, u = self._tangents(r, m, mp, mm)
-            e, _ = self.normal_field(r, m)
-            # u x e with e = (e_x, 0, e_z), written out (np.cross costs more than the arithmetic)
-            P = self.P
-            f[:, 0] += P * u[:, 1] * e[:, 2]
-            f[:, 1] += P * (u[:, 2] * e[:, 0] - u[:, 0] * e[:, 2])
-            f[:, 2] -= P * u[:, 1] * e[:, 0]
-        if self.K2:
-            f[:, 0] -= self.K2 * rm[:, 0]
-            f[:, 2] -= self.K2 * rm[:, 2]
-        if self.F:
-            f[m == 0, 0] -= self.F
-            f[m == N // 2, 0] += self.F
-        return f
+        m, sign = self._kernel_args(rows)
+        return kernels.chain_forces(np.ascontiguousarray(r, dtype=float), m, float(self.K), float(self.P),
+                                    self.K2, float(self.F), self.TWISTED_PRESSURE, sign)
 
     def jacobian_blocks(self, r: np.ndarray, rows: np.ndarray | None = None) -> np.ndarray:
         """The analytic Jacobian of ``forces``: blocks B (3, n, 3, 3) for the stencil m, m+1, m-1.
 
         With u = d/|d| and g = u x e: dg/dd = -[e]_x (I - u u^T) / |d| = -([e]_x - (e x u) u^T) / |d|,
-        and where e depends on r_m (twist), dg/dr_m = [u]_x de/dr_m.
+        and where e depends on r_m (twist), dg/dr_m = [u]_x de/dr_m (``kernels.chain_blocks``).
         """
-        m, mp, mm = self._rows(rows)
-        B = np.zeros((3, m.size, 3, 3))
-        for b, val in ((0, -2.0 * self.K), (1, self.K), (2, self.K)):
-            B[b, :, 0, 0] = B[b, :, 1, 1] = B[b, :, 2, 2] = val
-        if self.P:
-            _, nd, u = self._tangents(r, m, mp, mm)
-            e, de = self.normal_field(r, m)
-            ex, ez = e[:, 0], e[:, 2]
-            w = np.stack([-ez * u[:, 1], ez * u[:, 0] - ex * u[:, 2], ex * u[:, 1]], axis=1)  # e x u (e_y = 0)
-            dg = -w[:, :, None] * u[:, None, :]
-            dg[:, 0, 1] -= ez
-            dg[:, 1, 0] += ez
-            dg[:, 1, 2] -= ex
-            dg[:, 2, 1] += ex
-            dg *= (-self.P / nd)[:, None, None]
-            B[1] += dg
-            B[2] -= dg
-            if de is not None:
-                B[0] += self.P * np.einsum("nij,njk->nik", _cross_matrix(u), de)
-        if self.K2:
-            B[0, :, 0, 0] -= self.K2
-            B[0, :, 2, 2] -= self.K2
-        return B
+        m, sign = self._kernel_args(rows)
+        return kernels.chain_blocks(np.ascontiguousarray(r, dtype=float), m, float(self.K), float(self.P),
+                                    self.K2, self.TWISTED_PRESSURE, sign)
 
     def dG_dp(self, name: str, r: np.ndarray) -> np.ndarray | None:
         """d f / d F exactly (-e_x on i = 1, +e_x on i = N/2 + 1, Eq. 4); None for the others."""

@@ -19,11 +19,6 @@ class PlanarChain(RingChain):
 
     kind = "planar"
 
-    def normal_field(self, r: np.ndarray, rows: np.ndarray) -> tuple[np.ndarray, None]:
-        e = np.zeros((rows.size, 3))
-        e[:, 2] = 1.0
-        return e, None
-
     def split_checks(self, r: np.ndarray) -> dict[str, float]:
         """A held (split) state at K'' = 0: the mean radius of the upper cell against two lattice
         circles of N/2 particles, P / (4 K sin^2(2 pi / N)) (Eq. 5's geometry)."""

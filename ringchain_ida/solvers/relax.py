@@ -24,6 +24,11 @@ from ..model.problem import Problem
 from .contacts import CONTACT, RELEASE, event_function, starts_switched
 from .errors import SolverError
 
+PREFILTER = 100.0
+"""The residual is evaluated after a CVODE step only when the step's mean velocity is below PREFILTER x tol
+(near a steady state the velocity decays smoothly and the step mean exceeds the end value; a factor of 100
+keeps the first check before the residual crosses tol on every trajectory measured here)."""
+
 
 @dataclass
 class RelaxResult:
@@ -102,7 +107,10 @@ def relax(
     steps = 0
     status = "t_max"
     t, y = 0.0, y0
+    fscale = model.force_scale
+    checks = 0
     while True:
+        t_prev, y_prev = t, y
         out = solver.step(t_max, method="onestep")
         if out.status < 0:
             raise SolverError("relax (CVODE)", int(out.status), str(out.message))
@@ -113,13 +121,17 @@ def relax(
         if out.status == 2:
             status = RELEASE if problem.constraints.hold else CONTACT
             break
-        if problem.residual(y) <= tol:
-            status = "steady"
-            break
+        # The step's mean velocity |y - y_prev| / h bounds the residual within a factor PREFILTER as the
+        # state settles; only then is the residual itself evaluated (one right-hand side per check).
+        if np.max(np.abs(y - y_prev)) <= PREFILTER * tol * fscale * (t - t_prev):
+            checks += 1
+            if problem.residual(y) <= tol:
+                status = "steady"
+                break
         if t >= t_max:
             break
         if steps >= max_steps:
             raise SolverError("relax (CVODE)", None, f"no steady state after {steps} steps (t = {t:.3g})")
-    stats = {"steps": steps, "nfev": int(out.nfev), "njev": int(out.njev),
+    stats = {"steps": steps, "nfev": int(out.nfev), "njev": int(out.njev), "residual_checks": checks,
              "t": t, "wall": time.perf_counter() - wall0}
     return RelaxResult(np.array(y, float), t, problem.residual(y), status, stats)

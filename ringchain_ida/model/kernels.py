@@ -1,0 +1,129 @@
+"""Compiled kernels (numba, cached per machine) of the single chain's force field and Jacobian blocks.
+
+One loop over the requested particles m does, for Eqs. (1), (4), (6) and (8),
+
+    f_m = K (r_{m+1} - 2 r_m + r_{m-1}) + P u_m x e_m - K'' (x_m, 0, z_m) -/+ F e_x [m = 0, N/2],
+
+with u_m = d_m / |d_m|, d_m = r_{m+1} - r_{m-1}, and e_m = e_z (planar) or
+e_t = s_m (-z_m, 0, x_m) / rho_m (twist; e_z on the axis, rho_m = 0), and the blocks
+B[0] = d f_m / d r_m, B[1] = d f_m / d r_{m+1}, B[2] = d f_m / d r_{m-1}:
+
+    dg/dd = -[e]_x (I - u u^T) / |d| = -([e]_x - (e x u) u^T) / |d|,   g = u x e,
+    B[1] += P dg/dd,  B[2] -= P dg/dd,  and (twist) B[0] += P [u]_x de/dr_m.
+
+They replace some thirty numpy temporaries per call with one pass (the per-call overhead of
+numpy dominates at N = 1000, its memory traffic at N = 10^6).  ``cache=True``: compiled once
+per machine, loaded from ``__pycache__`` afterwards.  The operations are written in the order
+numpy used, so the results agree with the former array code to rounding.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+EPS_RHO = 1e-300
+
+
+@njit(cache=True, fastmath=False)
+def _normal(r: np.ndarray, m: int, twist: bool, s: float) -> tuple[float, float, float, float]:
+    """e_x, e_z and rho of the pressure direction at particle m (e_y = 0); rho < 0 means constant e."""
+    if not twist:
+        return 0.0, 1.0, -1.0, 0.0
+    x, z = r[m, 0], r[m, 2]
+    rho2 = x * x + z * z
+    if rho2 <= EPS_RHO:
+        return 0.0, 1.0, -1.0, 0.0
+    rho = np.sqrt(rho2)
+    return -s * z / rho, s * x / rho, rho, rho2
+
+
+@njit(cache=True, fastmath=False)
+def chain_forces(r: np.ndarray, rows: np.ndarray, K: float, P: float, K2: float, F: float, twist: bool,
+                 sign: np.ndarray) -> np.ndarray:
+    """dr/dt at particles ``rows`` of the full state r (N, 3); ``sign`` = s_i of Eq. (8) (twist only)."""
+    N = r.shape[0]
+    n = rows.shape[0]
+    f = np.empty((n, 3))
+    half = N // 2
+    for k in range(n):
+        m = rows[k]
+        mp = m + 1 if m + 1 < N else 0
+        mm = m - 1 if m > 0 else N - 1
+        for c in range(3):
+            f[k, c] = K * (r[mp, c] - 2.0 * r[m, c] + r[mm, c])
+        if P != 0.0:
+            d0 = r[mp, 0] - r[mm, 0]
+            d1 = r[mp, 1] - r[mm, 1]
+            d2 = r[mp, 2] - r[mm, 2]
+            nd = np.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
+            u0, u1, u2 = d0 / nd, d1 / nd, d2 / nd
+            ex, ez, _, _ = _normal(r, m, twist, sign[m] if twist else 1.0)
+            f[k, 0] += P * u1 * ez
+            f[k, 1] += P * (u2 * ex - u0 * ez)
+            f[k, 2] -= P * u1 * ex
+        if K2 != 0.0:
+            f[k, 0] -= K2 * r[m, 0]
+            f[k, 2] -= K2 * r[m, 2]
+        if F != 0.0:
+            if m == 0:
+                f[k, 0] -= F
+            elif m == half:
+                f[k, 0] += F
+    return f
+
+
+@njit(cache=True, fastmath=False)
+def chain_blocks(r: np.ndarray, rows: np.ndarray, K: float, P: float, K2: float, twist: bool,
+                 sign: np.ndarray) -> np.ndarray:
+    """The Jacobian blocks B (3, n, 3, 3) of ``chain_forces`` (module docstring)."""
+    N = r.shape[0]
+    n = rows.shape[0]
+    B = np.zeros((3, n, 3, 3))
+    for k in range(n):
+        m = rows[k]
+        for c in range(3):
+            B[0, k, c, c] = -2.0 * K
+            B[1, k, c, c] = K
+            B[2, k, c, c] = K
+        if P != 0.0:
+            mp = m + 1 if m + 1 < N else 0
+            mm = m - 1 if m > 0 else N - 1
+            d0 = r[mp, 0] - r[mm, 0]
+            d1 = r[mp, 1] - r[mm, 1]
+            d2 = r[mp, 2] - r[mm, 2]
+            nd = np.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
+            u = (d0 / nd, d1 / nd, d2 / nd)
+            s = sign[m] if twist else 1.0
+            ex, ez, rho, rho2 = _normal(r, m, twist, s)
+            w = (-ez * u[1], ez * u[0] - ex * u[2], ex * u[1])  # e x u (e_y = 0)
+            a = -P / nd
+            dg = np.empty((3, 3))
+            for i in range(3):
+                for j in range(3):
+                    dg[i, j] = -w[i] * u[j]
+            dg[0, 1] -= ez
+            dg[1, 0] += ez
+            dg[1, 2] -= ex
+            dg[2, 1] += ex
+            for i in range(3):
+                for j in range(3):
+                    B[1, k, i, j] += dg[i, j] * a
+                    B[2, k, i, j] -= dg[i, j] * a
+            if twist and rho > 0.0:
+                x, z = r[m, 0], r[m, 2]
+                r3 = rho**3
+                # de/dr_m (columns x and z only): de[0,0], de[2,0], de[0,2], de[2,2]
+                de00, de20 = s * z * x / r3, s * z * z / r3
+                de02, de22 = -s * x * x / r3, -s * x * z / r3
+                # [u]_x rows: (0, -u2, u1), (u2, 0, -u0), (-u1, u0, 0); ([u]_x de)[i, k] for k = 0, 2
+                B[0, k, 0, 0] += P * (u[1] * de20)
+                B[0, k, 0, 2] += P * (u[1] * de22)
+                B[0, k, 1, 0] += P * (u[2] * de00 + -u[0] * de20)
+                B[0, k, 1, 2] += P * (u[2] * de02 + -u[0] * de22)
+                B[0, k, 2, 0] += P * (-u[1] * de00)
+                B[0, k, 2, 2] += P * (-u[1] * de02)
+        if K2 != 0.0:
+            B[0, k, 0, 0] -= K2
+            B[0, k, 2, 2] -= K2
+    return B
