@@ -105,8 +105,10 @@ def _structure(model: Model, symmetry: str, pin_mask: np.ndarray, sector: tuple[
     pr, pc = ukey % n, ukey // n
     indptr = np.searchsorted(pc, np.arange(n + 1))
     pattern = sp.csc_matrix((np.ones(ukey.size), pr.astype(np.int32), indptr.astype(np.int32)), shape=(n, n))
+    gather = np.where(keep, col_of, n)  # y extended by one 0: fixed coordinates read it
     return dict(rows=rows, A=A, col_of=col_of, sign_of=sign_of, particles=particles, local=local,
-                jac_map=jac_map, pattern=pattern, reps=reps, b_src=b_src, b_sign=b_sign)
+                jac_map=jac_map, pattern=pattern, reps=reps, b_src=b_src, b_sign=b_sign, gather=gather,
+                jac_slot=slot.astype(np.intp), jac_src=src.astype(np.intp), jac_w=w, n_slots=int(ukey.size))
 
 
 def _canonical_sector(model: Model, symmetry: str, sector: tuple[int, int]) -> tuple[int, int]:
@@ -146,6 +148,7 @@ class DofMap:
     local: np.ndarray  # position of each unknown in forces(..., rows=particles).ravel()
     _jac_map: sp.csr_matrix = field(repr=False)
     pattern: sp.csc_matrix = field(repr=False)
+    _st: dict = field(repr=False, default_factory=dict)  # gather/scatter index arrays (the fast paths)
 
     @property
     def n(self) -> int:
@@ -175,12 +178,15 @@ class DofMap:
         src = st["b_src"]
         b = np.where(src >= 0, st["b_sign"] * vals[np.maximum(src, 0)], 0.0)
         return cls(N, symmetry, st["rows"], st["A"], b, st["col_of"], st["sign_of"], st["particles"],
-                   st["local"], st["jac_map"], st["pattern"])
+                   st["local"], st["jac_map"], st["pattern"], st)
 
     # --- maps -------------------------------------------------------------------
     def full(self, y: np.ndarray) -> np.ndarray:
-        """The full state r (N, 3) of the free vector y."""
-        return (self.A @ y + self.b).reshape(self.N, 3)
+        """The full state r (N, 3) of the free vector y: b + A y as a gather (A has one +/-1 per row)."""
+        ye = np.empty(y.size + 1)
+        ye[:-1] = y
+        ye[-1] = 0.0
+        return (self.b + self.sign_of * ye[self._st["gather"]]).reshape(self.N, 3)
 
     def free(self, r: np.ndarray) -> np.ndarray:
         """The free vector y read off a full state r (its representative coordinates)."""
@@ -198,7 +204,9 @@ class DofMap:
         particles or at ``particles`` only."""
         if blocks.shape[1] == self.N and self.particles.size != self.N:
             blocks = blocks[:, self.particles]
-        return self._jac_map @ blocks.reshape(-1)
+        st = self._st
+        vals = blocks.reshape(-1)[st["jac_src"]] * st["jac_w"]
+        return np.bincount(st["jac_slot"], weights=vals, minlength=st["n_slots"])
 
     def bandwidths(self) -> tuple[int, int]:
         """Lower and upper bandwidth (ml, mu) of S J A in this ordering."""
