@@ -225,7 +225,7 @@ def test_partial_without_earlier_result(tmp_path):
 def test_default_outdir(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     out = write_results(None, make_config(name="xyz"), make_result(), [], time.time(), 0.0)
-    assert out == Path("results") / "xyz" and (tmp_path / "results" / "xyz" / "summary.json").exists()
+    assert out == Path("runs") / "xyz" and (tmp_path / "runs" / "xyz" / "summary.json").exists()
 
 
 # ---------------------------------------------------------------------------------------------

@@ -1,9 +1,9 @@
-"""Progress reporting: a tqdm bar on a terminal, a few plain lines otherwise (CI, logs, pipes).
+"""Progress reporting: a tqdm bar on a terminal, a few plain lines otherwise (CI, logs, pipes), none when quiet.
 
 ``make_progress()`` returns a :class:`~ringchain_ida.experiments.base.Progress` callable,
 ``progress(iterable, total=None, desc="")``.  Plain mode prints at most about 10 lines per
 loop to stderr, ``desc: 40/400 (10%) 3.2 s`` (for a loop of unknown length: at 1, 2, 4, 8, ...
-items and at the end).
+items and at the end).  ``make_progress(quiet=True)`` (``--quiet``) prints nothing at all.
 """
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ import time
 from collections.abc import Iterable, Iterator
 from typing import IO, Any
 
-from ..experiments.base import Progress
+from ..experiments.base import Progress, no_progress
 
 _FALSE = ("", "0", "false", "no", "off")
 
@@ -86,8 +86,15 @@ class BarProgress:
 
         self.depth += 1
         try:
-            bar = tqdm(items, total=_length(items, total), desc=desc or None, file=sys.stderr,
-                       leave=self.depth == 1, position=self.depth - 1, dynamic_ncols=True)
+            bar = tqdm(
+                items,
+                total=_length(items, total),
+                desc=desc or None,
+                file=sys.stderr,
+                leave=self.depth == 1,
+                position=self.depth - 1,
+                dynamic_ncols=True,
+            )
             try:
                 yield from bar
             finally:
@@ -96,8 +103,13 @@ class BarProgress:
             self.depth -= 1
 
 
-def make_progress(quiet: bool | None = None) -> Progress:
-    """A Progress: tqdm bars if ``quiet`` is False, plain lines if True; None: bars on a terminal."""
-    if quiet is None:
-        quiet = not interactive()
-    return PlainProgress() if quiet else BarProgress()
+def make_progress(quiet: bool = False, bars: bool | None = None) -> Progress:
+    """A Progress: nothing if ``quiet``; else tqdm bars (``bars`` True) or plain lines (False).
+
+    ``bars=None`` picks bars on a terminal outside CI and plain lines otherwise (logs, pipes).
+    """
+    if quiet:
+        return no_progress
+    if bars is None:
+        bars = interactive()
+    return BarProgress() if bars else PlainProgress()
