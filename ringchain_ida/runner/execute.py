@@ -7,6 +7,7 @@ from concurrent.futures import Executor
 
 from ..experiments import dynamics, studies
 from ..experiments.base import ExperimentAborted, ExperimentResult, no_progress
+from ..experiments.sweep import LegAborted, leg_table
 from ..model.params import RingChain
 from ..solvers.errors import SolverError
 from ..solvers.steady import SteadySolver
@@ -73,6 +74,13 @@ def run_config(config: Config, progress=no_progress, executor: Executor | None =
         except ExperimentAborted as exc:
             _tag(exc.result, panel.id)
             total.merge(exc.result, panel.key)
+            raise ExperimentAborted(f"panel {panel.id}: {exc.reason}", total) from exc
+        except LegAborted as exc:  # a leg inside a panel (profiles' and movies' ramps): keep its points
+            pts = exc.leg.points
+            direction = "down" if len(pts) > 1 and pts[-1].value < pts[0].value else "up"
+            res = ExperimentResult(tables=[leg_table("aborted_leg", exc.leg, direction)])
+            _tag(res, panel.id)
+            total.merge(res, panel.key)
             raise ExperimentAborted(f"panel {panel.id}: {exc.reason}", total) from exc
         except (SolverError, KeyboardInterrupt) as exc:
             reason = "interrupted (Ctrl-C)" if isinstance(exc, KeyboardInterrupt) else str(exc)
