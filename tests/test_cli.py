@@ -12,7 +12,7 @@ import pytest
 import yaml
 
 from ringchain_ida import ParameterError, SolverError
-from ringchain_ida.experiments.base import ExperimentAborted, ExperimentResult, Table
+from ringchain_ida.experiments.base import ExperimentAborted, ExperimentResult, Table, no_progress
 from ringchain_ida.runner import progress as progress_mod
 from ringchain_ida.runner.cli import main
 from ringchain_ida.runner.progress import BarProgress, PlainProgress, make_progress
@@ -167,8 +167,11 @@ def test_run_writes_results(tmp_path, capsys, backend):
     assert (folder / "radius.csv").read_text().splitlines()[0] == "P [1],R [length]"
     assert f"results in {folder}/" in stdout and "wall time" in stdout
     assert "radius.R.0" in stdout and "2 pass" in stdout
-    assert "points: 3/3 (100%)" in err  # --quiet: plain progress lines
+    assert err == ""  # --quiet: no progress at all
     assert backend.calls == ["demo"]
+
+    code, _, err = run(capsys, "run", write(tmp_path), "--out", out)
+    assert code == 0 and err.splitlines()[-1].startswith("points: 3/3 (100%)")  # not a terminal: plain lines
 
 
 def test_run_with_set_and_pdf(tmp_path, capsys, backend):
@@ -417,10 +420,11 @@ def test_make_progress_picks_mode(monkeypatch):
     assert isinstance(make_progress(), BarProgress)
     monkeypatch.delenv("CI")
     assert isinstance(make_progress(), BarProgress)
-    assert isinstance(make_progress(quiet=True), PlainProgress)
+    assert make_progress(quiet=True) is no_progress  # --quiet: nothing, even on a terminal
     monkeypatch.setattr(sys, "stderr", io.StringIO())
     assert isinstance(make_progress(), PlainProgress)
-    assert isinstance(make_progress(quiet=False), BarProgress)
+    assert isinstance(make_progress(bars=True), BarProgress)
+    assert make_progress(quiet=True, bars=True) is no_progress
     assert progress_mod.in_ci() is False
 
 

@@ -75,7 +75,8 @@ BAD = [
     ("N not divisible by 4", _edit("model.N", 66), "model.N", "divisible by 4"),
     ("K = 0", _edit("model.K", 0), "model.K", "greater than 0"),
     ("K < 0", _edit("model.K", -2.0), "model.K", "greater than 0"),
-    ("negative P", _edit("model.P", -0.01), "model.P", "greater than or equal to 0"),
+    ("negative P", _edit("model.P", -0.01), "model.P", "P must be positive"),
+    ("P = 0", _edit("model.P", 0), "model.P", "length scale"),
     ("step of wrong sign", _edit("panels.1.step", -0.1), "panels[1]", "step -0.1 has the wrong sign"),
     ("millions of points", _edit("panels.1.step", 1e-7), "panels[1]", "more than 100000"),
     ("name with /", _edit("name", "a/b"), "name", "plain folder name"),
@@ -192,7 +193,7 @@ def test_override_validated_by_schema(tmp_path, override, field, problem):
 
 @pytest.mark.parametrize("override, problem", [
     ("panels.5.step=1", "panels has 2 entries"),
-    ("panels.x.step=1", "not a mapping"),
+    ("panels.x.step=1", "panels has no entry with id 'x' (ids: radius, sweep)"),
     ("name.first=1", "name is not a mapping"),
     ("model.N.x=1", "model.N is not a mapping"),
     ("model.0=1", "is not a list"),

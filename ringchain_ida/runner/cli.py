@@ -1,21 +1,32 @@
-"""The command line: ``ringchain-ida run|check|list|report`` (also ``python -m ringchain_ida``).
+"""The command line: ``ringchain-ida run|check|list|report|gallery`` (also ``python -m ringchain_ida``).
 
     ringchain-ida run configs/fig1.yaml --set model.N=64 --out /tmp/results
     ringchain-ida check configs/*.yaml
     ringchain-ida list
+    ringchain-ida gallery                  # every config into results/, then results/README.md
     ringchain-ida report --results results --out results/README.md
 
-Results go to ``<out>/<name>/`` (``--out`` defaults to ``results``); see
+Results go to ``<out>/<name>/`` (``--out`` defaults to ``runs``, git-ignored; the committed
+gallery ``results/`` is written only by ``gallery`` or an explicit ``--out results``); see
 :mod:`ringchain_ida.runner.results` for the folder's contents.
+
+Before any computation: ``--out`` is checked (not empty, not a file, writable), the configs and
+``--set``s are validated (a ``--set model.KEY`` that no panel would see is an error, one that
+some panels override is a warning), and a large N states the expected time and memory of a
+steady state (one line) or, beyond the machine's memory, is refused.
 
 Exit codes
     0    success (``run``: also when checks fail; they are printed)
     1    ``run``/``check``: a solver failure, an aborted run or an internal error (the partial
          result is in ``<out>/<name>/partial/``); ``check``: any check ``fail`` or ``missing``
-    2    an invalid config or ``--set``, or an impossible model parameter (``ParameterError``)
-    130  interrupted by Ctrl-C (the partial result is written as for 1)
+    2    an invalid config, ``--set`` or ``--out``, a too large N, or an impossible model
+         parameter (``ParameterError``); nothing is computed
+    130  interrupted by Ctrl-C (SIGINT); the points computed so far are written as for 1
+    143  terminated by SIGTERM (129: SIGHUP), likewise
 
-Errors are one line ``error: ...`` on stderr; ``--debug`` adds the traceback.
+Errors are one line ``error: ...`` on stderr; ``--debug`` adds the traceback.  ``--quiet``
+prints no progress at all (errors and warnings still go to stderr); otherwise a terminal gets
+progress bars and a log or pipe a few plain lines per loop.
 """
 
 from __future__ import annotations
@@ -23,7 +34,9 @@ from __future__ import annotations
 import argparse
 import importlib
 import os
+import signal
 import sys
+import tempfile
 import time
 import traceback
 from collections.abc import Callable, Sequence
@@ -32,13 +45,19 @@ from pathlib import Path
 from typing import Any
 
 from ..experiments.base import ExperimentAborted, ExperimentResult
+from . import signals
 from .checks import evaluate, failed, format_table
-from .config import ConfigError, load_config
+from .config import ConfigError, load_config, override_warnings
+from .cost import preflight
 from .progress import make_progress
-from .results import write_results
+from .results import clean_stale, write_results
 from .schema import Config
 
-EXIT_OK, EXIT_FAIL, EXIT_CONFIG, EXIT_INTERRUPT = 0, 1, 2, 130
+EXIT_OK, EXIT_FAIL, EXIT_CONFIG, EXIT_INTERRUPT, EXIT_TERMINATED = 0, 1, 2, 130, 143
+DEFAULT_OUT = "runs"
+"""Where ``run`` and ``check`` write by default (git-ignored)."""
+GALLERY = "results"
+"""The committed gallery, written by ``gallery`` (or ``run --out results``)."""
 
 
 class _Debug:
@@ -49,6 +68,10 @@ def _err(msg: str) -> None:
     print(f"error: {' '.join(str(msg).split())}", file=sys.stderr)
     if _Debug.on and sys.exc_info()[0] is not None:
         traceback.print_exc()
+
+
+def _warn(msg: str, kind: str = "warning") -> None:
+    print(f"{kind}: {' '.join(str(msg).split())}", file=sys.stderr)
 
 
 def _run_config() -> Callable[..., ExperimentResult]:
@@ -81,13 +104,31 @@ class Outcome:
     wall: float = 0.0
 
 
-def _save_partial(outdir: Path, config: Config, result: ExperimentResult, reason: str,
-                  start: float) -> Path | None:
+@dataclass
+class Source:
+    """Where a config came from: its file and the ``--set`` overrides (for the provenance)."""
+
+    path: Path | None = None
+    overrides: tuple[str, ...] = ()
+
+
+def _save_partial(
+    outdir: Path, config: Config, result: ExperimentResult, reason: str, start: float, source: Source
+) -> Path | None:
     """Write a partial result; None (and a message) if even that fails."""
     result.partial, result.reason = True, reason
     try:
         checks = evaluate(config, result.results)
-        return write_results(outdir, config, result, checks, start, time.time() - start)
+        return write_results(
+            outdir,
+            config,
+            result,
+            checks,
+            start,
+            time.time() - start,
+            config_file=source.path,
+            overrides=source.overrides,
+        )
     except Exception as e:  # noqa: BLE001 - report, never mask the original failure
         _err(f"could not write the partial result: {type(e).__name__}: {e}")
         return None
@@ -108,11 +149,38 @@ def _failure(message: str, folder: Path | None) -> None:
     _err(f"{message}{where}")
 
 
-def run_one(config: Config, out_root: Path, quiet: bool | None, workers: int = 1) -> Outcome:
+def _stopped_by(exc: BaseException | None) -> int | None:
+    """The signal that stopped the run: from the exception's chain, or the one recorded; else None."""
+    chain = _causes(exc) if exc is not None else []
+    for c in chain:
+        if isinstance(c, signals.Terminated):
+            return c.signum
+    if signals.received() is not None:  # also when a library turned the exception into a failure flag
+        return signals.received()
+    if any(isinstance(c, KeyboardInterrupt) for c in chain):
+        return int(signal.SIGINT)
+    return None
+
+
+def _signal_text(message: str, signum: int | None) -> str:
+    """The message with 'interrupted (Ctrl-C)' replaced by what really stopped the run."""
+    if signum is None or signum == signal.SIGINT:
+        return message
+    what = signals.describe(signum)
+    if message in ("interrupted", signals.describe(None)):
+        return what
+    return message.replace(signals.describe(None), what)
+
+
+def run_one(
+    config: Config, out_root: Path, quiet: bool = False, workers: int = 1, source: Source | None = None
+) -> Outcome:
     """Run, check, render and write one (validated) config; errors reported on stderr.
 
     ``workers`` > 1 runs the independent solves of parameter studies in a process pool.
+    ``quiet``: no progress output.  ``source``: the config file and ``--set``s, for the provenance.
     """
+    source = source or Source()
     if workers > 1:
         import multiprocessing
         from concurrent.futures import ProcessPoolExecutor
@@ -121,19 +189,40 @@ def run_one(config: Config, out_root: Path, quiet: bool | None, workers: int = 1
         # One thread per worker: the workers are the parallelism (children read this at start).
         os.environ.setdefault("OMP_NUM_THREADS", "1")
         with ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn")) as pool:
-            return _run_one(config, out_root, quiet, pool)
-    return _run_one(config, out_root, quiet, None)
+            try:
+                return _run_one(config, out_root, quiet, pool, source)
+            finally:  # an interrupted study must not wait for the solves still queued
+                pool.shutdown(wait=True, cancel_futures=True)
+    return _run_one(config, out_root, quiet, None, source)
 
 
-def _run_one(config: Config, out_root: Path, quiet: bool | None, executor) -> Outcome:
+def _run_one(config: Config, out_root: Path, quiet: bool, executor, source: Source) -> Outcome:
     start = time.time()
     outdir = out_root / config.name
+    clean_stale(outdir)  # the temporary folders of an earlier run that was killed
     progress = make_progress(quiet)
     ParameterError, SolverError = _parameter_error(), _solver_error()
     run_config, render = _run_config(), _render()
+
+    def stopped(
+        result: ExperimentResult,
+        message: str,
+        exc: BaseException | None,
+        code: int,
+        checks: list[dict[str, Any]] | None = None,
+    ) -> Outcome:
+        """Save what was computed as the partial result; the exit code (128 + signal if one stopped it)."""
+        signum = _stopped_by(exc)
+        message = _signal_text(message, signum)
+        folder = _save_partial(outdir, config, result, message, start, source)
+        _failure(message, folder)
+        return Outcome(signals.exit_code(signum) if signum is not None else code, folder, checks)
+
     try:
         result = run_config(config, progress, executor) if executor is not None else run_config(config, progress)
     except ParameterError as e:
+        if _stopped_by(e) is not None:
+            return stopped(ExperimentResult(), str(e), e, EXIT_FAIL)
         _err(f"{config.name}: {e}")
         return Outcome(EXIT_CONFIG)
     except ExperimentAborted as e:
@@ -142,46 +231,39 @@ def _run_one(config: Config, out_root: Path, quiet: bool | None, executor) -> Ou
         message = e.reason
         if solver_err is not None and str(solver_err) not in message:
             message = f"{message}: {solver_err}"
-        folder = _save_partial(outdir, config, e.result, message, start)
-        _failure(message, folder)
-        if any(isinstance(c, ParameterError) for c in chain):
-            return Outcome(EXIT_CONFIG, folder)
-        interrupted = e.reason == "interrupted" or any(isinstance(c, KeyboardInterrupt) for c in chain)
-        return Outcome(EXIT_INTERRUPT if interrupted else EXIT_FAIL, folder)
+        bad_parameter = any(isinstance(c, ParameterError) for c in chain) and _stopped_by(e) is None
+        if e.reason == "interrupted" and _stopped_by(e) is None:
+            return stopped(e.result, message, KeyboardInterrupt(), EXIT_INTERRUPT)
+        return stopped(e.result, message, e, EXIT_CONFIG if bad_parameter else EXIT_FAIL)
     except SolverError as e:
-        folder = _save_partial(outdir, config, ExperimentResult(), str(e), start)
-        _failure(str(e), folder)
-        return Outcome(EXIT_FAIL, folder)
-    except KeyboardInterrupt:
-        folder = _save_partial(outdir, config, ExperimentResult(), "interrupted", start)
-        _failure("interrupted", folder)
-        return Outcome(EXIT_INTERRUPT, folder)
+        return stopped(ExperimentResult(), str(e), e, EXIT_FAIL)
+    except KeyboardInterrupt as e:  # also signals.Terminated (SIGTERM, SIGHUP)
+        return stopped(ExperimentResult(), "interrupted", e, EXIT_INTERRUPT)
     except Exception as e:  # noqa: BLE001 - a bug: one line (traceback with --debug), keep going
         message = f"internal error: {type(e).__name__}: {e}" + ("" if _Debug.on else " (--debug for details)")
-        folder = _save_partial(outdir, config, ExperimentResult(), message, start)
-        _failure(message, folder)
-        return Outcome(EXIT_FAIL, folder)
+        return stopped(ExperimentResult(), message, e, EXIT_FAIL)
 
     if result.partial:
-        message = result.reason or "the run stopped early"
-        folder = _save_partial(outdir, config, result, message, start)
-        _failure(message, folder)
-        return Outcome(EXIT_FAIL, folder)
+        return stopped(result, result.reason or "the run stopped early", None, EXIT_FAIL)
 
     checks = evaluate(config, result.results)
     wall = time.time() - start
     try:
-        folder = write_results(outdir, config, result, checks, start, wall,
-                               figures_from=lambda d: render(config, result, d))
-    except KeyboardInterrupt:
-        folder = _save_partial(outdir, config, result, "interrupted while writing", start)
-        _failure("interrupted while writing the results", folder)
-        return Outcome(EXIT_INTERRUPT, folder, checks)
+        folder = write_results(
+            outdir,
+            config,
+            result,
+            checks,
+            start,
+            wall,
+            figures_from=lambda d: render(config, result, d),
+            config_file=source.path,
+            overrides=source.overrides,
+        )
+    except KeyboardInterrupt as e:
+        return stopped(result, "interrupted while writing the results", e, EXIT_INTERRUPT, checks)
     except Exception as e:  # noqa: BLE001 - figures or disk: keep the data as a partial result
-        message = f"writing the results failed: {type(e).__name__}: {e}"
-        folder = _save_partial(outdir, config, result, message, start)
-        _failure(message, folder)
-        return Outcome(EXIT_FAIL, folder, checks)
+        return stopped(result, f"writing the results failed: {type(e).__name__}: {e}", e, EXIT_FAIL, checks)
     return Outcome(EXIT_OK, folder, checks, wall)
 
 
@@ -193,37 +275,96 @@ def _report(config: Config, outcome: Outcome) -> None:
     print(f"wall time {outcome.wall:.1f} s")
 
 
-def _load_all(paths: Sequence[str], overrides: Sequence[str]) -> list[Config] | None:
+def out_problem(text: str) -> str | None:
+    """Why ``--out text`` cannot take results (empty, a file, not writable), or None."""
+    if not text.strip():
+        return "--out is empty: give a folder, e.g. --out runs"
+    path = Path(text)
+    if path.exists() and not path.is_dir():
+        return f"--out {text}: is a file, not a folder"
+    here = path.absolute()
+    while not here.exists() and here != here.parent:
+        here = here.parent  # the nearest existing folder: it will hold the new ones
+    if not here.is_dir():
+        return f"--out {text}: {here} is a file, not a folder"
+    if not _writable(here):
+        return f"--out {text}: {here} is not writable"
+    return None
+
+
+def _writable(folder: Path) -> bool:
+    """Can a file be created in ``folder``?  (Tried, and removed again: permissions alone lie for root.)"""
+    try:
+        fd, probe = tempfile.mkstemp(prefix=".ringchain-ida-write-test.", dir=folder)
+    except OSError:
+        return False
+    os.close(fd)
+    try:
+        os.unlink(probe)
+    except OSError:
+        pass
+    return True
+
+
+def _load_all(
+    paths: Sequence[str], overrides: Sequence[str], out: str, quiet: bool
+) -> list[tuple[Config, Source]] | None:
+    """Check ``--out``, load and validate every config, check each one's N and folder: all before any run.
+
+    None (after one error line) if anything is wrong; warnings and notes go to stderr.
+    """
+    problem = out_problem(out)
+    if problem is not None:
+        _err(problem)
+        return None
     configs = []
     for p in paths:
         try:
-            configs.append(load_config(p, overrides))
+            config = load_config(p, overrides)
         except ConfigError as e:
             _err(e)
             return None
+        target = Path(out) / config.name
+        if target.exists() and not target.is_dir():
+            _err(f"--out {out}: {target} is a file, not a results folder")
+            return None
+        if target.is_dir() and not _writable(target):
+            _err(f"--out {out}: {target} is not writable")
+            return None
+        field, problem, note = preflight(config)
+        if problem is not None:
+            _err(ConfigError(problem, field=field, path=p))
+            return None
+        for w in override_warnings(config, overrides):
+            _warn(f"{p}: {w}")
+        if note is not None and not quiet:
+            _warn(f"{p}: {note}", "note")
+        configs.append((config, Source(Path(p), tuple(overrides))))
     return configs
 
 
+def _interrupted(code: int) -> bool:
+    return code > 128
+
+
 def cmd_run(args: argparse.Namespace) -> int:
-    configs = _load_all([args.config], args.set)
+    configs = _load_all([args.config], args.set, args.out, args.quiet)
     if configs is None:
         return EXIT_CONFIG
-    outcome = run_one(configs[0], Path(args.out), True if args.quiet else None, args.workers)
+    config, source = configs[0]
+    outcome = run_one(config, Path(args.out), args.quiet, args.workers, source)
     if outcome.code == EXIT_OK:
-        _report(configs[0], outcome)
+        _report(config, outcome)
     return outcome.code
 
 
-def cmd_check(args: argparse.Namespace) -> int:
-    configs = _load_all(args.configs, args.set)
-    if configs is None:
-        return EXIT_CONFIG
+def _check_all(configs: list[tuple[Config, Source]], args: argparse.Namespace) -> int:
     code = EXIT_OK
     bad: list[str] = []
-    for config in configs:
-        outcome = run_one(config, Path(args.out), True if args.quiet else None, args.workers)
-        if outcome.code == EXIT_INTERRUPT:
-            return EXIT_INTERRUPT
+    for config, source in configs:
+        outcome = run_one(config, Path(args.out), args.quiet, args.workers, source)
+        if _interrupted(outcome.code):
+            return outcome.code
         if outcome.code != EXIT_OK:
             code = max(code, outcome.code if outcome.code == EXIT_CONFIG else EXIT_FAIL)
             bad.append(f"{config.name} (run failed)")
@@ -238,6 +379,36 @@ def cmd_check(args: argparse.Namespace) -> int:
         print(f"FAILED: {', '.join(bad)}")
     else:
         print(f"all checks passed ({len(configs)} config{'s' if len(configs) != 1 else ''})")
+    return code
+
+
+def cmd_check(args: argparse.Namespace) -> int:
+    configs = _load_all(args.configs, args.set, args.out, args.quiet)
+    if configs is None:
+        return EXIT_CONFIG
+    return _check_all(configs, args)
+
+
+def cmd_gallery(args: argparse.Namespace) -> int:
+    from .report import write_report
+
+    paths = args.configs or sorted(str(p) for p in Path(args.configs_dir).glob("*.yaml"))
+    if not paths:
+        _err(f"no configs in {args.configs_dir}/")
+        return EXIT_CONFIG
+    if args.set:
+        _err("gallery runs the configs as they are, without --set (use 'run CONFIG --set ... --out DIR')")
+        return EXIT_CONFIG
+    configs = _load_all(paths, [], args.out, args.quiet)
+    if configs is None:
+        return EXIT_CONFIG
+    code = _check_all(configs, args)
+    if _interrupted(code):
+        return code
+    page, n, warnings = write_report(Path(args.out))
+    for w in warnings:
+        _warn(w)
+    print(f"wrote {page} ({n} config{'s' if n != 1 else ''})")
     return code
 
 
@@ -299,44 +470,95 @@ def _positive_int(text: str) -> int:
 
 def build_parser() -> argparse.ArgumentParser:
     common = argparse.ArgumentParser(add_help=False)
-    common.add_argument("--debug", action="store_true", default=argparse.SUPPRESS,
-                        help="print the traceback of errors")
+    common.add_argument("--debug", action="store_true", default=argparse.SUPPRESS, help="print the traceback of errors")
     running = argparse.ArgumentParser(add_help=False)
-    running.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
-                         help="override a config key, e.g. model.P=0.006 or panels[0].step=0.01 (repeatable)")
-    running.add_argument("--out", default="results", metavar="DIR",
-                         help="results root; files go to DIR/<name>/ (default: results)")
-    running.add_argument("--quiet", action="store_true",
-                         help="plain progress lines instead of progress bars")
-    running.add_argument("--workers", type=_positive_int, default=1, metavar="N",
-                         help="processes for the independent runs of parameter studies (default: 1)")
+    running.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override a config key, e.g. model.P=0.006, panels[0].step=0.01 or "
+        "panels.b_sweep.model.P=0.006 (a panel by its id; repeatable). model.KEY changes "
+        "the config's model: a panel that sets or varies KEY itself keeps its value "
+        "(a warning names it), and if no panel would see it, it is an error (exit 2)",
+    )
+    running.add_argument(
+        "--out",
+        default=DEFAULT_OUT,
+        metavar="DIR",
+        help=f"results root; files go to DIR/<name>/ (default: {DEFAULT_OUT}, git-ignored; "
+        f"the committed gallery is {GALLERY}/, see 'gallery')",
+    )
+    running.add_argument(
+        "--quiet",
+        action="store_true",
+        help="no progress output (errors and warnings still go to stderr); by default a "
+        "terminal gets progress bars, a log or pipe a few plain lines per loop",
+    )
+    running.add_argument(
+        "--workers",
+        type=_positive_int,
+        default=1,
+        metavar="N",
+        help="processes for the independent runs of parameter studies (default: 1)",
+    )
 
     parser = argparse.ArgumentParser(
-        prog="ringchain-ida", parents=[common],
+        prog="ringchain-ida",
+        parents=[common],
         description="Ring-chain membrane model (Sakaguchi & Maeyama): run configs, check reproductions.",
-        epilog="exit codes: 0 ok, 1 solver failure/failed checks, 2 config error, 130 interrupted")
+        epilog="exit codes: 0 ok, 1 solver failure/failed checks, 2 bad input (nothing computed), "
+        "130 Ctrl-C, 143 SIGTERM (the points computed so far are kept in <out>/<name>/partial/)",
+    )
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
 
-    p = sub.add_parser("run", parents=[common, running], help="run one config and write its results",
-                       description="Run one config: validate, compute, check, plot, write <out>/<name>/.")
+    p = sub.add_parser(
+        "run",
+        parents=[common, running],
+        help="run one config and write its results",
+        description="Run one config: validate, compute, check, plot, write <out>/<name>/.",
+    )
     p.add_argument("config", metavar="CONFIG", help="config file (YAML)")
     p.set_defaults(func=cmd_run)
 
-    p = sub.add_parser("check", parents=[common, running], help="run configs, fail if any check fails",
-                       description="Run each config as 'run' does; exit 1 if any check is fail or missing "
-                                   "(known deviations do not fail).")
+    p = sub.add_parser(
+        "check",
+        parents=[common, running],
+        help="run configs, fail if any check fails",
+        description="Run each config as 'run' does; exit 1 if any check is fail or missing "
+        "(known deviations do not fail).",
+    )
     p.add_argument("configs", nargs="+", metavar="CONFIG", help="config files (YAML)")
     p.set_defaults(func=cmd_check)
 
-    p = sub.add_parser("list", parents=[common], help="list the config files with name and title",
-                       description="List each config file with its name and title (or its error).")
-    p.add_argument("--configs-dir", default="configs", metavar="DIR",
-                   help="folder of configs (default: configs)")
+    p = sub.add_parser(
+        "list",
+        parents=[common],
+        help="list the config files with name and title",
+        description="List each config file with its name and title (or its error).",
+    )
+    p.add_argument("--configs-dir", default="configs", metavar="DIR", help="folder of configs (default: configs)")
     p.set_defaults(func=cmd_list)
 
-    p = sub.add_parser("report", parents=[common], help="write the gallery page from the results' summaries",
-                       description="Write a markdown page with every figure, the checks against the paper, "
-                                   "the known deviations and links to the data, from <results>/*/summary.json.")
+    p = sub.add_parser(
+        "gallery",
+        parents=[common, running],
+        help=f"run configs into the committed gallery {GALLERY}/ and write its README.md",
+        description=f"Regenerate the gallery: run each config (default: every configs/*.yaml) "
+        f"as 'check' does, into --out (default: {GALLERY}), then write "
+        f"<out>/README.md as 'report' does.",
+    )
+    p.add_argument("configs", nargs="*", metavar="CONFIG", help="config files (default: configs/*.yaml)")
+    p.add_argument("--configs-dir", default="configs", metavar="DIR", help="folder of configs (default: configs)")
+    p.set_defaults(func=cmd_gallery, out=GALLERY)
+
+    p = sub.add_parser(
+        "report",
+        parents=[common],
+        help="write the gallery page from the results' summaries",
+        description="Write a markdown page with every figure, the checks against the paper, "
+        "the known deviations and links to the data, from <results>/*/summary.json.",
+    )
     p.add_argument("--results", default="results", metavar="DIR", help="results root (default: results)")
     p.add_argument("--out", default=None, metavar="FILE", help="the page (default: <results>/README.md)")
     p.set_defaults(func=cmd_report)
@@ -348,11 +570,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     _Debug.on = bool(getattr(args, "debug", False))
-    try:
-        return int(args.func(args))
-    except KeyboardInterrupt:
-        print("error: interrupted", file=sys.stderr)
-        return EXIT_INTERRUPT
-    except Exception as e:  # noqa: BLE001 - never a traceback unless --debug
-        _err(f"internal error: {type(e).__name__}: {e}")
-        return EXIT_FAIL
+    with signals.handled():  # SIGTERM and SIGHUP stop a run like Ctrl-C does
+        try:
+            return int(args.func(args))
+        except KeyboardInterrupt as e:
+            signum = _stopped_by(e)
+            _err(signals.describe(signum))
+            return signals.exit_code(signum)
+        except Exception as e:  # noqa: BLE001 - never a traceback unless --debug
+            _err(f"internal error: {type(e).__name__}: {e}")
+            return EXIT_FAIL
