@@ -166,10 +166,12 @@ def _signal_text(message: str, signum: int | None) -> str:
     """The message with 'interrupted (Ctrl-C)' replaced by what really stopped the run."""
     if signum is None or signum == signal.SIGINT:
         return message
-    what = signals.describe(signum)
-    if message in ("interrupted", signals.describe(None)):
-        return what
-    return message.replace(signals.describe(None), what)
+    what, ctrl_c = signals.describe(signum), signals.describe(None)
+    if ctrl_c in message:
+        return message.replace(ctrl_c, what)
+    if message.startswith("interrupted"):
+        return what + message[len("interrupted"):]
+    return message
 
 
 def run_one(

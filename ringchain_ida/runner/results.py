@@ -433,6 +433,7 @@ def write_results(
     staging: Path | None = None
     try:
         staging = Path(tempfile.mkdtemp(prefix=_tmp_prefix(target.name), suffix=".tmp", dir=target.parent))
+        os.chmod(staging, 0o755)  # mkdtemp makes 0700; results are for reading
         _fill(staging, config, result, checks, start_time, wall, figures_from, partial, config_file, overrides)
         _fsync_dir(staging)
         _swap_in(staging, target)
