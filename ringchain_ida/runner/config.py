@@ -20,6 +20,7 @@ use instead: ``--set panels.<id>.model.KEY=V`` (a panel by its ``id``; ``panels[
 from __future__ import annotations
 
 import re
+import reprlib
 from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
@@ -68,12 +69,13 @@ def _cut(text: str, limit: int = EXCERPT) -> str:
 
 
 def excerpt(value: Any, limit: int = EXCERPT) -> str:
-    """``repr(value)`` cut to ``limit`` characters (``...`` marks the cut); never builds a huge repr."""
-    if isinstance(value, (list, tuple, dict, set)) and len(value) > limit:
-        return f"a {type(value).__name__} of {len(value)} items"
+    """A bounded ``repr(value)``: at most ``limit`` characters, however large or nested the value."""
+    r = reprlib.Repr()
+    r.maxlevel, r.maxstring, r.maxother = 3, limit, limit
+    r.maxlist = r.maxtuple = r.maxdict = r.maxset = r.maxfrozenset = r.maxdeque = r.maxarray = 8
     try:
-        text = repr(value)
-    except RecursionError:
+        text = r.repr(value)
+    except RecursionError:  # pragma: no cover - reprlib stops at maxlevel
         text = f"<a {type(value).__name__} nested too deeply>"
     return text if len(text) <= limit else text[: limit - 3] + "..."
 

@@ -1,20 +1,23 @@
 """What one steady state costs at a given N: a per-particle model, measured, stated before a large run.
 
 A steady state (the start state and one CVODE relaxation + KINSOL polish, as every point of
-a sweep or scan needs) costs time and memory in proportion to N: every array, the banded
-Jacobian and its sparse LU are O(N), and the number of steps hardly grows with N.  Measured on
-the development machine (Intel Xeon, 2 cores, one thread; peak RSS above the ~80 MB of the
-interpreter and libraries; N = 10^3 .. 10^6, K = 64, P = 0.01)::
+a sweep or scan needs) costs memory in proportion to N: every array, the banded Jacobian and
+its sparse LU are O(N).  The time is O(N) for the planar problems and grows a little faster
+for the twist problem (more CVODE steps at larger N).  Measured on the development machine
+(Intel Xeon, 2 cores, one thread; peak RSS above the ~80 MB of the interpreter and libraries;
+K = 64, P = 0.01, the default ``symmetry: quarter``)::
 
-    N        planar, F = 1 (quarter)   twist, K' = K, phi0 = 0.5 (quarter)   full ring (none)
-    10^4     0.24 s     16 MB          0.76 s     22 MB
-    10^5     1.1 s     112 MB          7.8 s     147 MB                     planar 4.6 s 317 MB,
-    10^6     11 s      861 MB          79 s     1.3 GB                      twist 34 s 431 MB (10^5)
+    N        planar, F = 1          twist, K' = K, phi0 = 0.5
+    10^4     0.24 s     16 MB       0.76 s     22 MB
+    10^5     1.1 s     112 MB       7.8 s     147 MB
+    10^6     11 s      861 MB       169 s     1.36 GB
+    full ring (symmetry: none), 10^5:  planar 4.6 s 317 MB, twist 34 s 431 MB
 
-so per particle: 1.1e-5 s and 1.1 kB (planar), 8e-5 s and 1.5 kB (twist), times 2 (time) and
-1.8 (memory) for ``symmetry: half`` and 4.3 and 2.9 for ``none``; plus 100 MB.  The model is
-deliberately on the high side for N >= 10^5 (at N = 10^6 it gives 12 s / 1.2 GB planar against
-the 11 s / 0.86 GB measured); below N ~ 10^4 fixed costs dominate and nothing is said.
+The model: time = t_5 (N / 10^5)^b with t_5 = 1.1 s, b = 1 (planar) and t_5 = 7.8 s,
+b = 1.33 (twist); memory = 100 MB + N x 1.1 kB (planar) or 1.5 kB (twist); both times 2 (time)
+and 1.8 (memory) for ``symmetry: half`` and 4.3 and 2.9 for ``none``.  At N = 10^6 it gives
+11 s / 1.2 GB planar and 167 s / 1.6 GB twist; below N ~ 10^4 fixed costs dominate and
+nothing is said.
 
 The command line states the estimate (one line on stderr) when N >= :data:`ANNOUNCE_N` and
 refuses (exit 2, naming the field) when a steady state would need more memory than the machine
@@ -28,7 +31,8 @@ from dataclasses import dataclass
 
 from .schema import Config, CriticalPanel
 
-SECONDS_PER_PARTICLE = {False: 1.1e-5, True: 8.0e-5}  # planar, twist (quarter symmetry)
+SECONDS_AT_1E5 = {False: 1.1, True: 7.8}  # planar, twist (quarter symmetry)
+TIME_EXPONENT = {False: 1.0, True: 1.33}
 BYTES_PER_PARTICLE = {False: 1100.0, True: 1500.0}
 SYMMETRY_TIME = {"quarter": 1.0, "half": 2.0, "none": 4.3}
 SYMMETRY_MEMORY = {"quarter": 1.0, "half": 1.8, "none": 2.9}
@@ -59,8 +63,9 @@ def _seconds(t: float) -> str:
 
 def estimate(N: int, twist: bool = False, symmetry: str = "quarter") -> Estimate:
     """The per-particle model above for one steady state of N particles."""
-    t = N * SECONDS_PER_PARTICLE[bool(twist)] * SYMMETRY_TIME.get(symmetry, 4.3)
-    b = BASE_BYTES + N * BYTES_PER_PARTICLE[bool(twist)] * SYMMETRY_MEMORY.get(symmetry, 2.9)
+    twist = bool(twist)
+    t = SECONDS_AT_1E5[twist] * (N / 1e5) ** TIME_EXPONENT[twist] * SYMMETRY_TIME.get(symmetry, 4.3)
+    b = BASE_BYTES + N * BYTES_PER_PARTICLE[twist] * SYMMETRY_MEMORY.get(symmetry, 2.9)
     return Estimate(int(N), t, b)
 
 
