@@ -36,10 +36,22 @@ do not edit by hand (tests/test_docs.py fails if this file is stale). -->
 
 # Config reference
 
-A config is one YAML file: one experiment, written to `results/<name>/` by
-`python -m ringchain_ida run CONFIG.yaml`. Unknown keys are errors, every value is checked
-(type and range) before anything runs, and any key can be overridden on the command line with
-`--set dotted.key=value` (list entries by index: `--set panels[0].step=0.01`).
+A config is one YAML file: one experiment, written to `runs/<name>/` by
+`python -m ringchain_ida run CONFIG.yaml` (the committed gallery `results/<name>/` by
+`python -m ringchain_ida gallery`). Unknown keys are errors, every value is checked (type and
+range) before anything runs, and any key can be overridden on the command line with
+`--set dotted.key=value` (list entries by index, panels also by id: `--set panels[0].step=0.01`,
+`--set panels.b_sweep.step=0.01`).
+
+Every number must be finite and at most 1e9 in size (beyond it only a typo); the model's
+signs hold wherever a model value appears (`model`, a panel's `model`, and the values a panel
+sweeps or scans): K > 0, P > 0, K' >= 0, F >= 0, |phi0| <= 4 pi. A config file is at most
+1 MB and 100000 values with its YAML aliases expanded.
+
+`--set model.KEY=V` changes the config's `model`. A panel that sets KEY in its own `model:`,
+or varies it (a sweep or scan of F, a `critical_vs` in P, a `radius_vs_P` list), keeps its own
+value, and a warning names it; if no panel would see V, the `--set` is an error (exit 2) that
+names the panels and the key to use instead, `--set panels.<id>.model.KEY=V`.
 
 ```yaml
 name: fig3                       # results/fig3/

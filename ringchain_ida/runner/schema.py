@@ -64,8 +64,7 @@ class ModelSection(Strict):
                     "R = P / (4 K sin^2(pi/N)) is the model's length scale")
     K_prime: Real = Field(0.0, ge=0, description="K' of the virtual chain; K'' = 4 K' sin^2(pi/N), Eq. (6)")
     F: Real = Field(0.0, ge=0, description="ring-constriction force F on i = 1, N/2+1, Eq. (4)")
-    phi0: Real = Field(0.0, ge=-MAX_PHI0, le=MAX_PHI0,
-                       description="twist angle phi0 of the clamped end regions, Eq. (7) [rad]")
+    phi0: Real = Field(0.0, description="twist angle phi0 of the clamped end regions, Eq. (7) [rad]")
     twist: bool = Field(False, description="the 3D twist problem of Eq. (8) instead of the planar Eq. (6)")
     clamp_rule: Literal["symmetric", "integer"] = Field(
         "symmetric", description="Eq. (7)'s clamp bounds: on i-1, centred (symmetric); or on i in integer "
