@@ -43,8 +43,9 @@ class Backend:
     def result(self) -> ExperimentResult:
         t = Table("radius", ["P", "R"], ["1", "length"])
         t.add(0.002, 25.0)
-        return ExperimentResult(results={"radius": {"R": [25.0], "R_theory": [25.001]}, "F_c": self.F_c},
-                                tables=[t], stats={"steps": 3})
+        return ExperimentResult(
+            results={"radius": {"R": [25.0], "R_theory": [25.001]}, "F_c": self.F_c}, tables=[t], stats={"steps": 3}
+        )
 
     def run_config(self, config, progress):
         self.calls.append(config.name)
@@ -176,12 +177,53 @@ def test_run_writes_results(tmp_path, capsys, backend):
 
 def test_run_with_set_and_pdf(tmp_path, capsys, backend):
     out = tmp_path / "out"
-    code, _, err = run(capsys, "run", write(tmp_path), "--out", out, "--set", "model.P=0.006",
-                       "--set", "output.pdf=true", "--set", "name=other", "--quiet")
+    code, _, err = run(
+        capsys,
+        "run",
+        write(tmp_path),
+        "--out",
+        out,
+        "--set",
+        "model.P=0.006",
+        "--set",
+        "output.pdf=true",
+        "--set",
+        "name=other",
+        "--quiet",
+    )
     assert code == 0, err
     s = json.loads((out / "other" / "summary.json").read_text())
     assert s["config"]["model"]["P"] == 0.006 and s["config"]["output"]["pdf"] is True
     assert (out / "other" / "other.pdf").exists()
+
+
+def test_default_out_is_runs_not_the_gallery(tmp_path, capsys, backend, monkeypatch):
+    cfg = write(tmp_path)
+    monkeypatch.chdir(tmp_path)
+    for command in ("run", "check"):
+        code, stdout, err = run(capsys, command, cfg, "--quiet")
+        assert code == 0, err
+        assert "results in runs/demo/" in stdout
+    assert (tmp_path / "runs" / "demo" / "summary.json").exists() and not (tmp_path / "results").exists()
+
+
+def test_gallery_writes_results_and_its_page(tmp_path, capsys, backend, monkeypatch):
+    d = tmp_path / "configs"
+    d.mkdir()
+    write(d, dict(CONFIG, name="a"), "a.yaml")
+    write(d, dict(CONFIG, name="b"), "b.yaml")
+    monkeypatch.chdir(tmp_path)
+    code, stdout, err = run(capsys, "gallery", "--quiet")
+    assert code == 0, err
+    assert backend.calls == ["a", "b"] and "wrote results/README.md (2 configs)" in stdout
+    s = json.loads((tmp_path / "results" / "a" / "summary.json").read_text())
+    assert s["provenance"]["config_file"] == "a.yaml" and len(s["provenance"]["source_hash"]) == 64
+    assert not (tmp_path / "runs").exists()
+    code, stdout, _ = run(capsys, "gallery", "configs/b.yaml", "--quiet")  # one config: the page lists all
+    assert code == 0 and backend.calls == ["a", "b", "b"] and "(2 configs)" in stdout
+    with pytest.raises(SystemExit):
+        main(["gallery", "--set", "model.P=0.02"])  # the gallery runs the configs as they are
+    assert capsys.readouterr().err.count("unrecognized arguments") == 1
 
 
 def test_failed_checks_still_exit_0_for_run(tmp_path, capsys, backend):
@@ -226,14 +268,17 @@ def test_missing_file_exit_2(tmp_path, capsys, backend):
     assert_one_error_line(err, "nope.yaml", "no such file")
 
 
-@pytest.mark.parametrize("override, needle", [
-    ("model.Kp=1", "model.Kp: unknown key"),
-    ("model.N=sixty-four", "model.N: Input should be a valid integer"),
-    ("model.N=63", "model.N: N must be divisible by 4"),
-    ("solver.symmetry=octant", "solver.symmetry"),
-    ("panels.7.step=1", "panels has 2 entries"),
-    ("model.P", "expected key=value"),
-])
+@pytest.mark.parametrize(
+    "override, needle",
+    [
+        ("model.Kp=1", "model.Kp: unknown key"),
+        ("model.N=sixty-four", "model.N: Input should be a valid integer"),
+        ("model.N=63", "model.N: N must be divisible by 4"),
+        ("solver.symmetry=octant", "solver.symmetry"),
+        ("panels.7.step=1", "panels has 2 entries"),
+        ("model.P", "expected key=value"),
+    ],
+)
 def test_bad_set_exit_2(tmp_path, capsys, backend, override, needle):
     code, _, err = run(capsys, "run", write(tmp_path), "--set", override, "--out", tmp_path / "out")
     assert code == 2
@@ -253,18 +298,21 @@ def _error_lines(err: str) -> list[str]:
     return [line for line in err.splitlines() if not line.startswith("points:")]
 
 
-@pytest.mark.parametrize("behaviour, code, message", [
-    ("solver", 1, "relax failed (flag -4): too much work before reaching tout"),
-    ("aborted", 1, "polish failed (flag -11): linear solver setup failed"),
-    ("aborted_cause", 1, "sweep stopped: polish failed (flag -6): the maximum number of iterations was reached"),
-    ("execute_style", 1, "panel outer: panel sweep: relax failed (flag -4): too much work"),
-    ("execute_ctrl_c", 130, "panel sweep: interrupted (Ctrl-C)"),
-    ("bug", 1, "internal error: ZeroDivisionError: division by zero"),
-    ("partial_return", 1, "ran out of points"),
-    ("render_fails", 1, "writing the results failed: RuntimeError: no display"),
-    ("interrupted", 130, "interrupted"),
-    ("ctrl-c", 130, "interrupted"),
-])
+@pytest.mark.parametrize(
+    "behaviour, code, message",
+    [
+        ("solver", 1, "relax failed (flag -4): too much work before reaching tout"),
+        ("aborted", 1, "polish failed (flag -11): linear solver setup failed"),
+        ("aborted_cause", 1, "sweep stopped: polish failed (flag -6): the maximum number of iterations was reached"),
+        ("execute_style", 1, "panel outer: panel sweep: relax failed (flag -4): too much work"),
+        ("execute_ctrl_c", 130, "panel sweep: interrupted (Ctrl-C)"),
+        ("bug", 1, "internal error: ZeroDivisionError: division by zero"),
+        ("partial_return", 1, "ran out of points"),
+        ("render_fails", 1, "writing the results failed: RuntimeError: no display"),
+        ("interrupted", 130, "interrupted"),
+        ("ctrl-c", 130, "interrupted"),
+    ],
+)
 def test_failure_writes_partial_and_keeps_complete(tmp_path, capsys, backend, behaviour, code, message):
     out = tmp_path / "out"
     cfg = write(tmp_path)
@@ -277,7 +325,8 @@ def test_failure_writes_partial_and_keeps_complete(tmp_path, capsys, backend, be
     lines = _error_lines(err)
     assert len(lines) == 1 and "Traceback" not in err, err
     assert lines[0] == f"error: {message}; partial result in {out / 'demo' / 'partial'}" or (
-        behaviour == "bug" and lines[0].startswith(f"error: {message}"))
+        behaviour == "bug" and lines[0].startswith(f"error: {message}")
+    )
     assert (out / "demo" / "summary.json").read_bytes() == complete
     s = json.loads((out / "demo" / "partial" / "summary.json").read_text())
     assert s["partial"] is True and message in s["reason"]
@@ -308,13 +357,16 @@ DEVIATION = dict(FAIL, deviation="the paper's value is read off Fig. 3")
 MISSING = {"quantity": "F_upper", "value": 2.0, "tol": 0.01, "source": "s"}
 
 
-@pytest.mark.parametrize("rows, code, status", [
-    ((PASS,), 0, "1 pass"),
-    ((PASS, DEVIATION), 0, "1 known deviation"),
-    ((PASS, FAIL), 1, "1 fail"),
-    ((PASS, MISSING), 1, "1 missing"),
-    ((), 0, "(no checks)"),
-])
+@pytest.mark.parametrize(
+    "rows, code, status",
+    [
+        ((PASS,), 0, "1 pass"),
+        ((PASS, DEVIATION), 0, "1 known deviation"),
+        ((PASS, FAIL), 1, "1 fail"),
+        ((PASS, MISSING), 1, "1 missing"),
+        ((), 0, "(no checks)"),
+    ],
+)
 def test_check_exit_code(tmp_path, capsys, backend, rows, code, status):
     got, stdout, err = run(capsys, "check", write(tmp_path, _expect(*rows)), "--out", tmp_path / "out", "--quiet")
     assert got == code, stdout + err
@@ -441,7 +493,9 @@ def test_bar_progress_nested(monkeypatch):
 
 
 REAL = {
-    "name": "radius", "title": "Fig. 1(b)", "model": {"N": 64},
+    "name": "radius",
+    "title": "Fig. 1(b)",
+    "model": {"N": 64},
     "panels": [{"kind": "radius_vs_P", "id": "radius", "P": [0.002, 0.01]}],
     "expect": [{"quantity": "radius.0.002", "value": "radius_theory.0.002", "tol": 1e-6, "source": "Eq. (3)"}],
 }
@@ -473,8 +527,10 @@ def test_real_interrupt_and_solver_failure(tmp_path, capsys, real_execute, monke
     assert run(capsys, "run", cfg, "--out", out, "--quiet")[0] == 0
     complete = (out / "radius" / "summary.json").read_bytes()
     for exc, code in [(KeyboardInterrupt(), 130), (SolverError("relax", -4, "too much work"), 1)]:
+
         def fail(*a, _exc=exc, **k):
             raise _exc
+
         monkeypatch.setattr(SteadySolver, "solve", fail)
         got, _, err = run(capsys, "run", cfg, "--out", out, "--quiet")
         assert got == code and "Traceback" not in err

@@ -170,7 +170,7 @@ def _signal_text(message: str, signum: int | None) -> str:
     if ctrl_c in message:
         return message.replace(ctrl_c, what)
     if message.startswith("interrupted"):
-        return what + message[len("interrupted"):]
+        return what + message[len("interrupted") :]
     return message
 
 
@@ -398,9 +398,6 @@ def cmd_gallery(args: argparse.Namespace) -> int:
     if not paths:
         _err(f"no configs in {args.configs_dir}/")
         return EXIT_CONFIG
-    if args.set:
-        _err("gallery runs the configs as they are, without --set (use 'run CONFIG --set ... --out DIR')")
-        return EXIT_CONFIG
     configs = _load_all(paths, [], args.out, args.quiet)
     if configs is None:
         return EXIT_CONFIG
@@ -470,26 +467,26 @@ def _positive_int(text: str) -> int:
     return n
 
 
-def build_parser() -> argparse.ArgumentParser:
-    common = argparse.ArgumentParser(add_help=False)
-    common.add_argument("--debug", action="store_true", default=argparse.SUPPRESS, help="print the traceback of errors")
+def _running_options(out: str, with_set: bool) -> argparse.ArgumentParser:
+    """The options of the commands that run configs (a parent parser; one per ``--out`` default)."""
     running = argparse.ArgumentParser(add_help=False)
-    running.add_argument(
-        "--set",
-        action="append",
-        default=[],
-        metavar="KEY=VALUE",
-        help="override a config key, e.g. model.P=0.006, panels[0].step=0.01 or "
-        "panels.b_sweep.model.P=0.006 (a panel by its id; repeatable). model.KEY changes "
-        "the config's model: a panel that sets or varies KEY itself keeps its value "
-        "(a warning names it), and if no panel would see it, it is an error (exit 2)",
-    )
+    if with_set:
+        running.add_argument(
+            "--set",
+            action="append",
+            default=[],
+            metavar="KEY=VALUE",
+            help="override a config key, e.g. model.P=0.006, panels[0].step=0.01 or "
+            "panels.b_sweep.model.P=0.006 (a panel by its id; repeatable). model.KEY changes "
+            "the config's model: a panel that sets or varies KEY itself keeps its value "
+            "(a warning names it), and if no panel would see it, it is an error (exit 2)",
+        )
     running.add_argument(
         "--out",
-        default=DEFAULT_OUT,
+        default=out,
         metavar="DIR",
-        help=f"results root; files go to DIR/<name>/ (default: {DEFAULT_OUT}, git-ignored; "
-        f"the committed gallery is {GALLERY}/, see 'gallery')",
+        help=f"results root; files go to DIR/<name>/ (default: {out}"
+        + (f", git-ignored; the committed gallery is {GALLERY}/, see 'gallery')" if out != GALLERY else ")"),
     )
     running.add_argument(
         "--quiet",
@@ -504,6 +501,14 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="N",
         help="processes for the independent runs of parameter studies (default: 1)",
     )
+
+    return running
+
+
+def build_parser() -> argparse.ArgumentParser:
+    common = argparse.ArgumentParser(add_help=False)
+    common.add_argument("--debug", action="store_true", default=argparse.SUPPRESS, help="print the traceback of errors")
+    running, gallery = _running_options(DEFAULT_OUT, with_set=True), _running_options(GALLERY, with_set=False)
 
     parser = argparse.ArgumentParser(
         prog="ringchain-ida",
@@ -544,7 +549,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser(
         "gallery",
-        parents=[common, running],
+        parents=[common, gallery],
         help=f"run configs into the committed gallery {GALLERY}/ and write its README.md",
         description=f"Regenerate the gallery: run each config (default: every configs/*.yaml) "
         f"as 'check' does, into --out (default: {GALLERY}), then write "
@@ -552,7 +557,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("configs", nargs="*", metavar="CONFIG", help="config files (default: configs/*.yaml)")
     p.add_argument("--configs-dir", default="configs", metavar="DIR", help="folder of configs (default: configs)")
-    p.set_defaults(func=cmd_gallery, out=GALLERY)
+    p.set_defaults(func=cmd_gallery, set=[])
 
     p = sub.add_parser(
         "report",
