@@ -182,8 +182,8 @@ def render_report(root: str | Path, page: str | Path | None = None) -> tuple[str
     summaries, warnings = load_summaries(root)
     out = [HEADER, "", "# Reproduction gallery", "",
            "Every config's figures, its checks against the paper (and against closed forms), the known "
-           "deviations with their reasons, and the data. Regenerate with `python -m ringchain_ida report` "
-           "after `python -m ringchain_ida run configs/<name>.yaml`.", ""]
+           "deviations with their reasons, and the data. Regenerate with `python -m ringchain_ida gallery` "
+           "(every config) or `python -m ringchain_ida gallery configs/<name>.yaml` (one).", ""]
     if not summaries:
         out += [f"No results under `{root}` yet.", ""]
         return "\n".join(out), warnings
