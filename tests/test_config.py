@@ -58,6 +58,7 @@ def _edit(path: str, value):
         else:
             node[int(keys[-1]) if isinstance(node, list) else keys[-1]] = value
         return d
+
     return f
 
 
@@ -104,14 +105,17 @@ def test_pydantic_noise_is_gone(tmp_path):
     assert "Value error" not in str(error_of(write(tmp_path, _edit("model.N", 8)(BASE))))
 
 
-@pytest.mark.parametrize("text, problem", [
-    ("name: [unclosed\n", "not valid YAML at line"),
-    ("a: b: c\n", "not valid YAML"),
-    ("\tname: x\n", "not valid YAML"),
-    ("- 1\n- 2\n", "not a mapping"),
-    ("just a string\n", "not a mapping"),
-    ("", "empty file"),
-])
+@pytest.mark.parametrize(
+    "text, problem",
+    [
+        ("name: [unclosed\n", "not valid YAML at line"),
+        ("a: b: c\n", "not valid YAML"),
+        ("\tname: x\n", "not valid YAML"),
+        ("- 1\n- 2\n", "not a mapping"),
+        ("just a string\n", "not a mapping"),
+        ("", "empty file"),
+    ],
+)
 def test_not_yaml_or_not_mapping(tmp_path, text, problem):
     e = error_of(write(tmp_path, text))
     assert problem in str(e) and e.field is None and str(e).startswith(str(tmp_path))
@@ -152,8 +156,17 @@ def test_malformed_override(text):
 
 def test_overrides_apply(tmp_path):
     p = write(tmp_path, BASE)
-    c = load_config(p, ["model.P=0.006", "panels.1.step=0.05", "panels[0].P=[0.003]",
-                        "solver.symmetry=none", "output.pdf=true", "model.N=128"])
+    c = load_config(
+        p,
+        [
+            "model.P=0.006",
+            "panels.1.step=0.05",
+            "panels[0].P=[0.003]",
+            "solver.symmetry=none",
+            "output.pdf=true",
+            "model.N=128",
+        ],
+    )
     assert c.model.P == 0.006 and c.model.N == 128 and isinstance(c.model.N, int)
     assert c.panels[1].step == 0.05 and c.panels[0].P == [0.003]
     assert c.solver.symmetry == "none" and c.output.pdf is True
@@ -171,33 +184,39 @@ def test_override_can_fix_the_file(tmp_path):
     assert load_config(write(tmp_path, data), ["model.N=16"]).model.N == 16
 
 
-@pytest.mark.parametrize("override, field, problem", [
-    ("model.Kp=1", "model.Kp", "unknown key"),
-    ("colour=red", "colour", "unknown key"),
-    ("foo.bar=1", "foo", "unknown key"),
-    ("panels.1.stepp=0.1", "panels[1].stepp", "unknown key"),
-    ("model.N=abc", "model.N", "valid integer"),
-    ("model.N=1.5", "model.N", "fractional part"),
-    ("model.N=10", "model.N", "at least 16"),
-    ("model.K=-1", "model.K", "greater than 0"),
-    ("solver.symmetry=octant", "solver.symmetry", "'quarter', 'half' or 'none'"),
-    ("panels.1.step=-0.1", "panels[1]", "wrong sign"),
-    ("name=../x", "name", "plain folder name"),
-    ("model=5", "model", "valid dictionary"),
-])
+@pytest.mark.parametrize(
+    "override, field, problem",
+    [
+        ("model.Kp=1", "model.Kp", "unknown key"),
+        ("colour=red", "colour", "unknown key"),
+        ("foo.bar=1", "foo", "unknown key"),
+        ("panels.1.stepp=0.1", "panels[1].stepp", "unknown key"),
+        ("model.N=abc", "model.N", "valid integer"),
+        ("model.N=1.5", "model.N", "fractional part"),
+        ("model.N=10", "model.N", "at least 16"),
+        ("model.K=-1", "model.K", "greater than 0"),
+        ("solver.symmetry=octant", "solver.symmetry", "'quarter', 'half' or 'none'"),
+        ("panels.1.step=-0.1", "panels[1]", "wrong sign"),
+        ("name=../x", "name", "plain folder name"),
+        ("model=5", "model", "valid dictionary"),
+    ],
+)
 def test_override_validated_by_schema(tmp_path, override, field, problem):
     e = error_of(write(tmp_path, BASE), [override])
     assert e.field == field and problem in str(e)
     assert f"(from --set {override})" in str(e)
 
 
-@pytest.mark.parametrize("override, problem", [
-    ("panels.5.step=1", "panels has 2 entries"),
-    ("panels.x.step=1", "panels has no entry with id 'x' (ids: radius, sweep)"),
-    ("name.first=1", "name is not a mapping"),
-    ("model.N.x=1", "model.N is not a mapping"),
-    ("model.0=1", "is not a list"),
-])
+@pytest.mark.parametrize(
+    "override, problem",
+    [
+        ("panels.5.step=1", "panels has 2 entries"),
+        ("panels.x.step=1", "panels has no entry with id 'x' (ids: radius, sweep)"),
+        ("name.first=1", "name is not a mapping"),
+        ("model.N.x=1", "model.N is not a mapping"),
+        ("model.0=1", "is not a list"),
+    ],
+)
 def test_override_bad_path(tmp_path, override, problem):
     e = error_of(write(tmp_path, BASE), [override])
     assert problem in str(e) and f"--set {override}" in str(e)

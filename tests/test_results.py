@@ -28,20 +28,28 @@ from ringchain_ida.runner.schema import Config
 
 
 def make_config(expect=(), name: str = "demo") -> Config:
-    return Config.model_validate({
-        "name": name, "title": "t", "model": {"N": 64},
-        "panels": [{"kind": "radius_vs_P", "id": "radius", "P": [0.002, 0.01]}],
-        "expect": list(expect),
-    })
+    return Config.model_validate(
+        {
+            "name": name,
+            "title": "t",
+            "model": {"N": 64},
+            "panels": [{"kind": "radius_vs_P", "id": "radius", "P": [0.002, 0.01]}],
+            "expect": list(expect),
+        }
+    )
 
 
 def make_result(R: float = 1.0, partial: bool = False) -> ExperimentResult:
     t = Table("radius", ["P", "R", "R_theory"], ["1", "length", "length"])
     t.add(0.002, R, 1.0)
     t.add(0.01, 2.0 * R, np.float64(2.0))
-    return ExperimentResult(results={"R": R, "radius": {"R": [R, 2 * R]}}, tables=[t],
-                            stats={"rhs_evals": 120, "newton_iters": 7}, partial=partial,
-                            reason="relax failed (flag -4): too much work" if partial else None)
+    return ExperimentResult(
+        results={"R": R, "radius": {"R": [R, 2 * R]}},
+        tables=[t],
+        stats={"rhs_evals": 120, "newton_iters": 7},
+        partial=partial,
+        reason="relax failed (flag -4): too much work" if partial else None,
+    )
 
 
 def leftovers(folder: Path) -> list[str]:
@@ -104,8 +112,16 @@ def test_write_results_contents(tmp_path):
     assert s["name"] == "demo" and s["partial"] is False and s["reason"] is None
     assert s["files"] == ["radius.csv", "demo.png"]
     # resolved config: defaults filled in
-    assert s["config"]["model"] == {"N": 64, "K": 64.0, "P": 0.01, "K_prime": 0.0, "F": 0.0,
-                                    "phi0": 0.0, "twist": False, "clamp_rule": "symmetric"}
+    assert s["config"]["model"] == {
+        "N": 64,
+        "K": 64.0,
+        "P": 0.01,
+        "K_prime": 0.0,
+        "F": 0.0,
+        "phi0": 0.0,
+        "twist": False,
+        "clamp_rule": "symmetric",
+    }
     assert s["config"]["solver"]["symmetry"] == "quarter" and s["config"]["output"]["dpi"] == 120
     assert s["results"]["radius"]["R"] == [1.0, 2.0]
     assert s["results"]["bad"] is None and s["results"]["big"] == "inf"
@@ -113,8 +129,19 @@ def test_write_results_contents(tmp_path):
     assert s["stats"] == {"rhs_evals": 120, "newton_iters": 7}
     assert s["checks"][0]["status"] == "pass" and s["checks"][0]["quantity"] == "R"
     prov = s["provenance"]
-    for key in ("ringchain_ida", "git", "python", "numpy", "scipy", "scikit-sundae", "sundials4py",
-                "platform", "machine", "start_time", "wall_time_s"):
+    for key in (
+        "ringchain_ida",
+        "git",
+        "python",
+        "numpy",
+        "scipy",
+        "scikit-sundae",
+        "sundials4py",
+        "platform",
+        "machine",
+        "start_time",
+        "wall_time_s",
+    ):
         assert key in prov, key
     assert prov["wall_time_s"] == pytest.approx(1.2345, abs=1e-3)
     assert prov["start_time"].endswith("+00:00") and prov["start_time"][:4].isdigit()
@@ -137,8 +164,7 @@ def test_csv_header_and_values(tmp_path):
 
 
 def test_table_file_names_are_safe_and_unique(tmp_path):
-    res = ExperimentResult(tables=[Table("a/b", ["x"], [""]), Table("a/b", ["x"], [""]),
-                                   Table("summary", ["x"], [""])])
+    res = ExperimentResult(tables=[Table("a/b", ["x"], [""]), Table("a/b", ["x"], [""]), Table("summary", ["x"], [""])])
     out = write_results(tmp_path / "demo", make_config(), res, [], time.time(), 0.0)
     assert sorted(p.name for p in out.iterdir()) == ["a_b-2.csv", "a_b.csv", "summary-2.csv", "summary.json"]
 
@@ -163,6 +189,7 @@ def test_failure_mid_write_keeps_old_result(tmp_path, monkeypatch, where):
 
     figures = None
     if where == "figures":
+
         def figures(d: Path) -> list[Path]:
             (d / "half.png").write_bytes(b"half")
             raise RuntimeError("matplotlib exploded")
@@ -176,6 +203,7 @@ def test_failure_mid_write_keeps_old_result(tmp_path, monkeypatch, where):
                 Path(path).write_text(text[: len(text) // 2])  # a torn write ...
                 raise OSError("disk full")  # ... then the failure
             real(path, text)
+
         monkeypatch.setattr(results_mod, "atomic_write_text", fail_summary)
     else:
         real_replace = os.replace
@@ -184,6 +212,7 @@ def test_failure_mid_write_keeps_old_result(tmp_path, monkeypatch, where):
             if Path(dst) == out and Path(src).name != "demo":
                 raise OSError("rename failed")
             real_replace(src, dst)
+
         monkeypatch.setattr(results_mod.os, "replace", fail_swap)
 
     with pytest.raises((RuntimeError, OSError)):
@@ -274,8 +303,14 @@ RESULTS = {
 
 
 def ex(quantity, value, tol=0.05, deviation=None):
-    return {"quantity": quantity, "value": value, "tol": tol, "source": "paper", "tol_reason": "why",
-            "deviation": deviation}
+    return {
+        "quantity": quantity,
+        "value": value,
+        "tol": tol,
+        "source": "paper",
+        "tol_reason": "why",
+        "deviation": deviation,
+    }
 
 
 def test_lookup_paths():
@@ -283,31 +318,49 @@ def test_lookup_paths():
     assert lookup(RESULTS, "fold.F[0]") == 0.5
     assert lookup(RESULTS, "fold.F.-1") == 1.25
     assert lookup(RESULTS, "by_P.0.002.R") == 2.0
-    for bad, msg in [("fold.G", "no key 'G' in fold"), ("fold.F.2", "has 2 entries"),
-                     ("fold.F.x", "not an index"), ("R.x", "is a float"), ("zzz", "no key 'zzz'")]:
+    for bad, msg in [
+        ("fold.G", "no key 'G' in fold"),
+        ("fold.F.2", "has 2 entries"),
+        ("fold.F.x", "not an index"),
+        ("R.x", "is a float"),
+        ("zzz", "no key 'zzz'"),
+    ]:
         with pytest.raises(LookupError, match=msg):
             lookup(RESULTS, bad)
 
 
 def test_check_statuses():
-    cfg = make_config([
-        ex("R", 1.0),                                     # pass
-        ex("R", 1.5),                                     # fail
-        ex("R", 1.5, deviation="the paper reads the radius off the figure"),  # known deviation
-        ex("R", 1.0, deviation="listed, but passes"),     # pass, noted
-        ex("fold.F.1", 1.25, tol=0.0),                    # pass, list index, tol 0
-        ex("R", "R_theory"),                              # pass, value is a path
-        ex("R", "R_missing"),                             # missing reference
-        ex("fold.G", 1.0),                                # missing quantity
-        ex("label", 1.0),                                 # not a number -> missing
-        ex("nan", 1.0),                                   # not finite -> fail
-        ex("np", "1e-3", tol=5.0),                        # numpy value; '1e-3' is a number, not a path
-        ex("by_P.0.002.R", 2.0),                          # key with dots
-    ])
+    cfg = make_config(
+        [
+            ex("R", 1.0),  # pass
+            ex("R", 1.5),  # fail
+            ex("R", 1.5, deviation="the paper reads the radius off the figure"),  # known deviation
+            ex("R", 1.0, deviation="listed, but passes"),  # pass, noted
+            ex("fold.F.1", 1.25, tol=0.0),  # pass, list index, tol 0
+            ex("R", "R_theory"),  # pass, value is a path
+            ex("R", "R_missing"),  # missing reference
+            ex("fold.G", 1.0),  # missing quantity
+            ex("label", 1.0),  # not a number -> missing
+            ex("nan", 1.0),  # not finite -> fail
+            ex("np", "1e-3", tol=5.0),  # numpy value; '1e-3' is a number, not a path
+            ex("by_P.0.002.R", 2.0),  # key with dots
+        ]
+    )
     rows = evaluate(cfg, RESULTS)
     assert [r["status"] for r in rows] == [
-        "pass", "fail", "known deviation", "pass", "pass", "pass", "missing", "missing", "missing",
-        "fail", "pass", "pass"]
+        "pass",
+        "fail",
+        "known deviation",
+        "pass",
+        "pass",
+        "pass",
+        "missing",
+        "missing",
+        "missing",
+        "fail",
+        "pass",
+        "pass",
+    ]
     assert rows[0]["measured"] == 1.02 and rows[0]["difference"] == pytest.approx(0.02)
     assert rows[0]["expected"] == 1.0 and rows[0]["tol"] == 0.05
     assert rows[0]["source"] == "paper" and rows[0]["tol_reason"] == "why"
@@ -318,10 +371,24 @@ def test_check_statuses():
     assert "not a number" in rows[8]["note"]
     assert rows[10]["expected"] == 1e-3
     assert [(r["quantity"], r["status"]) for r in failed(rows)] == [
-        ("R", "fail"), ("R", "missing"), ("fold.G", "missing"), ("label", "missing"), ("nan", "fail")]
+        ("R", "fail"),
+        ("R", "missing"),
+        ("fold.G", "missing"),
+        ("label", "missing"),
+        ("nan", "fail"),
+    ]
     for r in rows:
-        assert set(r) >= {"quantity", "expected", "tol", "measured", "difference", "status", "source",
-                          "tol_reason", "deviation"}
+        assert set(r) >= {
+            "quantity",
+            "expected",
+            "tol",
+            "measured",
+            "difference",
+            "status",
+            "source",
+            "tol_reason",
+            "deviation",
+        }
 
 
 def test_format_table():
@@ -335,7 +402,7 @@ def test_format_table():
     assert lines[-1] == "1 pass, 1 known deviation, 1 missing"
     # aligned: the status column starts at the same offset on every row
     col = lines[0].index("status")
-    assert all(line[col - 2:col] == "  " and line[col] != " " for line in lines[2:5])
+    assert all(line[col - 2 : col] == "  " and line[col] != " " for line in lines[2:5])
     assert format_table([]) == "(no checks)"
 
 

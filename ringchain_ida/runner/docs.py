@@ -101,8 +101,9 @@ def type_name(ann: Any) -> str:
         return f"mapping of {type_name(k)} to {type_name(v)}"
     if _is_model(ann):
         return f"mapping ([{ann.__name__}](#{_anchor(section_title(ann))}))"
-    return {int: "integer", float: "number", bool: "boolean", str: "string", type(None): "null",
-            Any: "any"}.get(ann, getattr(ann, "__name__", str(ann)))
+    return {int: "integer", float: "number", bool: "boolean", str: "string", type(None): "null", Any: "any"}.get(
+        ann, getattr(ann, "__name__", str(ann))
+    )
 
 
 def _value(v: Any) -> str:
@@ -162,8 +163,13 @@ def field_rows(model: type[BaseModel]) -> list[str]:
     lines = ["| key | type | default | range | unit | description |", "|---|---|---|---|---|---|"]
     for name, f in model.model_fields.items():
         desc, unit = split_unit(f.description)
-        lines.append("| " + " | ".join(_cell(c) for c in (
-            f"`{name}`", type_name(f.annotation), default_text(f), range_text(f), unit, desc)) + " |")
+        lines.append(
+            "| "
+            + " | ".join(
+                _cell(c) for c in (f"`{name}`", type_name(f.annotation), default_text(f), range_text(f), unit, desc)
+            )
+            + " |"
+        )
     return lines
 
 
@@ -172,8 +178,13 @@ def _doc(model: type[BaseModel]) -> str:
 
 
 def section_title(model: type[BaseModel]) -> str:
-    where = {schema.Config: "top level", schema.ModelSection: "model", schema.SolverSection: "solver",
-             schema.Expect: "expect[]", schema.OutputSection: "output"}
+    where = {
+        schema.Config: "top level",
+        schema.ModelSection: "model",
+        schema.SolverSection: "solver",
+        schema.Expect: "expect[]",
+        schema.OutputSection: "output",
+    }
     return f"{where.get(model, model.__name__)} ({model.__name__})"
 
 
@@ -191,20 +202,29 @@ def generate() -> str:
     """The whole reference as markdown."""
     out = [INTRO]
     kinds = panel_kinds()
-    out.append("Sections: " + ", ".join(
-        f"[{section_title(m).split(' (')[0]}](#{_anchor(section_title(m))})"
-        for m in (schema.Config, schema.ModelSection, schema.SolverSection, schema.OutputSection, schema.Expect))
-        + "; panel kinds: " + ", ".join(f"[`{_kind_of(p)}`](#{_anchor('kind ' + _kind_of(p))})" for p in kinds)
-        + ".\n")
+    out.append(
+        "Sections: "
+        + ", ".join(
+            f"[{section_title(m).split(' (')[0]}](#{_anchor(section_title(m))})"
+            for m in (schema.Config, schema.ModelSection, schema.SolverSection, schema.OutputSection, schema.Expect)
+        )
+        + "; panel kinds: "
+        + ", ".join(f"[`{_kind_of(p)}`](#{_anchor('kind ' + _kind_of(p))})" for p in kinds)
+        + ".\n"
+    )
     for m in (schema.Config, schema.ModelSection, schema.SolverSection, schema.OutputSection, schema.Expect):
         out += [f"## {section_title(m)}", ""]
         if _doc(m):
             out += [_doc(m), ""]
         out += [*field_rows(m), ""]
-    out += ["## panels[]", "",
-            "Each entry of `panels` is one computation; its `kind` selects which keys it takes. "
-            "`id` names its files and plot titles; `key` nests its results (for checks: `key.quantity`); "
-            "`model` overrides model parameters for this panel only.", ""]
+    out += [
+        "## panels[]",
+        "",
+        "Each entry of `panels` is one computation; its `kind` selects which keys it takes. "
+        "`id` names its files and plot titles; `key` nests its results (for checks: `key.quantity`); "
+        "`model` overrides model parameters for this panel only.",
+        "",
+    ]
     for p in kinds:
         out += [f"### kind {_kind_of(p)}", ""]
         if _doc(p):

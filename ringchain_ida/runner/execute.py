@@ -28,8 +28,9 @@ def panel_model(config: Config, panel) -> RingChain:
     return RingChain(**{**config.model.model_dump(), **panel.model})
 
 
-def run_panel(config: Config, panel, solver: SteadySolver, progress=no_progress,
-              executor: Executor | None = None) -> ExperimentResult:
+def run_panel(
+    config: Config, panel, solver: SteadySolver, progress=no_progress, executor: Executor | None = None
+) -> ExperimentResult:
     """One panel's study (dispatch on its kind)."""
     m = panel_model(config, panel)
     sym = config.solver.symmetry
@@ -38,23 +39,71 @@ def run_panel(config: Config, panel, solver: SteadySolver, progress=no_progress,
     if isinstance(panel, ProfilesPanel):
         return studies.profiles(m, panel.parameter, panel.values, solver, sym)
     if isinstance(panel, SweepPanel):
-        return studies.sweep_study(m, panel.parameter, panel.start, panel.stop, panel.step, panel.back_to,
-                                   solver, sym, with_stability=panel.stability, progress=progress)
+        return studies.sweep_study(
+            m,
+            panel.parameter,
+            panel.start,
+            panel.stop,
+            panel.step,
+            panel.back_to,
+            solver,
+            sym,
+            with_stability=panel.stability,
+            progress=progress,
+        )
     if isinstance(panel, FixedXPanel):
-        return studies.fixed_x_study(m, panel.parameter, panel.curves, panel.X_min, panel.X_max,
-                                     panel.X_points, solver, sym, fold=panel.fold, p_max=panel.p_max,
-                                     release=panel.release, progress=progress)
+        return studies.fixed_x_study(
+            m,
+            panel.parameter,
+            panel.curves,
+            panel.X_min,
+            panel.X_max,
+            panel.X_points,
+            solver,
+            sym,
+            fold=panel.fold,
+            p_max=panel.p_max,
+            release=panel.release,
+            progress=progress,
+        )
     if isinstance(panel, CriticalPanel):
-        return studies.critical_study(m, panel.parameter, panel.values, panel.driven, solver, sym,
-                                      progress=progress, X_points=panel.X_points, p_max=panel.p_max,
-                                      refine_closing=panel.refine_closing, executor=executor)
+        return studies.critical_study(
+            m,
+            panel.parameter,
+            panel.values,
+            panel.driven,
+            solver,
+            sym,
+            progress=progress,
+            X_points=panel.X_points,
+            p_max=panel.p_max,
+            refine_closing=panel.refine_closing,
+            executor=executor,
+        )
     if isinstance(panel, MoviePanel):
-        return dynamics.movie_study(m, panel.parameter, panel.from_value, panel.to_value, solver, sym,
-                                    frames=panel.frames, spacing=panel.spacing, t_max=panel.t_max,
-                                    ramp_step=panel.ramp_step)
+        return dynamics.movie_study(
+            m,
+            panel.parameter,
+            panel.from_value,
+            panel.to_value,
+            solver,
+            sym,
+            frames=panel.frames,
+            spacing=panel.spacing,
+            t_max=panel.t_max,
+            ramp_step=panel.ramp_step,
+        )
     if isinstance(panel, ContinuationPanel):
-        return studies.continuation_study(m, panel.parameter, solver, sym, p_max=panel.p_max, ds_max=panel.ds_max,
-                                          full_space=panel.full_space, compare_at=panel.compare_at)
+        return studies.continuation_study(
+            m,
+            panel.parameter,
+            solver,
+            sym,
+            p_max=panel.p_max,
+            ds_max=panel.ds_max,
+            full_space=panel.full_space,
+            compare_at=panel.compare_at,
+        )
     raise TypeError(f"unknown panel kind {panel!r}")  # pragma: no cover - the schema forbids it
 
 

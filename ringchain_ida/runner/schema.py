@@ -57,18 +57,27 @@ class Strict(BaseModel):
 class ModelSection(Strict):
     """The ring chain's parameters, named as in the paper (Eqs. 1-8)."""
 
-    N: int = Field(1000, description="number of particles (>= 16, divisible by 4 for the symmetric states, "
-                   f"at most {MAX_N:.0e}; the run states its time and memory for a large N)")
+    N: int = Field(
+        1000,
+        description="number of particles (>= 16, divisible by 4 for the symmetric states, "
+        f"at most {MAX_N:.0e}; the run states its time and memory for a large N)",
+    )
     K: Real = Field(64.0, gt=0, description="spring constant K of Eq. (1)")
-    P: Real = Field(0.01, gt=0, description="pressure-like force P of Eq. (1); P > 0: the circle radius "
-                    "R = P / (4 K sin^2(pi/N)) is the model's length scale")
+    P: Real = Field(
+        0.01,
+        gt=0,
+        description="pressure-like force P of Eq. (1); P > 0: the circle radius "
+        "R = P / (4 K sin^2(pi/N)) is the model's length scale",
+    )
     K_prime: Real = Field(0.0, ge=0, description="K' of the virtual chain; K'' = 4 K' sin^2(pi/N), Eq. (6)")
     F: Real = Field(0.0, ge=0, description="ring-constriction force F on i = 1, N/2+1, Eq. (4)")
     phi0: Real = Field(0.0, description="twist angle phi0 of the clamped end regions, Eq. (7) [rad]")
     twist: bool = Field(False, description="the 3D twist problem of Eq. (8) instead of the planar Eq. (6)")
     clamp_rule: Literal["symmetric", "integer"] = Field(
-        "symmetric", description="Eq. (7)'s clamp bounds: on i-1, centred (symmetric); or on i in integer "
-        "arithmetic (integer: off-centre by one particle, needs solver.symmetry: none)")
+        "symmetric",
+        description="Eq. (7)'s clamp bounds: on i-1, centred (symmetric); or on i in integer "
+        "arithmetic (integer: off-centre by one particle, needs solver.symmetry: none)",
+    )
 
     @field_validator("N")
     @classmethod
@@ -85,16 +94,20 @@ class ModelSection(Strict):
     @classmethod
     def _p(cls, v: Any) -> Any:
         if isinstance(v, (int, float)) and not isinstance(v, bool) and v <= 0:
-            raise ValueError(f"P must be positive, got {v}: the circle radius R = P / (4 K sin^2(pi/N)) is the "
-                             "model's length scale; at P <= 0 the chain shrinks to a point (no finite steady state)")
+            raise ValueError(
+                f"P must be positive, got {v}: the circle radius R = P / (4 K sin^2(pi/N)) is the "
+                "model's length scale; at P <= 0 the chain shrinks to a point (no finite steady state)"
+            )
         return v
 
     @field_validator("phi0", mode="before")
     @classmethod
     def _phi0(cls, v: Any) -> Any:
         if isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) and abs(v) > MAX_PHI0:
-            raise ValueError(f"|phi0| = {abs(v):g} is more than 4 pi = {MAX_PHI0:.4f} (two turns of each end): "
-                             "phi0 is in radians (degrees?)")
+            raise ValueError(
+                f"|phi0| = {abs(v):g} is more than 4 pi = {MAX_PHI0:.4f} (two turns of each end): "
+                "phi0 is in radians (degrees?)"
+            )
         return v
 
 
@@ -128,13 +141,20 @@ class SolverSection(Strict):
     verify: bool = Field(True, description="accept Newton's result only if it is linearly stable")
 
     symmetry: Literal["quarter", "half", "none"] = Field(
-        "quarter", description="unknowns: the mirror-symmetric quarter (default), half, or the full ring")
-    relax_tol: Real = Field(1e-4, gt=0, lt=1, description="CVODE hands over to Newton at max|dr/dt| <= "
-                             "relax_tol x force scale (tightened 100x while Newton's result is unstable)")
+        "quarter", description="unknowns: the mirror-symmetric quarter (default), half, or the full ring"
+    )
+    relax_tol: Real = Field(
+        1e-4,
+        gt=0,
+        lt=1,
+        description="CVODE hands over to Newton at max|dr/dt| <= "
+        "relax_tol x force scale (tightened 100x while Newton's result is unstable)",
+    )
     tol: Real = Field(1e-10, gt=0, lt=1, description="KINSOL polishes to max|dr/dt| <= tol x force scale")
     rtol: Real = Field(1e-8, gt=0, lt=1e-2, description="CVODE relative tolerance")
     linsolver: Literal["sparse", "band"] = Field(
-        "sparse", description="CVODE linear solver: sparse with the analytic Jacobian, or band by difference quotients")
+        "sparse", description="CVODE linear solver: sparse with the analytic Jacobian, or band by difference quotients"
+    )
 
 
 Overrides = dict[str, Real]
@@ -238,8 +258,12 @@ class FixedXPanel(PanelBase):
     X_min: Real | None = Field(None, gt=0, description="smallest X of the scans (default 0.005 X0 of the start state)")
     X_max: Real | None = Field(None, gt=0, description="largest X of the scans (default 0.98 X0 of the start state)")
     X_points: int = Field(41, ge=3, le=2000)
-    p_max: Real | None = Field(None, gt=0, description="largest parameter value searched for stationary states "
-                                "(default: pi for phi0, 4 x force scale for F)")
+    p_max: Real | None = Field(
+        None,
+        gt=0,
+        description="largest parameter value searched for stationary states "
+        "(default: pi for phi0, 4 x force scale for F)",
+    )
     fold: bool = Field(True, description="locate the fold (maximum of the parameter along the branch) exactly")
     release: bool = Field(True, description="locate the exact release threshold of the held (split/necked) state")
 
@@ -292,8 +316,10 @@ class MoviePanel(PanelBase):
     frames: int = Field(60, ge=2, le=2000, description="number of recorded frames (output times)")
     t_max: Real | None = Field(None, gt=0, description="stop at this time (default: when steady) [time]")
     spacing: Literal["linear", "geometric", "motion"] = Field(
-        "linear", description="frame times: linear in t, geometric in t, or equal steps of the path length "
-        "travelled by the membrane (motion)")
+        "linear",
+        description="frame times: linear in t, geometric in t, or equal steps of the path length "
+        "travelled by the membrane (motion)",
+    )
     ramp_step: Real = Field(0.05, gt=0, description="step of the quasi-static ramp from 0 to from_value")
     snapshots: int = Field(6, ge=1, le=24, description="snapshots in the PNG strip")
     fps: int = Field(12, ge=1, le=60, description="frames per second of the animation")
@@ -309,12 +335,15 @@ class ContinuationPanel(PanelBase):
 
     kind: Literal["continuation"]
     parameter: Literal["F", "phi0"]
-    p_max: Real | None = Field(None, gt=0, description="end of the continuation range (default: pi for phi0, "
-                                "4 x force scale for F)")
+    p_max: Real | None = Field(
+        None, gt=0, description="end of the continuation range (default: pi for phi0, 4 x force scale for F)"
+    )
     ds_max: Real = Field(0.05, gt=0, le=1, description="largest arclength step")
     full_space: bool = Field(False, description="also label each point in the full space (slower)")
-    compare_at: list[Real] = Field(default_factory=list, description="parameter values at which X on the open "
-                                   "branch is reported (cross-checks against sweeps)")
+    compare_at: list[Real] = Field(
+        default_factory=list,
+        description="parameter values at which X on the open branch is reported (cross-checks against sweeps)",
+    )
 
     @model_validator(mode="after")
     def _values(self) -> ContinuationPanel:
@@ -335,12 +364,14 @@ class Expect(Strict):
     value: Real | str = Field(..., description="the reference value, or the dotted path of another result")
     tol: Real = Field(..., ge=0, description="allowed absolute difference (for 'equal')")
     relation: Literal["equal", "greater", "less"] = Field(
-        "equal", description="equal: |measured - value| <= tol; greater: measured > value + tol; "
-        "less: measured < value - tol")
+        "equal",
+        description="equal: |measured - value| <= tol; greater: measured > value + tol; less: measured < value - tol",
+    )
     source: str = Field(..., min_length=1, description="where the value comes from (paper sentence, figure, theory)")
     tol_reason: str = Field("", description="why this tolerance")
     deviation: str | None = Field(
-        None, description="a known deviation from the paper: the reason; reported, not failed")
+        None, description="a known deviation from the paper: the reason; reported, not failed"
+    )
 
 
 class OutputSection(Strict):
