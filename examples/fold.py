@@ -17,9 +17,9 @@ from collections.abc import Sequence
 import numpy as np
 
 from ringchain_ida import SteadySolver, ring_chain
-from ringchain_ida.model import theory
 from ringchain_ida.experiments.fixed_x import FixedXScanner
 from ringchain_ida.experiments.states import start_state
+from ringchain_ida.model import theory
 
 
 def main(argv: Sequence[str] | None = None) -> dict:

@@ -58,6 +58,7 @@ def _edit(path: str, value):
         else:
             node[int(keys[-1]) if isinstance(node, list) else keys[-1]] = value
         return d
+
     return f
 
 
@@ -75,7 +76,8 @@ BAD = [
     ("N not divisible by 4", _edit("model.N", 66), "model.N", "divisible by 4"),
     ("K = 0", _edit("model.K", 0), "model.K", "K must be positive"),
     ("K < 0", _edit("model.K", -2.0), "model.K", "K must be positive"),
-    ("negative P", _edit("model.P", -0.01), "model.P", "P must be non-negative"),
+    ("negative P", _edit("model.P", -0.01), "model.P", "P must be positive"),
+    ("P = 0", _edit("model.P", 0), "model.P", "length scale"),
     ("step of wrong sign", _edit("panels.1.step", -0.1), "panels[1]", "step -0.1 has the wrong sign"),
     ("millions of points", _edit("panels.1.step", 1e-7), "panels[1]", "more than 100000"),
     ("name with /", _edit("name", "a/b"), "name", "plain folder name"),
@@ -103,14 +105,17 @@ def test_pydantic_noise_is_gone(tmp_path):
     assert "Value error" not in str(error_of(write(tmp_path, _edit("model.N", 8)(BASE))))
 
 
-@pytest.mark.parametrize("text, problem", [
-    ("name: [unclosed\n", "not valid YAML at line"),
-    ("a: b: c\n", "not valid YAML"),
-    ("\tname: x\n", "not valid YAML"),
-    ("- 1\n- 2\n", "not a mapping"),
-    ("just a string\n", "not a mapping"),
-    ("", "empty file"),
-])
+@pytest.mark.parametrize(
+    "text, problem",
+    [
+        ("name: [unclosed\n", "not valid YAML at line"),
+        ("a: b: c\n", "not valid YAML"),
+        ("\tname: x\n", "not valid YAML"),
+        ("- 1\n- 2\n", "not a mapping"),
+        ("just a string\n", "not a mapping"),
+        ("", "empty file"),
+    ],
+)
 def test_not_yaml_or_not_mapping(tmp_path, text, problem):
     e = error_of(write(tmp_path, text))
     assert problem in str(e) and e.field is None and str(e).startswith(str(tmp_path))
@@ -151,8 +156,17 @@ def test_malformed_override(text):
 
 def test_overrides_apply(tmp_path):
     p = write(tmp_path, BASE)
-    c = load_config(p, ["model.P=0.006", "panels.1.step=0.05", "panels[0].P=[0.003]",
-                        "solver.symmetry=none", "output.pdf=true", "model.N=128"])
+    c = load_config(
+        p,
+        [
+            "model.P=0.006",
+            "panels.1.step=0.05",
+            "panels[0].P=[0.003]",
+            "solver.symmetry=none",
+            "output.pdf=true",
+            "model.N=128",
+        ],
+    )
     assert c.model.P == 0.006 and c.model.N == 128 and isinstance(c.model.N, int)
     assert c.panels[1].step == 0.05 and c.panels[0].P == [0.003]
     assert c.solver.symmetry == "none" and c.output.pdf is True
@@ -190,13 +204,16 @@ def test_override_validated_by_schema(tmp_path, override, field, problem):
     assert f"(from --set {override})" in str(e)
 
 
-@pytest.mark.parametrize("override, problem", [
-    ("panels.5.step=1", "panels has 2 entries"),
-    ("panels.x.step=1", "not a mapping"),
-    ("name.first=1", "name is not a mapping"),
-    ("model.N.x=1", "model.N is not a mapping"),
-    ("model.0=1", "is not a list"),
-])
+@pytest.mark.parametrize(
+    "override, problem",
+    [
+        ("panels.5.step=1", "panels has 2 entries"),
+        ("panels.x.step=1", "panels has no entry with id 'x' (ids: radius, sweep)"),
+        ("name.first=1", "name is not a mapping"),
+        ("model.N.x=1", "model.N is not a mapping"),
+        ("model.0=1", "is not a list"),
+    ],
+)
 def test_override_bad_path(tmp_path, override, problem):
     e = error_of(write(tmp_path, BASE), [override])
     assert problem in str(e) and f"--set {override}" in str(e)

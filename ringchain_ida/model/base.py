@@ -87,6 +87,9 @@ class Model(ABC):
 
     kind: ClassVar[str]
     FIELD_DOCS: ClassVar[dict[str, str]] = {}  # one line per parameter: the config reference
+    unused_parameters: ClassVar[frozenset[str]] = frozenset()  # parameters that play no role in this model
+    COST: ClassVar[tuple[float, float, float]] = (1.1, 1.0, 1100.0)
+    """One steady state's cost (``runner.cost``): seconds at 10^5 particles, the exponent of N, bytes per particle."""
 
     # --- sites and stencil ------------------------------------------------------------
     @property

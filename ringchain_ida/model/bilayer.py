@@ -376,6 +376,7 @@ class BilayerChain(Model):
     """
 
     kind: ClassVar[str] = "bilayer"
+    COST: ClassVar[tuple[float, float, float]] = (2.2, 1.0, 2200.0)  # two leaflets: twice the planar chain (assumed)
 
     N: int
     K: float = 64.0

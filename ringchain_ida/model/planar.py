@@ -18,6 +18,7 @@ class PlanarChain(RingChain):
     """The ring chain in the plane z = 0, Eqs. (1), (4), (6); phi0 plays no role."""
 
     kind = "planar"
+    unused_parameters = frozenset({"phi0", "clamp_rule"})  # the twist angle and its clamps (Eq. 7)
 
     def split_checks(self, r: np.ndarray) -> dict[str, float]:
         """A held (split) state at K'' = 0: the mean radius of the upper cell against two lattice

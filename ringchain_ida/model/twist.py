@@ -27,6 +27,7 @@ class TwistChain(RingChain):
     """
 
     kind = "twist"
+    COST = (7.8, 1.33, 1500.0)  # measured (runner/cost.py): more CVODE steps at larger N
     TWISTED_PRESSURE = True  # e_t = s_i (-z_i, 0, x_i) / rho_i, Eq. (8); e_z on the axis (its in-plane limit)
 
     def __post_init__(self) -> None:

@@ -36,10 +36,22 @@ do not edit by hand (tests/test_docs.py fails if this file is stale). -->
 
 # Config reference
 
-A config is one YAML file: one experiment, written to `results/<name>/` by
-`python -m ringchain_ida run CONFIG.yaml`. Unknown keys are errors, every value is checked
-(type and range) before anything runs, and any key can be overridden on the command line with
-`--set dotted.key=value` (list entries by index: `--set panels[0].step=0.01`).
+A config is one YAML file: one experiment, written to `runs/<name>/` by
+`python -m ringchain_ida run CONFIG.yaml` (the committed gallery `results/<name>/` by
+`python -m ringchain_ida gallery`). Unknown keys are errors, every value is checked (type and
+range) before anything runs, and any key can be overridden on the command line with
+`--set dotted.key=value` (list entries by index, panels also by id: `--set panels[0].step=0.01`,
+`--set panels.b_sweep.step=0.01`).
+
+Every number must be finite and at most 1e9 in size (beyond it only a typo); the model's
+signs hold wherever a model value appears (`model`, a panel's `model`, and the values a panel
+sweeps or scans): K > 0, P > 0, K' >= 0, F >= 0, |phi0| <= 4 pi. A config file is at most
+1 MB and 100000 values with its YAML aliases expanded.
+
+`--set model.KEY=V` changes the config's `model`. A panel that sets KEY in its own `model:`,
+or varies it (a sweep or scan of F, a `critical_vs` in P, a `radius_vs_P` list), keeps its own
+value, and a warning names it; if no panel would see V, the `--set` is an error (exit 2) that
+names the panels and the key to use instead, `--set panels.<id>.model.KEY=V`.
 
 ```yaml
 name: fig3                       # results/fig3/
@@ -91,8 +103,9 @@ def type_name(ann: Any) -> str:
         return f"mapping of {type_name(k)} to {type_name(v)}"
     if _is_model(ann):
         return f"mapping ([{ann.__name__}](#{_anchor(section_title(ann))}))"
-    return {int: "integer", float: "number", bool: "boolean", str: "string", type(None): "null",
-            Any: "any"}.get(ann, getattr(ann, "__name__", str(ann)))
+    return {int: "integer", float: "number", bool: "boolean", str: "string", type(None): "null", Any: "any"}.get(
+        ann, getattr(ann, "__name__", str(ann))
+    )
 
 
 def _value(v: Any) -> str:
@@ -152,8 +165,13 @@ def field_rows(model: type[BaseModel]) -> list[str]:
     lines = ["| key | type | default | range | unit | description |", "|---|---|---|---|---|---|"]
     for name, f in model.model_fields.items():
         desc, unit = split_unit(f.description)
-        lines.append("| " + " | ".join(_cell(c) for c in (
-            f"`{name}`", type_name(f.annotation), default_text(f), range_text(f), unit, desc)) + " |")
+        lines.append(
+            "| "
+            + " | ".join(
+                _cell(c) for c in (f"`{name}`", type_name(f.annotation), default_text(f), range_text(f), unit, desc)
+            )
+            + " |"
+        )
     return lines
 
 
@@ -162,8 +180,13 @@ def _doc(model: type[BaseModel]) -> str:
 
 
 def section_title(model: type[BaseModel]) -> str:
-    where = {schema.Config: "top level", schema.ModelSection: "model", schema.SolverSection: "solver",
-             schema.Expect: "expect[]", schema.OutputSection: "output"}
+    where = {
+        schema.Config: "top level",
+        schema.ModelSection: "model",
+        schema.SolverSection: "solver",
+        schema.Expect: "expect[]",
+        schema.OutputSection: "output",
+    }
     return f"{where.get(model, model.__name__)} ({model.__name__})"
 
 
@@ -180,11 +203,16 @@ def generate() -> str:
     """The whole reference as markdown."""
     out = [INTRO]
     kinds = panel_kinds()
-    out.append("Sections: " + ", ".join(
-        f"[{section_title(m).split(' (')[0]}](#{_anchor(section_title(m))})"
-        for m in (schema.Config, schema.ModelSection, schema.SolverSection, schema.OutputSection, schema.Expect))
-        + "; panel kinds: " + ", ".join(f"[`{_kind_of(p)}`](#{_anchor('kind ' + _kind_of(p))})" for p in kinds)
-        + ".\n")
+    out.append(
+        "Sections: "
+        + ", ".join(
+            f"[{section_title(m).split(' (')[0]}](#{_anchor(section_title(m))})"
+            for m in (schema.Config, schema.ModelSection, schema.SolverSection, schema.OutputSection, schema.Expect)
+        )
+        + "; panel kinds: "
+        + ", ".join(f"[`{_kind_of(p)}`](#{_anchor('kind ' + _kind_of(p))})" for p in kinds)
+        + ".\n"
+    )
     for m in (schema.Config, schema.ModelSection, schema.SolverSection, schema.OutputSection, schema.Expect):
         out += [f"## {section_title(m)}", ""]
         if _doc(m):
@@ -197,10 +225,14 @@ def generate() -> str:
                 out += [*field_rows(sec), ""]
             continue
         out += [*field_rows(m), ""]
-    out += ["## panels[]", "",
-            "Each entry of `panels` is one computation; its `kind` selects which keys it takes. "
-            "`id` names its files and plot titles; `key` nests its results (for checks: `key.quantity`); "
-            "`model` overrides model parameters for this panel only.", ""]
+    out += [
+        "## panels[]",
+        "",
+        "Each entry of `panels` is one computation; its `kind` selects which keys it takes. "
+        "`id` names its files and plot titles; `key` nests its results (for checks: `key.quantity`); "
+        "`model` overrides model parameters for this panel only.",
+        "",
+    ]
     for p in kinds:
         out += [f"### kind {_kind_of(p)}", ""]
         if _doc(p):

@@ -4,6 +4,11 @@ A config file is one experiment: ``model`` (the paper's parameters), ``solver``,
 a list of ``panels`` (each a kind of computation, the panels of one figure), the
 paper's values in ``expect``, and ``output`` options.  Field descriptions double as
 the reference documentation of the config format.
+
+Every number must be finite and at most :data:`MAX_ABS` in size (a larger one can only be a
+typo); the physical signs hold wherever a model value appears (in ``model``, a panel's
+``model``, and the values a panel sweeps or scans): K > 0, P > 0, K' >= 0, F >= 0,
+|phi0| <= 4 pi.
 """
 
 from __future__ import annotations
@@ -14,16 +19,44 @@ import re
 import typing
 from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, create_model, field_validator, model_validator
+from pydantic import (
+    AfterValidator,
+    BaseModel,
+    ConfigDict,
+    Field,
+    ValidationError,
+    ValidationInfo,
+    create_model,
+    field_validator,
+    model_validator,
+)
 
 from ..model import MODELS, Model, ParameterError, make_model
 
 MAX_POINTS = 100_000
+MAX_ABS = 1e9
+"""The largest magnitude of any number in a config: the model's values are O(1e-4 .. 1e5)."""
+MAX_N = 100_000_000
+"""More particles than a machine holds (about 1.5 kB each, see ``runner/cost.py``)."""
+MAX_PHI0 = 4 * math.pi
+"""phi0 is in radians: beyond two turns of each end only a typo (degrees?) gets."""
 _NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")
 
 
+def _real(v: float) -> float:
+    if not math.isfinite(v):
+        raise ValueError(f"must be a finite number, got {v}")
+    if abs(v) > MAX_ABS:
+        raise ValueError(f"{v:g} is beyond {MAX_ABS:g} in size, the bound of every number in a config (a typo?)")
+    return v
+
+
+Real = Annotated[float, AfterValidator(_real)]
+"""A finite float of magnitude at most MAX_ABS."""
+
+
 class Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", validate_assignment=True)
+    model_config = ConfigDict(extra="forbid", validate_assignment=True, allow_inf_nan=False)
 
 
 class ModelSection(Strict):
@@ -42,6 +75,18 @@ class ModelSection(Strict):
 
     @model_validator(mode="after")
     def _valid(self) -> ModelSection:
+        """The config's bounds (P > 0, N <= MAX_N, |phi0| <= 4 pi, every number finite and below MAX_ABS),
+        then the model class's own checks."""
+        values = self.model_dump(exclude={"kind"})
+        P, N, phi0 = values.get("P"), values.get("N"), values.get("phi0")
+        if P is not None and P <= 0:
+            raise ValueError(f"P must be positive, got {P:g}: the circle radius R = P / (4 K sin^2(pi/N)) is the "
+                             "model's length scale; at P <= 0 the chain shrinks to a point (no finite steady state)")
+        if N is not None and N > MAX_N:
+            raise ValueError(f"N = {N} is more than {MAX_N:.0e} particles (~1.5 kB each): a typo?")
+        if phi0 is not None and abs(phi0) > MAX_PHI0:
+            raise ValueError(f"phi0 = {phi0:g} is more than 4 pi = {MAX_PHI0:.4f} in size (two turns of each "
+                             "end): phi0 is in radians (degrees?)")
         try:
             self.build()
         except ParameterError as exc:
@@ -55,7 +100,8 @@ def _section(cls: type[Model]) -> type[ModelSection]:
     spec: dict[str, Any] = {"kind": (Literal[cls.kind], Field(cls.kind, description=f"the {cls.kind} model"))}
     for f in dataclasses.fields(cls):
         default = f.default if f.default is not dataclasses.MISSING else 1000 if f.name == "N" else ...
-        spec[f.name] = (hints[f.name], Field(default, description=cls.FIELD_DOCS.get(f.name, "")))
+        hint = Real if hints[f.name] is float else hints[f.name]  # every number finite and bounded
+        spec[f.name] = (hint, Field(default, description=cls.FIELD_DOCS.get(f.name, "")))
     return create_model(f"{cls.__name__}Section", __base__=ModelSection, __doc__=(cls.__doc__ or "").strip(),
                         **spec)
 
@@ -89,22 +135,55 @@ def legacy_kind(v: Any) -> Any:
     return v
 
 
+def value_problem(parameter: str, v: float) -> str | None:
+    """Why ``parameter = v`` is not a valid model value (the first model kind that has it decides), or None."""
+    for sec in MODEL_SECTIONS.values():
+        if parameter in sec.model_fields:
+            try:
+                sec(**{parameter: v})
+            except ValidationError as e:
+                return str(e.errors()[0]["msg"]).removeprefix("Value error, ")
+            return None
+    return None
+
+
+def _check_values(parameter: str | None, named: dict[str, float | None]) -> None:
+    """Each value must be a valid ``parameter`` (F >= 0, P > 0, ...): ValueError naming the first bad one."""
+    if parameter is None or parameter not in MODEL_KEYS:
+        return
+    for what, v in named.items():
+        problem = None if v is None else value_problem(parameter, v)
+        if problem:
+            raise ValueError(f"{what} = {v:g} is not a valid {parameter}: {problem}")
+
+
+def _listed(name: str, values: list[float]) -> dict[str, float | None]:
+    return {f"{name}[{i}]": v for i, v in enumerate(values)}
+
+
 class SolverSection(Strict):
     """How steady states are computed (CVODE relaxation, then KINSOL Newton)."""
 
     verify: bool = Field(True, description="accept Newton's result only if it is linearly stable")
 
     symmetry: Literal["quarter", "half", "none"] = Field(
-        "quarter", description="unknowns: the mirror-symmetric quarter (default), half, or the full ring")
-    relax_tol: float = Field(1e-4, gt=0, lt=1, description="CVODE hands over to Newton at max|dr/dt| <= "
-                             "relax_tol x force scale (tightened 100x while Newton's result is unstable)")
-    tol: float = Field(1e-10, gt=0, lt=1, description="KINSOL polishes to max|dr/dt| <= tol x force scale")
-    rtol: float = Field(1e-8, gt=0, lt=1e-2, description="CVODE relative tolerance")
+        "quarter", description="unknowns: the mirror-symmetric quarter (default), half, or the full ring"
+    )
+    relax_tol: Real = Field(
+        1e-4,
+        gt=0,
+        lt=1,
+        description="CVODE hands over to Newton at max|dr/dt| <= "
+        "relax_tol x force scale (tightened 100x while Newton's result is unstable)",
+    )
+    tol: Real = Field(1e-10, gt=0, lt=1, description="KINSOL polishes to max|dr/dt| <= tol x force scale")
+    rtol: Real = Field(1e-8, gt=0, lt=1e-2, description="CVODE relative tolerance")
     linsolver: Literal["sparse", "band"] = Field(
-        "sparse", description="CVODE linear solver: sparse with the analytic Jacobian, or band by difference quotients")
+        "sparse", description="CVODE linear solver: sparse with the analytic Jacobian, or band by difference quotients"
+    )
 
 
-Overrides = dict[str, float]
+Overrides = dict[str, Real]
 
 
 def _check_overrides(v: dict[str, Any]) -> dict[str, Any]:
@@ -125,9 +204,10 @@ class PanelBase(Strict):
     def _model(cls, v: dict[str, Any]) -> dict[str, Any]:
         return _check_overrides(v)
 
-    def parameter_values(self) -> dict[str, tuple[str, list[float]]]:
-        """The model-parameter values this panel visits: {field: (parameter, values)} (checked by ``Config``)."""
-        return {}
+    def varied_parameters(self) -> set[str]:
+        """The model parameters this panel sets by what it computes (its swept or scanned parameter)."""
+        p = getattr(self, "parameter", None)
+        return {p} if p else set()
 
     @field_validator("id")
     @classmethod
@@ -141,14 +221,16 @@ class RadiusPanel(PanelBase):
     """Fig. 1: circle radius R versus P against Eq. (3)."""
 
     kind: Literal["radius_vs_P"]
-    P: list[float] = Field(..., min_length=1, description="pressures P to relax the circle at")
+    P: list[Real] = Field(..., min_length=1, description="pressures P to relax the circle at")
 
     @field_validator("P")
     @classmethod
     def _p(cls, v: list[float]) -> list[float]:
-        if any(p <= 0 for p in v):
-            raise ValueError("every P must be positive")
+        _check_values("P", _listed("P", v))
         return v
+
+    def varied_parameters(self) -> set[str]:
+        return {"P", "F"}  # the circle at each P of the list, unforced
 
 
 class ProfilesPanel(PanelBase):
@@ -156,10 +238,13 @@ class ProfilesPanel(PanelBase):
 
     kind: Literal["profiles"]
     parameter: Literal["F", "phi0", "P", "K_prime"]
-    values: list[float] = Field(..., min_length=1)
+    values: list[Real] = Field(..., min_length=1)
 
-    def parameter_values(self) -> dict[str, tuple[str, list[float]]]:
-        return {"values": (self.parameter, self.values)}
+    @field_validator("values")
+    @classmethod
+    def _values(cls, v: list[float], info: ValidationInfo) -> list[float]:
+        _check_values(info.data.get("parameter"), _listed("values", v))
+        return v
 
 
 def _n_points(start: float, stop: float, step: float, what: str) -> int:
@@ -182,20 +267,15 @@ class SweepPanel(PanelBase):
 
     kind: Literal["sweep"]
     parameter: Literal["F", "phi0"]
-    start: float
-    stop: float
-    step: float = Field(..., description="signed step; its sign must lead from start to stop")
-    back_to: float | None = Field(None, description="if set, sweep back from stop to here (a hysteresis loop)")
+    start: Real
+    stop: Real
+    step: Real = Field(..., description="signed step; its sign must lead from start to stop")
+    back_to: Real | None = Field(None, description="if set, sweep back from stop to here (a hysteresis loop)")
     stability: bool = Field(False, description="label each point by the leading eigenvalues (symmetric and full space)")
-
-    def parameter_values(self) -> dict[str, tuple[str, list[float]]]:
-        out = {"start": (self.parameter, [self.start]), "stop": (self.parameter, [self.stop])}
-        if self.back_to is not None:
-            out["back_to"] = (self.parameter, [self.back_to])
-        return out
 
     @model_validator(mode="after")
     def _steps(self) -> SweepPanel:
+        _check_values(self.parameter, {"start": self.start, "stop": self.stop, "back_to": self.back_to})
         _n_points(self.start, self.stop, self.step, "sweep")
         if self.back_to is not None:
             _n_points(self.stop, self.back_to, -self.step, "sweep back")
@@ -207,20 +287,22 @@ class FixedXPanel(PanelBase):
 
     kind: Literal["fixed_x"]
     parameter: Literal["F", "phi0"]
-    curves: list[float] = Field(default_factory=list, description="parameter values of the v(X) curves")
-    X_min: float | None = Field(None, gt=0, description="smallest X of the scans (default 0.005 X0 of the start state)")
-    X_max: float | None = Field(None, gt=0, description="largest X of the scans (default 0.98 X0 of the start state)")
+    curves: list[Real] = Field(default_factory=list, description="parameter values of the v(X) curves")
+    X_min: Real | None = Field(None, gt=0, description="smallest X of the scans (default 0.005 X0 of the start state)")
+    X_max: Real | None = Field(None, gt=0, description="largest X of the scans (default 0.98 X0 of the start state)")
     X_points: int = Field(41, ge=3, le=2000)
-    p_max: float | None = Field(None, gt=0, description="largest parameter value searched for stationary states "
-                                "(default: pi for phi0, 4 x force scale for F)")
+    p_max: Real | None = Field(
+        None,
+        gt=0,
+        description="largest parameter value searched for stationary states "
+        "(default: pi for phi0, 4 x force scale for F)",
+    )
     fold: bool = Field(True, description="locate the fold (maximum of the parameter along the branch) exactly")
     release: bool = Field(True, description="locate the exact release threshold of the held (split/necked) state")
 
-    def parameter_values(self) -> dict[str, tuple[str, list[float]]]:
-        return {"curves": (self.parameter, self.curves)}
-
     @model_validator(mode="after")
     def _range(self) -> FixedXPanel:
+        _check_values(self.parameter, {**_listed("curves", self.curves), "p_max": self.p_max})
         if self.X_max is not None and self.X_min is not None and self.X_max <= self.X_min:
             raise ValueError(f"X_max ({self.X_max}) must exceed X_min ({self.X_min})")
         return self
@@ -231,20 +313,26 @@ class CriticalPanel(PanelBase):
 
     kind: Literal["critical_vs"]
     parameter: Literal["P", "K_prime", "N"]
-    values: list[float] = Field(..., min_length=1)
+    values: list[Real] = Field(..., min_length=1)
     driven: Literal["F", "phi0"] = Field("F", description="the parameter whose critical values are found")
     X_points: int = Field(40, ge=5, le=2000, description="points of each fixed-X branch scan")
-    p_max: float | None = Field(None, gt=0, description="largest value of the driven parameter searched")
+    p_max: Real | None = Field(None, gt=0, description="largest value of the driven parameter searched")
     refine_closing: bool = Field(False, description="locate where the hysteresis closes by bisection in K'")
+
+    def varied_parameters(self) -> set[str]:
+        return {self.parameter, self.driven}
 
     @model_validator(mode="after")
     def _values(self) -> CriticalPanel:
         if self.parameter == "N":
             bad = [v for v in self.values if v != int(v) or v < 16 or int(v) % 4]
             if bad:
-                raise ValueError(f"values: every N must be an integer >= 16 divisible by 4, got {bad}")
-        elif any(v < 0 for v in self.values) or (self.parameter == "P" and any(v == 0 for v in self.values)):
-            raise ValueError(f"values: {self.parameter} must be positive")
+                raise ValueError(f"values: every N must be an integer >= 16 divisible by 4, got {bad[:5]}")
+            if max(self.values) > MAX_N:
+                raise ValueError(f"values: N = {max(self.values):.0f} is more than {MAX_N:.0e} particles: a typo?")
+        else:
+            _check_values(self.parameter, _listed("values", self.values))
+        _check_values(self.driven, {"p_max": self.p_max})
         return self
 
 
@@ -259,25 +347,22 @@ class MoviePanel(PanelBase):
 
     kind: Literal["movie"]
     parameter: Literal["F", "phi0"]
-    from_value: float = Field(..., description="parameter value of the initial steady state")
-    to_value: float = Field(..., description="parameter value the state relaxes at")
+    from_value: Real = Field(..., description="parameter value of the initial steady state")
+    to_value: Real = Field(..., description="parameter value the state relaxes at")
     frames: int = Field(60, ge=2, le=2000, description="number of recorded frames (output times)")
-    t_max: float | None = Field(None, gt=0, description="stop at this time (default: when steady) [time]")
+    t_max: Real | None = Field(None, gt=0, description="stop at this time (default: when steady) [time]")
     spacing: Literal["linear", "geometric", "motion"] = Field(
-        "linear", description="frame times: linear in t, geometric in t, or equal steps of the path length "
-        "travelled by the membrane (motion)")
-    ramp_step: float = Field(0.05, gt=0, description="step of the quasi-static ramp from 0 to from_value")
+        "linear",
+        description="frame times: linear in t, geometric in t, or equal steps of the path length "
+        "travelled by the membrane (motion)",
+    )
+    ramp_step: Real = Field(0.05, gt=0, description="step of the quasi-static ramp from 0 to from_value")
     snapshots: int = Field(6, ge=1, le=24, description="snapshots in the PNG strip")
     fps: int = Field(12, ge=1, le=60, description="frames per second of the animation")
 
-    def parameter_values(self) -> dict[str, tuple[str, list[float]]]:
-        return {"from_value": (self.parameter, [self.from_value]), "to_value": (self.parameter, [self.to_value])}
-
     @model_validator(mode="after")
     def _values(self) -> MoviePanel:
-        for v in (self.from_value, self.to_value):
-            if not math.isfinite(v):
-                raise ValueError(f"{self.parameter} values must be finite")
+        _check_values(self.parameter, {"from_value": self.from_value, "to_value": self.to_value})
         return self
 
 
@@ -286,12 +371,20 @@ class ContinuationPanel(PanelBase):
 
     kind: Literal["continuation"]
     parameter: Literal["F", "phi0"]
-    p_max: float | None = Field(None, gt=0, description="end of the continuation range (default: pi for phi0, "
-                                "4 x force scale for F)")
-    ds_max: float = Field(0.05, gt=0, le=1, description="largest arclength step")
+    p_max: Real | None = Field(
+        None, gt=0, description="end of the continuation range (default: pi for phi0, 4 x force scale for F)"
+    )
+    ds_max: Real = Field(0.05, gt=0, le=1, description="largest arclength step")
     full_space: bool = Field(False, description="also label each point in the full space (slower)")
-    compare_at: list[float] = Field(default_factory=list, description="parameter values at which X on the open "
-                                    "branch is reported (cross-checks against sweeps)")
+    compare_at: list[Real] = Field(
+        default_factory=list,
+        description="parameter values at which X on the open branch is reported (cross-checks against sweeps)",
+    )
+
+    @model_validator(mode="after")
+    def _values(self) -> ContinuationPanel:
+        _check_values(self.parameter, {**_listed("compare_at", self.compare_at), "p_max": self.p_max})
+        return self
 
 
 PANELS: tuple[type[PanelBase], ...] = (RadiusPanel, ProfilesPanel, SweepPanel, FixedXPanel, CriticalPanel,
@@ -304,15 +397,17 @@ class Expect(Strict):
     """One reproduction check: |measured - value| <= tol."""
 
     quantity: str = Field(..., description="dotted path into the summary's results")
-    value: float | str = Field(..., description="the reference value, or the dotted path of another result")
-    tol: float = Field(..., ge=0, description="allowed absolute difference (for 'equal')")
+    value: Real | str = Field(..., description="the reference value, or the dotted path of another result")
+    tol: Real = Field(..., ge=0, description="allowed absolute difference (for 'equal')")
     relation: Literal["equal", "greater", "less"] = Field(
-        "equal", description="equal: |measured - value| <= tol; greater: measured > value + tol; "
-        "less: measured < value - tol")
+        "equal",
+        description="equal: |measured - value| <= tol; greater: measured > value + tol; less: measured < value - tol",
+    )
     source: str = Field(..., min_length=1, description="where the value comes from (paper sentence, figure, theory)")
     tol_reason: str = Field("", description="why this tolerance")
     deviation: str | None = Field(
-        None, description="a known deviation from the paper: the reason; reported, not failed")
+        None, description="a known deviation from the paper: the reason; reported, not failed"
+    )
 
 
 class OutputSection(Strict):
@@ -360,7 +455,7 @@ class Config(Strict):
 
     @model_validator(mode="after")
     def _models(self) -> Config:
-        """Every panel's model, and every parameter value a panel visits, is a valid model."""
+        """Every panel's model is a valid model (each panel's own values are checked by its class)."""
         try:
             self.model.build().symmetry_group(self.solver.symmetry)
         except ParameterError as exc:
@@ -374,12 +469,6 @@ class Config(Strict):
                 first = str(exc).split(" ", 1)[0]
                 where = f"panels[{i}].model.{first}" if first in MODEL_KEYS else f"panels[{i}].model"
                 raise ValueError(f"{where}: {exc}") from None
-            for name, (parameter, values) in p.parameter_values().items():
-                for v in values:
-                    try:
-                        m.with_(**{parameter: v})
-                    except (ParameterError, TypeError) as exc:
-                        raise ValueError(f"panels[{i}].{name}: {exc}") from None
         return self
 
     @model_validator(mode="after")
