@@ -27,3 +27,30 @@ def test_process_pool_equals_serial() -> None:
 def test_any_executor_interface_works() -> None:
     with ThreadPoolExecutor(max_workers=2) as ex:
         assert _rows(ex) == _rows()
+
+
+def test_dask_local_cluster_equals_serial(tmp_path) -> None:
+    """``--executor dask`` (a LocalCluster on the loopback, 2 workers) gives the serial summary's numbers."""
+    import json
+
+    from ringchain_ida.runner.cli import main
+
+    cfg = tmp_path / "c.yaml"
+    cfg.write_text(
+        "name: dask_demo\nmodel: {N: 64, K: 64, P: 0.01}\n"
+        "panels:\n  - {id: crit, kind: critical_vs, parameter: P, values: [0.005, 0.01, 0.02], driven: F,"
+        " X_points: 12}\n"
+    )
+    assert main(["run", str(cfg), "--out", str(tmp_path / "serial"), "--quiet"]) == 0
+    assert main(["run", str(cfg), "--out", str(tmp_path / "dask"), "--quiet", "--executor", "dask",
+                 "--workers", "2"]) == 0
+    a = json.loads((tmp_path / "serial/dask_demo/summary.json").read_text())["results"]
+    b = json.loads((tmp_path / "dask/dask_demo/summary.json").read_text())["results"]
+    assert a == b and a["critical_vs_P"][0]["upper"] is not None
+
+
+def test_scheduler_without_dask_is_a_usage_error(tmp_path, capsys) -> None:
+    from ringchain_ida.runner.cli import main
+
+    assert main(["run", "configs/fig1.yaml", "--scheduler", "tcp://127.0.0.1:1", "--out", str(tmp_path)]) == 2
+    assert "--executor dask" in capsys.readouterr().err

@@ -175,27 +175,25 @@ def _signal_text(message: str, signum: int | None) -> str:
 
 
 def run_one(
-    config: Config, out_root: Path, quiet: bool = False, workers: int = 1, source: Source | None = None
+    config: Config,
+    out_root: Path,
+    quiet: bool = False,
+    workers: int = 1,
+    source: Source | None = None,
+    executor: str = "process",
+    scheduler: str | None = None,
 ) -> Outcome:
     """Run, check, render and write one (validated) config; errors reported on stderr.
 
-    ``workers`` > 1 runs the independent solves of parameter studies in a process pool.
+    The independent solves of parameter studies run on ``executor`` (``runner.executors``): a process
+    pool of ``workers`` (serial for 1), or dask (``scheduler`` address, or a LocalCluster of ``workers``).
     ``quiet``: no progress output.  ``source``: the config file and ``--set``s, for the provenance.
     """
-    source = source or Source()
-    if workers > 1:
-        import multiprocessing
-        from concurrent.futures import ProcessPoolExecutor
+    from .executors import open_executor
 
-        # 'spawn': a forked child of a process whose OpenMP (SuperLU_MT) runtime is up can deadlock.
-        # One thread per worker: the workers are the parallelism (children read this at start).
-        os.environ.setdefault("OMP_NUM_THREADS", "1")
-        with ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn")) as pool:
-            try:
-                return _run_one(config, out_root, quiet, pool, source)
-            finally:  # an interrupted study must not wait for the solves still queued
-                pool.shutdown(wait=True, cancel_futures=True)
-    return _run_one(config, out_root, quiet, None, source)
+    source = source or Source()
+    with open_executor(executor, workers, scheduler) as pool:
+        return _run_one(config, out_root, quiet, pool, source)
 
 
 def _run_one(config: Config, out_root: Path, quiet: bool, executor, source: Source) -> Outcome:
@@ -354,7 +352,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     if configs is None:
         return EXIT_CONFIG
     config, source = configs[0]
-    outcome = run_one(config, Path(args.out), args.quiet, args.workers, source)
+    outcome = run_one(config, Path(args.out), args.quiet, args.workers, source, args.executor, args.scheduler)
     if outcome.code == EXIT_OK:
         _report(config, outcome)
     return outcome.code
@@ -364,7 +362,7 @@ def _check_all(configs: list[tuple[Config, Source]], args: argparse.Namespace) -
     code = EXIT_OK
     bad: list[str] = []
     for config, source in configs:
-        outcome = run_one(config, Path(args.out), args.quiet, args.workers, source)
+        outcome = run_one(config, Path(args.out), args.quiet, args.workers, source, args.executor, args.scheduler)
         if _interrupted(outcome.code):
             return outcome.code
         if outcome.code != EXIT_OK:
@@ -499,7 +497,21 @@ def _running_options(out: str, with_set: bool) -> argparse.ArgumentParser:
         type=_positive_int,
         default=1,
         metavar="N",
-        help="processes for the independent runs of parameter studies (default: 1)",
+        help="processes for the independent runs of parameter studies (default: 1; with --executor dask "
+        "and no --scheduler: the LocalCluster's workers)",
+    )
+    running.add_argument(
+        "--executor",
+        choices=("process", "dask"),
+        default="process",
+        help="where parameter studies' independent solves run: a local process pool (default) or dask.distributed",
+    )
+    running.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        default=None,
+        help="a dask scheduler's address (e.g. tcp://10.0.0.1:8786) for --executor dask; "
+        "without it a LocalCluster on this machine",
     )
 
     return running
@@ -577,6 +589,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     _Debug.on = bool(getattr(args, "debug", False))
+    if getattr(args, "scheduler", None) and getattr(args, "executor", "process") != "dask":
+        _err(f"--scheduler {args.scheduler}: a scheduler address needs --executor dask")
+        return EXIT_CONFIG
     with signals.handled():  # SIGTERM and SIGHUP stop a run like Ctrl-C does
         try:
             return int(args.func(args))
