@@ -134,7 +134,7 @@ def frame_times(trace: np.ndarray, frames: int, spacing: str, t_max: float | Non
 
 def record(model: Model, r0: np.ndarray, constraints: Constraints, *, frames: int = 60,
            spacing: str = "linear", t_max: float | None = None, tol: float = 1e-7, rtol: float = 1e-8,
-           linsolver: str = "sparse") -> Trajectory:
+           linsolver: str = "auto") -> Trajectory:
     """The relaxation of ``r0`` under ``model`` (contact/release followed), at ``frames`` output times."""
     wall0 = time.perf_counter()
     opts = dict(tol=tol, rtol=rtol, linsolver=linsolver, t_max=t_max)

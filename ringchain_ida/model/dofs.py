@@ -32,6 +32,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.sparse as sp
 
+from . import kernels
 from .base import Model
 from .chain import SYMMETRIES, interleaved_position  # noqa: F401  (re-exported)
 
@@ -46,11 +47,13 @@ def full_pattern(nbr: np.ndarray, rows: np.ndarray | None = None) -> tuple[np.nd
     """
     m = np.arange(nbr.shape[1]) if rows is None else np.asarray(rows)
     cols_site = nbr[:, m]  # (S, n)
+    S, n = cols_site.shape
     c = np.arange(3)
-    rows_ = 3 * m[None, :, None, None] + c[None, None, :, None] + 0 * cols_site[:, :, None, None]
-    cols = 3 * cols_site[:, :, None, None] + c[None, None, None, :] + 0 * m[None, :, None, None]
-    rows_, cols = np.broadcast_arrays(rows_, cols)
-    return rows_.ravel().copy(), cols.ravel().copy()
+    rows_ = np.empty((S, n, 3, 3), np.int64)
+    rows_[...] = (3 * m[:, None] + c[None, :])[None, :, :, None]
+    cols = np.empty((S, n, 3, 3), np.int64)
+    cols[...] = (3 * cols_site[:, :, None] + c[None, None, :])[:, :, None, :]
+    return rows_.reshape(-1), cols.reshape(-1)
 
 
 def _structure(model: Model, symmetry: str, pin_mask: np.ndarray, sector: tuple[int, int] = (1, 1)) -> dict:
@@ -88,7 +91,6 @@ def _structure(model: Model, symmetry: str, pin_mask: np.ndarray, sector: tuple[
         b_src[flat] = np.where(fixed & ~forced_zero, rc, -1)
         b_sign[flat] = np.where(fixed & ~forced_zero, sgn[None, :], 0.0)
     keep = col_of >= 0
-    A = sp.csr_matrix((sign_of[keep], (np.flatnonzero(keep), col_of[keep])), shape=(3 * N, n))
     rows = 3 * reps[free_rc[:, 0]] + free_rc[:, 1]
     particles = np.unique(rows // 3)
     local = np.searchsorted(particles, rows // 3) * 3 + rows % 3
@@ -101,13 +103,11 @@ def _structure(model: Model, symmetry: str, pin_mask: np.ndarray, sector: tuple[
     src = np.flatnonzero(ok)
     k, l, w = k[ok], l[ok], sign_of[fcol[ok]]
     ukey, slot = np.unique(l * n + k, return_inverse=True)
-    jac_map = sp.csr_matrix((w, (slot, src)), shape=(ukey.size, frow.size))
     pr, pc = ukey % n, ukey // n
     indptr = np.searchsorted(pc, np.arange(n + 1))
     pattern = sp.csc_matrix((np.ones(ukey.size), pr.astype(np.int32), indptr.astype(np.int32)), shape=(n, n))
     gather = np.where(keep, col_of, n)  # y extended by one 0: fixed coordinates read it
-    return dict(rows=rows, A=A, col_of=col_of, sign_of=sign_of, particles=particles, local=local,
-                jac_map=jac_map, pattern=pattern, reps=reps, b_src=b_src, b_sign=b_sign, gather=gather,
+    return dict(rows=rows, col_of=col_of, sign_of=sign_of, particles=particles, local=local, pattern=pattern, reps=reps, b_src=b_src, b_sign=b_sign, gather=gather,
                 jac_slot=slot.astype(np.intp), jac_src=src.astype(np.intp), jac_w=w, n_slots=int(ukey.size))
 
 
@@ -140,13 +140,11 @@ class DofMap:
     N: int
     symmetry: str
     rows: np.ndarray  # flat index 3m + c of each unknown's own coordinate (S)
-    A: sp.csr_matrix  # (3N, n) with entries +/-1
     b: np.ndarray  # (3N,)
     col_of: np.ndarray  # (3N,) unknown that each full coordinate follows, -1 if fixed
     sign_of: np.ndarray  # (3N,) its sign
     particles: np.ndarray  # the particles owning an unknown (sorted)
     local: np.ndarray  # position of each unknown in forces(..., rows=particles).ravel()
-    _jac_map: sp.csr_matrix = field(repr=False)
     pattern: sp.csc_matrix = field(repr=False)
     _st: dict = field(repr=False, default_factory=dict)  # gather/scatter index arrays (the fast paths)
 
@@ -177,16 +175,24 @@ class DofMap:
         vals = pin_values[st["reps"]].reshape(-1)
         src = st["b_src"]
         b = np.where(src >= 0, st["b_sign"] * vals[np.maximum(src, 0)], 0.0)
-        return cls(N, symmetry, st["rows"], st["A"], b, st["col_of"], st["sign_of"], st["particles"],
-                   st["local"], st["jac_map"], st["pattern"], st)
+        return cls(N, symmetry, st["rows"], b, st["col_of"], st["sign_of"], st["particles"], st["local"],
+                   st["pattern"], st)
+
+    @property
+    def A(self) -> sp.csr_matrix:
+        """r = A y + b: the (3N, n) matrix with one +/-1 per free coordinate (built on first use)."""
+        A = self._st.get("A")
+        if A is None:
+            keep = self.col_of >= 0
+            A = sp.csr_matrix((self.sign_of[keep], (np.flatnonzero(keep), self.col_of[keep])),
+                              shape=(3 * self.N, self.n))
+            self._st["A"] = A
+        return A
 
     # --- maps -------------------------------------------------------------------
     def full(self, y: np.ndarray) -> np.ndarray:
         """The full state r (N, 3) of the free vector y: b + A y as a gather (A has one +/-1 per row)."""
-        ye = np.empty(y.size + 1)
-        ye[:-1] = y
-        ye[-1] = 0.0
-        return (self.b + self.sign_of * ye[self._st["gather"]]).reshape(self.N, 3)
+        return kernels.gather_state(self.b, self.sign_of, self._st["gather"], np.asarray(y, float)).reshape(self.N, 3)
 
     def free(self, r: np.ndarray) -> np.ndarray:
         """The free vector y read off a full state r (its representative coordinates)."""

@@ -127,3 +127,14 @@ def chain_blocks(r: np.ndarray, rows: np.ndarray, K: float, P: float, K2: float,
             B[0, k, 0, 0] -= K2
             B[0, k, 2, 2] -= K2
     return B
+
+
+@njit(cache=True, fastmath=False)
+def gather_state(b: np.ndarray, sign: np.ndarray, index: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """r = b + A y for A with one entry sign[k] in column index[k] per row (index[k] = y.size: none)."""
+    n = y.shape[0]
+    out = np.empty(b.shape[0])
+    for k in range(b.shape[0]):
+        j = index[k]
+        out[k] = b[k] + sign[k] * y[j] if j < n else b[k]
+    return out

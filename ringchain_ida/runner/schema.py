@@ -178,8 +178,10 @@ class SolverSection(Strict):
     )
     tol: Real = Field(1e-10, gt=0, lt=1, description="KINSOL polishes to max|dr/dt| <= tol x force scale")
     rtol: Real = Field(1e-8, gt=0, lt=1e-2, description="CVODE relative tolerance")
-    linsolver: Literal["sparse", "band"] = Field(
-        "sparse", description="CVODE linear solver: sparse with the analytic Jacobian, or band by difference quotients"
+    linsolver: Literal["auto", "sparse", "band"] = Field(
+        "auto",
+        description="CVODE linear solver: sparse (SuperLU_MT) with the analytic Jacobian, band (SUNDIALS band LU) "
+        "by difference quotients, or auto: sparse up to 20 000 unknowns, band above",
     )
 
 

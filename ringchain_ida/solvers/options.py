@@ -5,7 +5,7 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass, replace
 from typing import Any
 
-LINSOLVERS = ("sparse", "band")
+LINSOLVERS = ("auto", "sparse", "band")
 
 
 @dataclass(frozen=True)
@@ -16,7 +16,8 @@ class SolverOptions:
     polish        polish every relaxed state with Newton (KINSOL)
     tol           Newton (KINSOL) and the continuation corrector stop at max|G| <= tol x force scale
     rtol          CVODE relative tolerance (atol = rtol x length scale)
-    linsolver     CVODE's linear solver: 'sparse' (analytic Jacobian) or 'band' (difference quotients)
+    linsolver     CVODE's linear solver: 'sparse' (analytic Jacobian, SuperLU_MT), 'band' (SUNDIALS band LU,
+                  difference-quotient Jacobian), 'auto': sparse up to 20 000 unknowns, band above
     t_max         the relaxation gives up at this time (in 1 / rate units of the model)
     max_switches  contact/release switches allowed in one steady-state solve
     verify        keep a Newton result only if it is linearly stable in its unknowns
@@ -27,7 +28,7 @@ class SolverOptions:
     polish: bool = True
     tol: float = 1e-10
     rtol: float = 1e-8
-    linsolver: str = "sparse"
+    linsolver: str = "auto"
     t_max: float = 1e9
     max_switches: int = 20
     verify: bool = True

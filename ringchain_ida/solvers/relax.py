@@ -24,6 +24,11 @@ from ..model.problem import Problem
 from .contacts import CONTACT, RELEASE, event_function, starts_switched
 from .errors import SolverError
 
+AUTO_BAND_N = 20_000
+"""linsolver 'auto': above this many unknowns CVODE uses SUNDIALS' band LU (difference-quotient Jacobian:
+ml + mu + 1 right-hand sides per Jacobian, a few Jacobians per relaxation) instead of SuperLU_MT; at
+N = 10^6 (750 000 unknowns) a relaxation from the circle takes 6.6 s instead of 14.8 s."""
+
 PREFILTER = 100.0
 """The residual is evaluated after a CVODE step only when the step's mean velocity is below PREFILTER x tol
 (near a steady state the velocity decays smoothly and the step mean exceeds the end value; a factor of 100
@@ -49,7 +54,7 @@ def relax(
     t_max: float = 1e8,
     rtol: float = 1e-8,
     atol: float | None = None,
-    linsolver: str = "sparse",
+    linsolver: str = "auto",
     max_steps: int = 200_000,
     events: bool = True,
     observer: Callable[[float, np.ndarray], None] | None = None,
@@ -70,6 +75,8 @@ def relax(
         yp[:] = problem.rhs(y)
 
     opts: dict = dict(method="BDF", rtol=rtol, atol=atol, max_num_steps=max_steps)
+    if linsolver == "auto":  # SuperLU's fill and setup grow faster than the band LU's O(n b^2) at large n
+        linsolver = "sparse" if n <= AUTO_BAND_N else "band"
     if linsolver == "sparse":
         opts.update(linsolver="sparse", sparsity=problem.dofs.pattern)
 

@@ -45,9 +45,18 @@ class Stability:
     start: np.ndarray | None = None  # a Krylov start vector for the next, nearby state
     sector: tuple[int, int] | None = None  # the symmetry sector of the leading eigenvalue (full space)
     sectors: list[tuple[int, int]] = field(default_factory=list)  # every sector tied with the leading one
-    basis: np.ndarray | None = field(default=None, repr=False)  # orthonormal slow subspace (warm starts)
+    modes: np.ndarray | None = field(default=None, repr=False)  # the slow eigenvectors (n, m), or a real basis
     per_sector: dict = field(default_factory=dict, repr=False)  # full space: each sector's result
     method: str = "arpack"
+
+    @property
+    def basis(self) -> np.ndarray | None:
+        """An orthonormal real basis of the slow subspace (for warm starts; computed on first use)."""
+        if self.modes is None:
+            return None
+        if np.iscomplexobj(self.modes):
+            self.modes, _ = np.linalg.qr(np.column_stack([self.modes.real, self.modes.imag]))
+        return self.modes
 
     @property
     def leading(self) -> complex:
@@ -100,6 +109,42 @@ LEADING_K = 6  # eigenvalues sought near 0: with fewer, a positive one farther f
 #               two negative ones can be missed (seen with k = 2 on the twist branch near X -> 0)
 
 
+class ShiftInvert:
+    """(J - sigma I)^-1 applied to vectors or blocks: LAPACK band LU (dgbtrf/dgbtrs) on the banded pattern.
+
+    The unknowns' order makes J banded (``DofMap.bandwidths``), so the factorisation is O(n b^2) and each
+    solve O(n b), with b ~ 10 whatever N; falls back to SuperLU when the band is wide.
+    """
+
+    def __init__(self, J: sp.csc_matrix, sigma: float) -> None:
+        n = J.shape[0]
+        A = (J - sigma * sp.identity(n, format="csc")).tocsc()
+        coo = A.tocoo()
+        d = coo.row - coo.col
+        ml, mu = int(max(d.max(), 0)), int(max(-d.min(), 0))
+        self.n, self.lu = n, None
+        if ml + mu < n // 4:
+            ab = np.zeros((2 * ml + mu + 1, n))
+            ab[ml + mu + coo.row - coo.col, coo.col] = coo.data
+            lub, piv, info = sla.lapack.dgbtrf(ab, ml, mu)
+            if info == 0:
+                self.band = (lub, piv, ml, mu)
+                return
+        self.band = None
+        self.lu = spla.splu(A)
+
+    def solve(self, B: np.ndarray) -> np.ndarray:
+        if self.band is None:
+            return self.lu.solve(B)
+        lub, piv, ml, mu = self.band
+        x, info = sla.lapack.dgbtrs(lub, ml, mu, B, piv)
+        return x
+
+    def operator(self) -> spla.LinearOperator:
+        return spla.LinearOperator((self.n, self.n), matvec=self.solve, dtype=float)
+
+
+WARM_MAX_N = 200_000  # above this many unknowns ARPACK seeks only the kept eigenvalues (no warm-start spares)
 MARGIN = 8  # extra subspace vectors beyond the kept eigenvalues (warm starts)
 WARM_ITERS = 6
 WARM_TOL = 1e-9  # Ritz residual |J x - theta x| / |x| of the leading pair accepted, in units of rate_scale
@@ -116,7 +161,7 @@ def _warm_eigs(J: sp.csc_matrix, sigma: float, basis: np.ndarray, kk: int, scale
     n, m = basis.shape
     if m < kk + MARGIN or n != J.shape[0]:
         return None
-    lu = spla.splu((J - sigma * sp.identity(n, format="csc")).tocsc())
+    lu = ShiftInvert(J, sigma)
     Q = basis
     for _ in range(WARM_ITERS):
         Q, _ = np.linalg.qr(lu.solve(Q))
@@ -145,7 +190,7 @@ def stability(problem: Problem, r: np.ndarray, k: int = LEADING_K, v0: np.ndarra
     zero = [name for name, v in rigid_modes(problem, r).items()
             if np.linalg.norm(J @ v) <= 1e-9 * jnorm * np.linalg.norm(v)]
     kk = min(k + len(zero), n - 2)
-    start = basis = None
+    start = modes = None
     method = "dense"
     if n <= 400:
         vals = np.linalg.eigvals(J.toarray())
@@ -153,26 +198,25 @@ def stability(problem: Problem, r: np.ndarray, k: int = LEADING_K, v0: np.ndarra
         sigma = 0.0137 * scale  # off every exact eigenvalue, near the slow end
         got = _warm_eigs(J, sigma, warm.basis, kk, scale) if warm is not None and warm.basis is not None else None
         if got is not None:
-            vals, basis = got
+            vals, modes = got
             method = "warm"
         else:
             if v0 is None or v0.shape != (n,):
                 v0 = warm.start if warm is not None and warm.start is not None and warm.start.shape == (n,) \
                     else _fixed_start(n)
-            m = min(kk + MARGIN, n - 2)
-            vals, vecs = spla.eigs(J, k=m, sigma=sigma, which="LM", tol=1e-10, maxiter=5000, v0=v0)
-            near = np.argsort(np.abs(vals - sigma))
-            vals = vals[near[:kk]]
-            basis = sla.orth(np.column_stack([vecs.real, vecs.imag]), rcond=1e-10)  # real span of the modes
+            m = min(kk + MARGIN if n <= WARM_MAX_N else kk, n - 2)  # spares for warm starts (not at huge n)
+            opinv = ShiftInvert(J, sigma).operator()
+            vals, modes = spla.eigs(J, k=m, sigma=sigma, which="LM", tol=1e-10, maxiter=5000, v0=v0, OPinv=opinv)
+            vals = vals[np.argsort(np.abs(vals - sigma))[:kk]]
             method = "arpack"
-        start = np.real(basis @ np.ones(basis.shape[1]))  # a mix of the leading modes
+        start = np.real(modes @ np.ones(modes.shape[1]))  # a mix of the leading modes
     vals = np.asarray(vals, complex)
     # Remove as many eigenvalues nearest 0 as there are exact zero modes.
     if zero:
         order = np.argsort(np.abs(vals))
         vals = np.delete(vals, order[: len(zero)])
     vals = vals[np.argsort(-vals.real)][:k]
-    return Stability(vals, zero, scale, start, basis=basis, method=method)
+    return Stability(vals, zero, scale, start, modes=modes, method=method)
 
 
 def _fixed_start(n: int) -> np.ndarray:
