@@ -48,14 +48,16 @@ class Stability:
     modes: np.ndarray | None = field(default=None, repr=False)  # the slow eigenvectors (n, m), or a real basis
     per_sector: dict = field(default_factory=dict, repr=False)  # full space: each sector's result
     method: str = "arpack"
+    _orthonormal: bool = field(default=False, repr=False)
 
     @property
     def basis(self) -> np.ndarray | None:
         """An orthonormal real basis of the slow subspace (for warm starts; computed on first use)."""
         if self.modes is None:
             return None
-        if np.iscomplexobj(self.modes):
-            self.modes, _ = np.linalg.qr(np.column_stack([self.modes.real, self.modes.imag]))
+        if not self._orthonormal:
+            self.modes, _ = np.linalg.qr(self.modes)
+            self._orthonormal = True
         return self.modes
 
     @property
@@ -96,11 +98,16 @@ def rigid_modes(problem: Problem, r: np.ndarray) -> dict[str, np.ndarray]:
     cand["rotation_y"] = np.stack([z, zero, -x], axis=1)
     cand["rotation_x"] = np.stack([zero, -z, y], axis=1)
     out = {}
-    A = problem.dofs.A
+    dofs = problem.dofs
+    fixed = dofs.col_of < 0
     for name, v in cand.items():
+        tol = 1e-12 * (1 + np.abs(v).max())
+        flat = v.reshape(-1)
+        if fixed.any() and np.abs(flat[fixed]).max() > tol:
+            continue  # moves a pinned coordinate: not a motion of these unknowns
         vy = problem.free(v)
-        full = (A @ vy).reshape(N, 3)
-        if np.linalg.norm(vy) > 0 and np.allclose(full, v, atol=1e-12 * (1 + np.abs(v).max())):
+        full = dofs.full(vy) - dofs.b.reshape(N, 3)
+        if np.linalg.norm(vy) > 0 and np.abs(full - v).max() <= tol:
             out[name] = vy
     return out
 
@@ -118,20 +125,20 @@ class ShiftInvert:
 
     def __init__(self, J: sp.csc_matrix, sigma: float) -> None:
         n = J.shape[0]
-        A = (J - sigma * sp.identity(n, format="csc")).tocsc()
-        coo = A.tocoo()
-        d = coo.row - coo.col
-        ml, mu = int(max(d.max(), 0)), int(max(-d.min(), 0))
-        self.n, self.lu = n, None
+        self.n, self.lu, self.band = n, None, None
+        J = J.tocsc()
+        cols = np.repeat(np.arange(n), np.diff(J.indptr))
+        d = J.indices - cols
+        ml, mu = max(int(d.max()), 0), max(int(-d.min()), 0)
         if ml + mu < n // 4:
             ab = np.zeros((2 * ml + mu + 1, n))
-            ab[ml + mu + coo.row - coo.col, coo.col] = coo.data
+            ab[ml + mu + d, cols] = J.data
+            ab[ml + mu] -= sigma  # the diagonal
             lub, piv, info = sla.lapack.dgbtrf(ab, ml, mu)
             if info == 0:
                 self.band = (lub, piv, ml, mu)
                 return
-        self.band = None
-        self.lu = spla.splu(A)
+        self.lu = spla.splu((J - sigma * sp.identity(n, format="csc")).tocsc())
 
     def solve(self, B: np.ndarray) -> np.ndarray:
         if self.band is None:
@@ -206,7 +213,9 @@ def stability(problem: Problem, r: np.ndarray, k: int = LEADING_K, v0: np.ndarra
                     else _fixed_start(n)
             m = min(kk + MARGIN if n <= WARM_MAX_N else kk, n - 2)  # spares for warm starts (not at huge n)
             opinv = ShiftInvert(J, sigma).operator()
-            vals, modes = spla.eigs(J, k=m, sigma=sigma, which="LM", tol=1e-10, maxiter=5000, v0=v0, OPinv=opinv)
+            vals, vecs = spla.eigs(J, k=m, sigma=sigma, which="LM", tol=1e-10, maxiter=5000, v0=v0, OPinv=opinv)
+            # the real span of the modes: the real part of each, the imaginary part once per conjugate pair
+            modes = np.column_stack([vecs.real, vecs.imag[:, vals.imag > 1e-12 * scale]])
             vals = vals[np.argsort(np.abs(vals - sigma))[:kk]]
             method = "arpack"
         start = np.real(modes @ np.ones(modes.shape[1]))  # a mix of the leading modes
@@ -216,7 +225,7 @@ def stability(problem: Problem, r: np.ndarray, k: int = LEADING_K, v0: np.ndarra
         order = np.argsort(np.abs(vals))
         vals = np.delete(vals, order[: len(zero)])
     vals = vals[np.argsort(-vals.real)][:k]
-    return Stability(vals, zero, scale, start, modes=modes, method=method)
+    return Stability(vals, zero, scale, start, modes=modes, method=method, _orthonormal=method == "warm")
 
 
 def _fixed_start(n: int) -> np.ndarray:
