@@ -29,8 +29,16 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.animation import FFMpegWriter, PillowWriter  # noqa: E402
+from matplotlib.ticker import MaxNLocator  # noqa: E402
 
-LABEL = {"F": "$F$", "phi0": r"$\phi_0$"}
+from . import draw  # noqa: E402
+from .draw import BAND, HELD, sequence  # noqa: E402
+
+# the movie's own marks (the states themselves use draw's marker language)
+TRACE = dict(lw=1.2, color="k")  # X(t) along the CVODE steps
+FRAME = dict(marker=".", ms=3.0, color="0.5", ls="none")  # the output times
+SNAPSHOT = dict(marker="o", ms=7.0, mfc="none", mew=1.3, ls="none")  # a snapshot (coloured as its profile)
+EVENT = dict(color="0.5", ls=":", lw=0.8)  # a contact / release switch
 
 
 # ---------------------------------------------------------------------------------------------
@@ -83,23 +91,37 @@ def membrane_3d(ax, r: np.ndarray, *, limits: tuple[float, float, float] | None 
                        lw=0.6, color="midnightblue", alpha=0.35)
     out += ax.plot(closed[:, 0], closed[:, 2], closed[:, 1], lw=1.4, color=chain_color)
     N = r.shape[0]
-    out += ax.plot(r[[0, N // 2], 0], r[[0, N // 2], 2], r[[0, N // 2], 1], "o", ms=3, color="tab:red")
+    out += ax.plot(r[[0, N // 2], 0], r[[0, N // 2], 2], r[[0, N // 2], 1], **BAND)
     if setup:
-        ext, y0, y1 = limits if limits is not None else extent(r[None])
-        ax.set_xlim(-ext, ext)
-        ax.set_ylim(-ext, ext)
-        ax.set_zlim(y0, y1)
-        tall = (y1 - y0) > 2.2 * 2 * ext  # a larger zoom would clip the top and bottom
-        ax.set_box_aspect((2 * ext, 2 * ext, max(y1 - y0, 1e-9)), zoom=1.0 if axes or tall else 1.1)
-        ax.view_init(elev=18, azim=-55)
-        if axes:
-            ax.set_xlabel("x", fontsize=7, labelpad=-8)
-            ax.set_ylabel("z", fontsize=7, labelpad=-8)
-            ax.set_zlabel("y", fontsize=7, labelpad=-8)
-            ax.tick_params(labelsize=5, pad=-3)
-        else:
-            ax.set_axis_off()
+        setup_3d(ax, limits if limits is not None else extent(r[None]), axes=axes)
     return out
+
+
+def setup_3d(ax, limits: tuple[float, float, float], *, axes: bool = False) -> None:
+    """Limits, equal aspect (``set_box_aspect`` with the data extents), view and ticks of a 3D membrane view.
+
+    Slender shapes (much taller than wide, or much wider than tall) are seen from a lower
+    elevation, so their long side is not foreshortened; with ``axes`` the horizontal axes
+    carry at most three ticks (``draw.finish`` thins them further if their labels overlap).
+    """
+    ext, y0, y1 = limits
+    height = max(y1 - y0, 1e-9)
+    ax.set_xlim(-ext, ext)
+    ax.set_ylim(-ext, ext)
+    ax.set_zlim(y0, y1)
+    slender = max(height / (2 * ext), 2 * ext / height)
+    tall = height > 2.2 * 2 * ext  # a larger zoom would clip the top and bottom
+    ax.set_box_aspect((2 * ext, 2 * ext, height), zoom=1.0 if axes or tall else 1.1)
+    ax.view_init(elev=18 if slender < 2.5 else 10, azim=-55)
+    if axes:
+        ax.set_xlabel("x", fontsize=7, labelpad=-6)
+        ax.set_ylabel("z", fontsize=7, labelpad=-6)
+        ax.set_zlabel("y", fontsize=7, labelpad=-6)
+        ax.tick_params(labelsize=6, pad=-2)
+        for axis, n in ((ax.xaxis, 3), (ax.yaxis, 3), (ax.zaxis, 5)):
+            axis.set_major_locator(MaxNLocator(nbins=n - 1, steps=[1, 2, 2.5, 5, 10], symmetric=axis is not ax.zaxis))
+    else:
+        ax.set_axis_off()
 
 
 def profile_2d(ax, r: np.ndarray, model, *, limits: tuple[float, float, float] | None = None,
@@ -111,7 +133,7 @@ def profile_2d(ax, r: np.ndarray, model, *, limits: tuple[float, float, float] |
     xs, ys = signed_profile(r, model)
     out += ax.plot(xs, ys, **{"lw": 1.3, "color": "tab:blue", **kw})
     N = np.asarray(r).shape[0]
-    out += ax.plot(xs[[0, N // 2]], ys[[0, N // 2]], "o", ms=3, color="tab:red")
+    out += ax.plot(xs[[0, N // 2]], ys[[0, N // 2]], **BAND)
     if setup:
         if limits is not None:
             ext, y0, y1 = limits
@@ -140,7 +162,7 @@ def _label(data: dict[str, Any], k: int) -> str:
 
 def _what(data: dict[str, Any]) -> str:
     p = data.get("parameter", "")
-    return f"{LABEL.get(p, p)}: {data.get('from_value', 0):g} $\\to$ {data.get('to_value', 0):g}"
+    return f"{draw.label(p)}: {data.get('from_value', 0):g} $\\to$ {data.get('to_value', 0):g}"
 
 
 # ---------------------------------------------------------------------------------------------
@@ -182,6 +204,8 @@ def write_animation(path: Path, data: dict[str, Any], *, fps: int = 12, dpi: int
                 drawn = drawn[1:]  # keep the reference profile
             drawn += membrane_3d(a2, states[k], limits=lim, setup=first)
             head.set_text(f"{title}  {_what(data)}:  {_label(data, k)}")
+            if first:
+                draw.finish(fig, layout=False)
             w.grab_frame()
     plt.close(fig)
     return path
@@ -202,6 +226,7 @@ def write_strip(path: Path, data: dict[str, Any], *, snapshots: int = 6, dpi: in
         profile_2d(b, states[k], model, limits=lim, ref=states[0])
     fig.suptitle(f"{title}  {_what(data)}", fontsize=10)
     fig.subplots_adjust(left=0.04, right=0.99, bottom=0.08, top=0.9, wspace=0.3, hspace=0.1)
+    draw.finish(fig, layout=False)
     fig.savefig(path, dpi=dpi)
     plt.close(fig)
     return path
@@ -241,29 +266,34 @@ def draw_panel(fig, specs: Sequence, panel, data: dict[str, Any], outdir: Path, 
     if "states" not in data or len(data["states"]) == 0:
         for a in (a1, a2):
             a.set_title(f"{panel.id}: no data", fontsize=9)
+        a3.set_axis_off()
         return []
     states, model = np.asarray(data["states"]), data["model"]
     tr = np.asarray(data["trace"], float)
     times = np.asarray(data["times"], float)
-    a1.plot(tr[:, 0], tr[:, 1], lw=1.2, label="$X(t)$ (CVODE steps)")
+    held = np.asarray(data["held"], bool)
     fX = np.hypot(states[:, 0, 0], states[:, 0, 2])
-    a1.plot(times, fX, ".", ms=3, color="tab:orange", label="frames")
+    if held.any():
+        a1.plot([times[held].min(), times[held].max()], [0.0, 0.0], **HELD, label="held (contact)", zorder=1)
+    a1.plot(tr[:, 0], tr[:, 1], **TRACE, label="$X(t)$ (CVODE steps)", zorder=2)
+    a1.plot(times, fX, **FRAME, label="frames", zorder=3)
+    top = float(max(fX.max(), tr[:, 1].max() if tr.size else 0.0))
     for e in data.get("events", []):
-        a1.axvline(e["t"], color="0.5", ls=":", lw=0.8)
-        a1.annotate(e["kind"], (e["t"], fX.max() * 0.9), fontsize=7, rotation=90, ha="right")
+        a1.axvline(e["t"], **EVENT)
+        a1.annotate(e["kind"], (e["t"], 0.5 * top), fontsize=7, rotation=90, ha="right", va="center",
+                    xytext=(-2, 0), textcoords="offset points", color="0.35")
     a1.set_xlabel("$t$")
     a1.set_ylabel("$X$")
-    a1.legend(fontsize=7)
     a1.set_title(f"{panel.id}: neck radius, {_what(data)}", fontsize=9)
     idx = snapshot_indices(states.shape[0], getattr(panel, "snapshots", 6))
     lim = extent(states)
-    cmap = plt.get_cmap("viridis")
     for j, k in enumerate(idx):
-        col = cmap(j / max(len(idx) - 1, 1))
+        col = sequence(j, len(idx))
         profile_2d(a2, states[k], model, limits=lim, color=col, lw=1.0, setup=j == 0)
-        a1.plot([times[k]], [fX[k]], "o", ms=6, mfc="none", color=col)
+        a1.plot([times[k]], [fX[k]], **SNAPSHOT, color=col, label="snapshots" if j == 0 else "_", zorder=4)
+    draw.legend(a1)
     a2.set_title(f"{panel.id}: snapshots (circled in X(t))", fontsize=9)
-    membrane_3d(a3, states[-1], limits=lim)
+    membrane_3d(a3, states[-1], limits=lim, color=sequence(len(idx) - 1, len(idx)))
     a3.set_title(f"{panel.id}: final state, 3D", fontsize=9)
     return write_movie(outdir, panel.id, data, fps=getattr(panel, "fps", 12),
                        snapshots=getattr(panel, "snapshots", 6), dpi=dpi, title=title)

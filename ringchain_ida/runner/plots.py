@@ -1,4 +1,10 @@
-"""Figures: all panels of a config in one figure, laid out and drawn through ``kinds.KINDS``."""
+"""Figures: all panels of a config in one figure, laid out and drawn through ``kinds.KINDS``.
+
+The layout rule: the panels' axes fill rows of at most three, ``ceil(n / 3)`` rows for ``n``
+axes, the rows as even as possible (the fuller rows first) and each row's axes sharing
+the figure's full width, so no grid slot is ever left empty.  ``draw.finish`` then fits
+titles, thins out overlapping tick labels and moves legends off the data.
+"""
 
 from __future__ import annotations
 
@@ -11,9 +17,30 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 from ..experiments.base import ExperimentResult  # noqa: E402
-from .draw import View  # noqa: E402
+from .draw import View, finish  # noqa: E402
 from .kinds import KINDS  # noqa: E402
 from .schema import Config  # noqa: E402
+
+MAX_COLUMNS = 3
+
+
+def row_counts(n: int, max_columns: int = MAX_COLUMNS) -> list[int]:
+    """How many axes each row holds: ``ceil(n / max_columns)`` rows, as even as possible, fuller first."""
+    if n <= 0:
+        return []
+    rows = math.ceil(n / max_columns)
+    base, extra = divmod(n, rows)
+    return [base + 1] * extra + [base] * (rows - extra)
+
+
+def grid_slots(fig, n: int, max_columns: int = MAX_COLUMNS) -> list:
+    """``n`` grid slots filling the figure row by row (``row_counts``), each row's slots of equal width."""
+    counts = row_counts(n, max_columns)
+    if not counts:
+        return []
+    width = math.lcm(*counts)
+    gs = fig.add_gridspec(len(counts), width)
+    return [gs[row, j * width // c:(j + 1) * width // c] for row, c in enumerate(counts) for j in range(c)]
 
 
 def render(config: Config, result: ExperimentResult, outdir: Path) -> list[Path]:
@@ -21,24 +48,22 @@ def render(config: Config, result: ExperimentResult, outdir: Path) -> list[Path]
     outdir = Path(outdir)
     counts = [KINDS[p.kind].n_axes(p) for p in config.panels]
     n = sum(counts)
-    ncols = min(3, n)
-    nrows = math.ceil(n / ncols)
-    fig = plt.figure(figsize=(4.2 * ncols, 3.6 * nrows))
-    gs = fig.add_gridspec(nrows, ncols)
-    slots = iter(range(n))
+    rows = row_counts(n)
+    fig = plt.figure(figsize=(4.2 * max(rows, default=1), 3.6 * max(len(rows), 1)), dpi=config.output.dpi)
+    slots = iter(grid_slots(fig, n))
     extra: list[Path] = []
     for panel, k in zip(config.panels, counts, strict=True):
         data = dict(result.plot_data.get(panel.id, {}))
         tables = data.pop("tables", {})
         res = result.results.get(panel.key, {}) if panel.key else result.results
         view = View(panel, config.panel_model(panel), tables, data, res, f" [{panel.key}]" if panel.key else "")
-        specs = [gs[j // ncols, j % ncols] for j in (next(slots) for _ in range(k))]
+        specs = [next(slots) for _ in range(k)]
         extra += KINDS[panel.kind].draw(fig, specs, view, outdir, config)
     title = config.title or config.name
     if result.partial:
         title += f"  (PARTIAL: {result.reason})"
     fig.suptitle(title, fontsize=10)
-    fig.tight_layout()
+    finish(fig)
     paths = [outdir / f"{config.name}.png"]
     fig.savefig(paths[0], dpi=config.output.dpi)
     if config.output.pdf:
