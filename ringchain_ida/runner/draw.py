@@ -143,7 +143,7 @@ def draw_radius(axes, v: View) -> None:
     t = v.table("radius")
     if t is not None:
         ax2.plot(t.column("P"), t.column("R_continuum"), **THEORY, label="$PN^2/(4K\\pi^2)$ (Eq. 3)")
-        ax2.plot(t.column("P"), t.column("R"), **STABLE, label="relaxed circle")
+        ax2.plot(t.column("P"), t.column("R"), **STABLE, label="stable (relaxed circle)")
     ax2.set_xlabel("$P$")
     ax2.set_ylabel("$R$")
     legend(ax2)

@@ -181,43 +181,56 @@ def write_npz(path: Path, data: dict[str, Any]) -> Path:
     return path
 
 
-def write_animation(path: Path, data: dict[str, Any], *, fps: int = 12, dpi: int = 80, title: str = "",
-                    writer: str = "pillow") -> Path:
-    """The frames as an animation: profile (left) and 3D membrane (right) at each output time."""
+def animation_figure(data: dict[str, Any], *, title: str = "", dpi: int = 80):
+    """The animation's figure and ``show(k)``, which draws frame ``k`` into it (profile left, 3D right)."""
     states, model = np.asarray(data["states"]), data["model"]
     lim = extent(states)
-    fig = plt.figure(figsize=(8.0, 4.2))
+    fig = plt.figure(figsize=(8.0, 4.2), dpi=dpi)
     a1 = fig.add_subplot(1, 2, 1)
     a2 = fig.add_subplot(1, 2, 2, projection="3d")
     fig.subplots_adjust(left=0.08, right=0.98, bottom=0.1, top=0.86, wspace=0.05)
     head = fig.suptitle("", fontsize=9)
+    drawn: list = []
+    shown: list[int] = []
+
+    def show(k: int) -> None:
+        nonlocal drawn
+        for artist in drawn:
+            artist.remove()
+        first = not shown
+        drawn = profile_2d(a1, states[k], model, limits=lim, ref=states[0], setup=first)
+        if first:
+            drawn = drawn[1:]  # keep the reference profile
+        drawn += membrane_3d(a2, states[k], limits=lim, setup=first)
+        head.set_text(f"{title}  {_what(data)}:  {_label(data, k)}")
+        if first:
+            draw.finish(fig, layout=False)
+        shown.append(k)
+
+    return fig, show
+
+
+def write_animation(path: Path, data: dict[str, Any], *, fps: int = 12, dpi: int = 80, title: str = "",
+                    writer: str = "pillow") -> Path:
+    """The frames as an animation: profile (left) and 3D membrane (right) at each output time."""
+    fig, show = animation_figure(data, title=title, dpi=dpi)
     w = PillowWriter(fps=fps) if writer == "pillow" else FFMpegWriter(fps=fps, codec="libx264",
                                                                       extra_args=["-pix_fmt", "yuv420p"])
-    drawn: list = []
     with w.saving(fig, str(path), dpi):
-        for k in range(states.shape[0]):
-            for artist in drawn:
-                artist.remove()
-            first = k == 0
-            drawn = profile_2d(a1, states[k], model, limits=lim, ref=states[0], setup=first)
-            if first:
-                drawn = drawn[1:]  # keep the reference profile
-            drawn += membrane_3d(a2, states[k], limits=lim, setup=first)
-            head.set_text(f"{title}  {_what(data)}:  {_label(data, k)}")
-            if first:
-                draw.finish(fig, layout=False)
+        for k in range(np.asarray(data["states"]).shape[0]):
+            show(k)
             w.grab_frame()
     plt.close(fig)
     return path
 
 
-def write_strip(path: Path, data: dict[str, Any], *, snapshots: int = 6, dpi: int = 120, title: str = "") -> Path:
-    """A PNG strip of snapshots: 3D membrane above, profile below, time under each."""
+def strip_figure(data: dict[str, Any], *, snapshots: int = 6, dpi: int = 120, title: str = ""):
+    """The strip of snapshots as a figure: 3D membrane above, profile below, time under each."""
     states, model = np.asarray(data["states"]), data["model"]
     lim = extent(states)
     idx = snapshot_indices(states.shape[0], snapshots)
     n = len(idx)
-    fig = plt.figure(figsize=(2.4 * n, 5.2))
+    fig = plt.figure(figsize=(2.4 * n, 5.2), dpi=dpi)
     for j, k in enumerate(idx):
         a = fig.add_subplot(2, n, j + 1, projection="3d")
         membrane_3d(a, states[k], limits=lim)
@@ -227,6 +240,12 @@ def write_strip(path: Path, data: dict[str, Any], *, snapshots: int = 6, dpi: in
     fig.suptitle(f"{title}  {_what(data)}", fontsize=10)
     fig.subplots_adjust(left=0.04, right=0.99, bottom=0.08, top=0.9, wspace=0.3, hspace=0.1)
     draw.finish(fig, layout=False)
+    return fig
+
+
+def write_strip(path: Path, data: dict[str, Any], *, snapshots: int = 6, dpi: int = 120, title: str = "") -> Path:
+    """A PNG strip of snapshots (``strip_figure``)."""
+    fig = strip_figure(data, snapshots=snapshots, dpi=dpi, title=title)
     fig.savefig(path, dpi=dpi)
     plt.close(fig)
     return path

@@ -43,8 +43,8 @@ def grid_slots(fig, n: int, max_columns: int = MAX_COLUMNS) -> list:
     return [gs[row, j * width // c:(j + 1) * width // c] for row, c in enumerate(counts) for j in range(c)]
 
 
-def render(config: Config, result: ExperimentResult, outdir: Path) -> list[Path]:
-    """Draw every panel of ``config`` into ``outdir/<name>.png`` (and .pdf if asked)."""
+def figure(config: Config, result: ExperimentResult, outdir: Path):
+    """The config's figure, drawn and finished (``draw.finish``), and the extra files its panels wrote."""
     outdir = Path(outdir)
     counts = [KINDS[p.kind].n_axes(p) for p in config.panels]
     n = sum(counts)
@@ -64,6 +64,13 @@ def render(config: Config, result: ExperimentResult, outdir: Path) -> list[Path]
         title += f"  (PARTIAL: {result.reason})"
     fig.suptitle(title, fontsize=10)
     finish(fig)
+    return fig, extra
+
+
+def render(config: Config, result: ExperimentResult, outdir: Path) -> list[Path]:
+    """Draw every panel of ``config`` into ``outdir/<name>.png`` (and .pdf if asked)."""
+    outdir = Path(outdir)
+    fig, extra = figure(config, result, outdir)
     paths = [outdir / f"{config.name}.png"]
     fig.savefig(paths[0], dpi=config.output.dpi)
     if config.output.pdf:
