@@ -29,6 +29,10 @@ PLANAR = {"name": "tiny_planar", "model": {"N": 64, "K": 64, "P": 0.01}, "panels
     {"id": "branch", "kind": "fixed_x", "key": "branch", "parameter": "F", "X_points": 12},
     {"id": "critical", "kind": "critical_vs", "parameter": "P", "driven": "F", "values": [0.008, 0.01, 0.012],
      "X_points": 8},
+    {"id": "crit_N", "kind": "critical_vs", "key": "crit_N", "parameter": "N", "driven": "F",
+     "values": [40, 72, 136, 264], "X_points": 8},
+    {"id": "cusp", "kind": "critical_vs", "key": "cusp", "parameter": "K_prime", "driven": "F",
+     "values": [0, 64, 128, 256], "X_points": 8},
     {"id": "cont", "kind": "continuation", "key": "cont", "parameter": "F"},
     {"id": "split", "kind": "movie", "parameter": "F", "from_value": 0.11, "to_value": 0.118, "frames": 6,
      "ramp_step": 0.01, "snapshots": 3},
@@ -58,7 +62,7 @@ def _visible_tick_labels(axis) -> list:
     lo, hi = sorted(axis.get_view_interval())
     eps = 1e-9 * (hi - lo)
     out = []
-    for tick in axis.get_major_ticks():
+    for tick in axis.get_major_ticks() + axis.get_minor_ticks():
         if lo - eps <= tick.get_loc() <= hi + eps:
             out += [t for t in (tick.label1, tick.label2) if t.get_visible() and t.get_text().strip()]
     return out
@@ -245,7 +249,7 @@ def test_each_panel_kind_is_readable(runs, name, panels, tmp_path) -> None:
 
 @pytest.fixture(scope="module")
 def whole(runs, tmp_path_factory):
-    """The full figures: all panels of each tiny config together (13 and 4 axes)."""
+    """The full figures: all panels of each tiny config together (15 and 4 axes)."""
     figs = {name: _figure(runs, name, None, tmp_path_factory.mktemp(name)) for name in ("tiny_planar", "tiny_twist")}
     yield figs
     for f in figs.values():
@@ -255,7 +259,7 @@ def whole(runs, tmp_path_factory):
 def test_whole_figures_are_readable(whole) -> None:
     for fig in whole.values():
         assert_readable(fig)
-    assert len(whole["tiny_planar"].axes) == 13
+    assert len(whole["tiny_planar"].axes) == 15
 
 
 def test_one_marker_language(whole) -> None:

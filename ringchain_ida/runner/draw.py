@@ -21,6 +21,7 @@ state of a kind with the same style, and no style means two things.
 ``THEORY``     dashed black line: a closed form
 ``GRID``       dotted grey vertical line: a critical value on a sweep's grid
 ``PATH``       thin grey line: the continuation's path joining its points
+``CLOSING``    dash-dotted grey vertical line: where the hysteresis closes (fold meets release)
 ``BAND``       black dot: the constricted particles 1 and N/2 + 1 (profiles, 3D views)
 =============  ===========================================================================
 
@@ -45,7 +46,7 @@ import matplotlib
 
 matplotlib.use("Agg")
 import numpy as np  # noqa: E402
-from matplotlib.ticker import MaxNLocator, NullFormatter  # noqa: E402
+from matplotlib.ticker import FixedLocator, FuncFormatter, MaxNLocator, NullFormatter, NullLocator  # noqa: E402
 from matplotlib.transforms import ScaledTranslation  # noqa: E402
 
 from ..experiments.base import Table  # noqa: E402
@@ -70,6 +71,7 @@ ZERO = dict(marker="o", ms=4.0, mfc="white", mec="k", mew=1.0, ls="none")
 THEORY = dict(color="k", ls="--", lw=0.8, marker="none")
 GRID = dict(color="0.55", lw=0.7, ls=":")
 PATH = dict(color="0.75", lw=0.8, ls="-", marker="none")
+CLOSING = dict(color="0.3", lw=0.8, ls="-.")
 BAND = dict(marker="o", ms=3.0, color="k", ls="none")
 LEGEND_FONT = 7
 SEQUENCE = "viridis"
@@ -309,7 +311,13 @@ def draw_critical(axes, v: View) -> None:
     ax.plot(val, up, **{**FOLD, "ls": "-", "lw": 1.0, "ms": 7}, label="upper: fold (exact)")
     ax.plot(val, lo, **{**RELEASE, "ls": "-", "lw": 1.0, "ms": 4.5}, label="lower: release (exact)")
     if parameter == "N" and val.size and val.min() > 0 and val.max() > 4 * val.min():
-        ax.set_xscale("log")
+        ax.set_xscale("log")  # N doubles from value to value: ticks at the values, as integers
+        ax.xaxis.set_major_locator(FixedLocator(val))
+        ax.xaxis.set_major_formatter(FuncFormatter(lambda x, _: f"{x:.0f}"))
+        ax.xaxis.set_minor_locator(NullLocator())
+    kc = v.results.get(f"closing_{parameter}")
+    if kc is not None:
+        ax.axvline(kc, **CLOSING, label=f"hysteresis closes, {label(parameter)} = {kc:.4g}")
     ax.set_xlabel(label(parameter))
     ax.set_ylabel(f"critical {label(getattr(v.panel, 'driven', ''))}")
     legend(ax)
@@ -320,12 +328,12 @@ def draw_critical(axes, v: View) -> None:
 # readability: titles, tick labels, legends
 
 
-def tick_labels(axis) -> list:
-    """The tick labels of ``axis`` drawn at the last draw: visible, non-empty, inside the view interval."""
+def tick_labels(axis, minor: bool = False) -> list:
+    """The (major or minor) tick labels of ``axis`` drawn: visible, non-empty, inside the view interval."""
     lo, hi = sorted(axis.get_view_interval())
     eps = 1e-9 * max(hi - lo, 1e-300)
     out = []
-    for tick in axis.get_major_ticks():
+    for tick in axis.get_minor_ticks() if minor else axis.get_major_ticks():
         if not lo - eps <= tick.get_loc() <= hi + eps:
             continue
         out += [t for t in (tick.label1, tick.label2) if t.get_visible() and t.get_text().strip()]
@@ -365,6 +373,12 @@ def _thin(axis, n: int) -> None:
 def _thin_ticks(ax, renderer) -> bool:
     """Thin out the ticks of every axis of ``ax`` whose labels overlap (each other or another axis')."""
     boxes = {axis: [t.get_window_extent(renderer) for t in tick_labels(axis)] for axis in axes_axes(ax)}
+    minor = False
+    for axis in boxes:  # minor tick labels (log axes) that touch any other label go
+        small = [t.get_window_extent(renderer) for t in tick_labels(axis, minor=True)]
+        if small and _clash(small + boxes[axis]):
+            axis.set_minor_formatter(NullFormatter())
+            minor = True
     crowded = {axis for axis, bb in boxes.items() if _clash(bb)}
     axes_ = list(boxes)
     for i, a in enumerate(axes_):
@@ -373,7 +387,7 @@ def _thin_ticks(ax, renderer) -> bool:
                 crowded.add(a if len(boxes[a]) >= len(boxes[b]) else b)
     for axis in crowded:
         _thin(axis, len(boxes[axis]))
-    return bool(crowded)
+    return bool(crowded) or minor
 
 
 def _fit_title(ax, renderer) -> bool:
