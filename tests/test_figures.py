@@ -73,7 +73,8 @@ def _overlap(a, b) -> bool:
 
 
 def tick_label_overlaps(fig) -> list[str]:
-    """Pairs of visible tick labels of one axes (same axis or two of its axes, 2D and 3D) that overlap."""
+    """Pairs of visible tick labels of one axes (same axis or two of its axes, 2D and 3D) that overlap,
+    and axis labels on top of tick labels."""
     fig.canvas.draw()
     r = fig.canvas.get_renderer()
     bad = []
@@ -85,6 +86,12 @@ def tick_label_overlaps(fig) -> list[str]:
         for (i, (na, ta)), (j, (nb, tb)) in combinations(enumerate(labels), 2):
             if _overlap(boxes[i], boxes[j]):
                 bad.append(f"{ax.get_title()!r}: {na} {ta.get_text()!r} overlaps {nb} {tb.get_text()!r}")
+        for axis in _axes_axes(ax):  # the axis labels ("X", "y") must not sit on tick labels either
+            lab = axis.label
+            if lab.get_visible() and lab.get_text():
+                lb = lab.get_window_extent(r)
+                bad += [f"{ax.get_title()!r}: label {lab.get_text()!r} overlaps {n} {t.get_text()!r}"
+                        for (n, t), b in zip(labels, boxes, strict=True) if _overlap(lb, b)]
     return bad
 
 

@@ -371,7 +371,8 @@ def _thin(axis, n: int) -> None:
 
 
 def _thin_ticks(ax, renderer) -> bool:
-    """Thin out the ticks of every axis of ``ax`` whose labels overlap (each other or another axis')."""
+    """Thin out the ticks of every axis of ``ax`` whose labels overlap (each other or another axis');
+    move axis labels that sit on tick labels away from their axis."""
     boxes = {axis: [t.get_window_extent(renderer) for t in tick_labels(axis)] for axis in axes_axes(ax)}
     minor = False
     for axis in boxes:  # minor tick labels (log axes) that touch any other label go
@@ -387,7 +388,15 @@ def _thin_ticks(ax, renderer) -> bool:
                 crowded.add(a if len(boxes[a]) >= len(boxes[b]) else b)
     for axis in crowded:
         _thin(axis, len(boxes[axis]))
-    return bool(crowded) or minor
+    moved = False
+    everything = [b for bb in boxes.values() for b in bb]
+    for axis in boxes:  # an axis label on top of tick labels moves away from the axis
+        lab = axis.label
+        if lab.get_visible() and lab.get_text() and axis.labelpad < 24 and any(
+                _overlap(lab.get_window_extent(renderer), b) for b in everything):
+            axis.labelpad += 3
+            moved = True
+    return bool(crowded) or minor or moved
 
 
 def _fit_title(ax, renderer) -> bool:
@@ -414,17 +423,17 @@ def _fit_suptitle(fig, renderer) -> bool:
     return True
 
 
-def data_points(ax, step: float = 2.0) -> tuple[np.ndarray, np.ndarray]:
+def data_points(ax, step: float = 2.0, references: bool = True) -> tuple[np.ndarray, np.ndarray]:
     """Display coordinates of the data drawn in ``ax`` and the radius (px) each one covers.
 
     Markers, and points every ``step`` px along lines; a marker covers half its size, a line
-    half its width.  Lines in data coordinates only (reference lines such as ``axhline`` are
-    left out), and only what lies inside the axes.
+    half its width.  ``references`` adds the lines not in data coordinates (``axvline``,
+    ``axhline``).  Only what lies inside the axes.
     """
     px = ax.figure.dpi / 72.0
     pts, rad = [np.empty((0, 2))], [np.empty(0)]
     for line in ax.get_lines():
-        if not line.get_visible() or line.get_transform() is not ax.transData:
+        if not line.get_visible() or (not references and line.get_transform() is not ax.transData):
             continue
         xy = line.get_transform().transform(np.asarray(line.get_xydata(), float))
         if line.get_marker() not in (None, "None", "none", "", " "):
@@ -475,18 +484,36 @@ def _below(ax, renderer) -> None:
             break
 
 
+def _free_location(ax, renderer, points, locations) -> bool:
+    leg = ax.get_legend()
+    for loc in locations:
+        leg.set_loc(loc)
+        if not legend_covers(ax, renderer, points):
+            return True
+    return False
+
+
 def _place_legend(ax, renderer) -> bool:
-    """Move the legend of ``ax`` to a place free of data: another corner, headroom, else under the axes."""
+    """Move the legend of ``ax`` off the plotted data (and off reference lines where it can).
+
+    In this order: a corner free of everything, a corner free of data points (reference
+    lines may pass under it), a corner made free by raising the top of the y axis, under
+    the axes.  Returns whether it moved the legend.
+    """
     leg = ax.get_legend()
     if leg is None:
         return False
-    p = data_points(ax)
-    if not legend_covers(ax, renderer, p):
+    everything, data = data_points(ax), data_points(ax, references=False)
+    if not legend_covers(ax, renderer, everything):
         return False
-    for loc in LOCATIONS:
-        leg.set_loc(loc)
-        if not legend_covers(ax, renderer, p):
+    loc = leg._loc
+    if not legend_covers(ax, renderer, data):  # only reference lines under it: a better corner, else stay
+        if _free_location(ax, renderer, everything, LOCATIONS):
             return True
+        leg.set_loc(loc)
+        return False
+    if _free_location(ax, renderer, everything, LOCATIONS) or _free_location(ax, renderer, data, LOCATIONS):
+        return True
     if _headroom(ax, renderer):
         return True
     _below(ax, renderer)
@@ -503,11 +530,9 @@ def _headroom(ax, renderer) -> bool:
     if f >= 0.5:
         return False
     ax.set_ylim(y0, y1 + (y1 - y0) * f / (1.0 - f))
-    p = data_points(ax)
-    for loc in ("upper right", "upper left", "upper center"):
-        leg.set_loc(loc)
-        if not legend_covers(ax, renderer, p):
-            return True
+    top = ("upper right", "upper left", "upper center")
+    if _free_location(ax, renderer, data_points(ax, references=False), top):
+        return True
     ax.set_ylim(y0, y1)
     return False
 

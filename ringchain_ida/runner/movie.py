@@ -114,9 +114,9 @@ def setup_3d(ax, limits: tuple[float, float, float], *, axes: bool = False) -> N
     ax.set_box_aspect((2 * ext, 2 * ext, height), zoom=1.0 if axes or tall else 1.1)
     ax.view_init(elev=18 if slender < 2.5 else 10, azim=-55)
     if axes:
-        ax.set_xlabel("x", fontsize=7, labelpad=-6)
-        ax.set_ylabel("z", fontsize=7, labelpad=-6)
-        ax.set_zlabel("y", fontsize=7, labelpad=-6)
+        ax.set_xlabel("x", fontsize=7, labelpad=-4)
+        ax.set_ylabel("z", fontsize=7, labelpad=-4)
+        ax.set_zlabel("y", fontsize=7, labelpad=2)
         ax.tick_params(labelsize=6, pad=-2)
         for axis, n in ((ax.xaxis, 3), (ax.yaxis, 3), (ax.zaxis, 5)):
             axis.set_major_locator(MaxNLocator(nbins=n - 1, steps=[1, 2, 2.5, 5, 10], symmetric=axis is not ax.zaxis))
