@@ -20,30 +20,77 @@ from ringchain_ida.runner import draw, movie, plots  # noqa: E402
 from ringchain_ida.runner.config import validate  # noqa: E402
 from ringchain_ida.runner.execute import run_config  # noqa: E402
 
-PLANAR = {"name": "tiny_planar", "model": {"N": 64, "K": 64, "P": 0.01}, "panels": [
-    {"id": "radius", "kind": "radius_vs_P", "P": [0.005, 0.01, 0.02]},
-    {"id": "profiles", "kind": "profiles", "parameter": "F", "values": [0.0, 0.06, 0.11]},
-    {"id": "sweep", "kind": "sweep", "parameter": "F", "start": 0.08, "stop": 0.13, "step": 0.005, "back_to": 0.09,
-     "stability": True},
-    {"id": "vx", "kind": "fixed_x", "parameter": "F", "curves": [0.1, 0.112], "X_points": 12},
-    {"id": "branch", "kind": "fixed_x", "key": "branch", "parameter": "F", "X_points": 12},
-    {"id": "critical", "kind": "critical_vs", "parameter": "P", "driven": "F", "values": [0.008, 0.01, 0.012],
-     "X_points": 8},
-    {"id": "crit_N", "kind": "critical_vs", "key": "crit_N", "parameter": "N", "driven": "F",
-     "values": [40, 72, 136, 264], "X_points": 8},
-    {"id": "cusp", "kind": "critical_vs", "key": "cusp", "parameter": "K_prime", "driven": "F",
-     "values": [0, 64, 128, 256], "X_points": 8},
-    {"id": "cont", "kind": "continuation", "key": "cont", "parameter": "F"},
-    {"id": "split", "kind": "movie", "parameter": "F", "from_value": 0.11, "to_value": 0.118, "frames": 6,
-     "ramp_step": 0.01, "snapshots": 3},
-]}
-TWIST = {"name": "tiny_twist", "model": {"N": 128, "K": 64, "P": 0.01, "K_prime": 64, "twist": True}, "panels": [
-    {"id": "profiles", "kind": "profiles", "parameter": "phi0", "values": [0.0, 1.0, 1.8]},
-    {"id": "sweep", "kind": "sweep", "parameter": "phi0", "start": 1.0, "stop": 2.4, "step": 0.05, "back_to": 1.2},
-    {"id": "branch", "kind": "fixed_x", "parameter": "phi0", "X_points": 10},
-]}
-SLENDER = {"name": "tiny_cylinder", "model": {"N": 128, "K": 64, "P": 0.01, "K_prime": 1280, "twist": True},
-           "panels": [{"id": "profiles", "kind": "profiles", "parameter": "phi0", "values": [0.0, 2.0]}]}
+PLANAR = {
+    "name": "tiny_planar",
+    "model": {"N": 64, "K": 64, "P": 0.01},
+    "panels": [
+        {"id": "radius", "kind": "radius_vs_P", "P": [0.005, 0.01, 0.02]},
+        {"id": "profiles", "kind": "profiles", "parameter": "F", "values": [0.0, 0.06, 0.11]},
+        {
+            "id": "sweep",
+            "kind": "sweep",
+            "parameter": "F",
+            "start": 0.08,
+            "stop": 0.13,
+            "step": 0.005,
+            "back_to": 0.09,
+            "stability": True,
+        },
+        {"id": "vx", "kind": "fixed_x", "parameter": "F", "curves": [0.1, 0.112], "X_points": 12},
+        {"id": "branch", "kind": "fixed_x", "key": "branch", "parameter": "F", "X_points": 12},
+        {
+            "id": "critical",
+            "kind": "critical_vs",
+            "parameter": "P",
+            "driven": "F",
+            "values": [0.008, 0.01, 0.012],
+            "X_points": 8,
+        },
+        {
+            "id": "crit_N",
+            "kind": "critical_vs",
+            "key": "crit_N",
+            "parameter": "N",
+            "driven": "F",
+            "values": [40, 72, 136, 264],
+            "X_points": 8,
+        },
+        {
+            "id": "cusp",
+            "kind": "critical_vs",
+            "key": "cusp",
+            "parameter": "K_prime",
+            "driven": "F",
+            "values": [0, 64, 128, 256],
+            "X_points": 8,
+        },
+        {"id": "cont", "kind": "continuation", "key": "cont", "parameter": "F"},
+        {
+            "id": "split",
+            "kind": "movie",
+            "parameter": "F",
+            "from_value": 0.11,
+            "to_value": 0.118,
+            "frames": 6,
+            "ramp_step": 0.01,
+            "snapshots": 3,
+        },
+    ],
+}
+TWIST = {
+    "name": "tiny_twist",
+    "model": {"N": 128, "K": 64, "P": 0.01, "K_prime": 64, "twist": True},
+    "panels": [
+        {"id": "profiles", "kind": "profiles", "parameter": "phi0", "values": [0.0, 1.0, 1.8]},
+        {"id": "sweep", "kind": "sweep", "parameter": "phi0", "start": 1.0, "stop": 2.4, "step": 0.05, "back_to": 1.2},
+        {"id": "branch", "kind": "fixed_x", "parameter": "phi0", "X_points": 10},
+    ],
+}
+SLENDER = {
+    "name": "tiny_cylinder",
+    "model": {"N": 128, "K": 64, "P": 0.01, "K_prime": 1280, "twist": True},
+    "panels": [{"id": "profiles", "kind": "profiles", "parameter": "phi0", "values": [0.0, 2.0]}],
+}
 
 
 # ---------------------------------------------------------------------------------------------
@@ -90,8 +137,11 @@ def tick_label_overlaps(fig) -> list[str]:
             lab = axis.label
             if lab.get_visible() and lab.get_text():
                 lb = lab.get_window_extent(r)
-                bad += [f"{ax.get_title()!r}: label {lab.get_text()!r} overlaps {n} {t.get_text()!r}"
-                        for (n, t), b in zip(labels, boxes, strict=True) if _overlap(lb, b)]
+                bad += [
+                    f"{ax.get_title()!r}: label {lab.get_text()!r} overlaps {n} {t.get_text()!r}"
+                    for (n, t), b in zip(labels, boxes, strict=True)
+                    if _overlap(lb, b)
+                ]
     return bad
 
 

@@ -405,8 +405,17 @@ def _fit_title(ax, renderer) -> bool:
     text = title.get_text()
     if not text or "\n" in text or title.get_window_extent(renderer).width <= 1.08 * ax.bbox.width:
         return False
-    title.set_text("\n".join(textwrap.wrap(text, width=max(20, (len(text) + 1) // 2 + 4))))
+    title.set_text(_wrap(text, 2))
     return True
+
+
+def _wrap(text: str, lines: int) -> str:
+    """``text`` on ``lines`` lines of about equal length (the shortest width that needs no more lines)."""
+    for width in range(max(10, -(-len(text) // lines)), len(text) + 1):
+        parts = textwrap.wrap(text, width=width)
+        if len(parts) <= lines:
+            return "\n".join(parts)
+    return text
 
 
 def _fit_suptitle(fig, renderer) -> bool:
@@ -419,7 +428,7 @@ def _fit_suptitle(fig, renderer) -> bool:
         return False
     text = title.get_text()
     lines = math.ceil(w / (0.9 * fig.bbox.width))
-    title.set_text("\n".join(textwrap.wrap(text, width=max(30, math.ceil(len(text) / lines) + 2))))
+    title.set_text(_wrap(text, lines))
     return True
 
 
