@@ -18,8 +18,9 @@ class Table:
     units: list[str]
     rows: list[list[float]] = field(default_factory=list)
 
-    def add(self, *values: float) -> None:
-        self.rows.append([float(v) for v in values])
+    def add(self, *values: float | None) -> None:
+        """One row; None (a value not computed) is stored as NaN."""
+        self.rows.append([float("nan") if v is None else float(v) for v in values])
 
     def extend(self, rows: np.ndarray) -> None:
         """Add many rows at once (an array of shape (n, len(columns)))."""

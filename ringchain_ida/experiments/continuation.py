@@ -109,7 +109,7 @@ class ModelFamily:
         pr = self.problem(p)
         return pr.model.release_force(pr.full(y))
 
-    def labeller(self, full_space: bool, k: int = 6) -> Callable[[np.ndarray, float], dict]:
+    def labeller(self, full_space: bool, k: int = 6, track: bool = True) -> Callable[[np.ndarray, float], dict]:
         """``solvers.stability.label`` per point (symmetric unknowns, and the full space by sectors).
 
         Each label warm-starts from the previous one (a continuation labels nearby points in order).
@@ -118,7 +118,7 @@ class ModelFamily:
 
         def label(y: np.ndarray, p: float) -> dict:
             pr = self.shape_problem(p)
-            last[0] = stability_label(pr, pr.full(y), full_space=full_space, k=k, warm=last[0])
+            last[0] = stability_label(pr, pr.full(y), full_space=full_space, k=k, warm=last[0], track=track)
             return last[0].as_dict()
 
         return label
@@ -201,6 +201,11 @@ def _disagreements(seg: Segment, parameter: str, corr: BorderedCorrector | None 
             prev = labs[i - 1] if i > 0 else None
             if corr is not None and labeller is not None and prev and prev.get("stable_full"):
                 ya, pa, yb, pb = b.states[i - 1], b.p[i - 1], b.states[i], b.p[i]
+                if ya is not None and yb is not None and prev.get("leading_full") is None:  # carried over
+                    prev = labeller(ya, pa)
+                if ya is not None and yb is not None and lab.get("leading_full") is None:
+                    lab = labeller(yb, pb)
+                    cur["leading_full"] = lab["leading_full"]
                 if ya is not None and yb is not None:
                     def g(w: float, ya=ya, pa=pa, yb=yb, pb=pb) -> float:
                         return labeller(*_chord_point(corr, ya, pa, yb, pb, w))["leading_full"]
@@ -341,7 +346,9 @@ def continue_model(
                    else Event("contact", fam.gap, True, -1)]
         br = pseudo_arclength(fam.G, fam.J, fam.Gp, y, p, ds=ds, ds_min=ds_min, ds_max=ds_max, p_range=p_range,
                               max_steps=max_steps, direction=direction, events=evs,
-                              stability=fam.labeller(full_space, k) if labels else None, observable=fam.X,
+                              stability=fam.labeller(full_space, k) if labels else None,
+                              hit_stability=fam.labeller(full_space, k, track=False) if labels else None,
+                              observable=fam.X,
                               corrector=corr, tangent0=tangent0)
         seg = Segment(kind, fam, br)
         out.segments.append(seg)
@@ -355,7 +362,7 @@ def continue_model(
                                      "located": "event on the held branch"})
         if full_space and labels:
             out.disagreements += _disagreements(seg, parameter, corr if locate_onsets else None,
-                                                fam.labeller(True, k))
+                                                fam.labeller(True, k, track=False))
         if not contact:
             break
         if kind == "free":

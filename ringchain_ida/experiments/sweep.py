@@ -34,6 +34,8 @@ class SweepPoint:
     method: str
     leading: float | None = None
     leading_full: float | None = None
+    stable: bool | None = None
+    stable_full: bool | None = None
     sector: tuple[int, int] | None = None  # symmetry sector of the leading full-space eigenvalue
     sectors: list[tuple[int, int]] = field(default_factory=list)  # all sectors tied for it
 
@@ -137,7 +139,7 @@ def _steps(leg: SweepLeg, model: Model, parameter: str, values: Sequence[float],
             lab = label(st.problem, st.r, full_space=not st.held, symmetric=stab.symmetric if stab else None,
                         warm=warm)
             warm = lab
-            pt.leading = lab.leading
+            pt.leading, pt.stable, pt.stable_full = lab.leading, lab.stable, lab.stable_full
             if lab.leading_full is not None:
                 pt.leading_full, pt.sector = lab.leading_full, lab.sectors[0] if lab.sectors else None
                 pt.sectors = list(lab.sectors)
@@ -161,17 +163,21 @@ def grid(start: float, stop: float, step: float) -> np.ndarray:
 
 
 def leg_table(name: str, leg: SweepLeg, direction: str) -> Table:
+    """The leg as a table; stability columns NaN where not labelled, rates NaN where carried over."""
     unit = {"phi0": "rad"}.get(leg.parameter, "force")
-    t = Table(name, [leg.parameter, "X", "r", "held", "residual", "newton", "leading", "leading_full",
-                     "direction"],
-              [unit, "length", "length", "bool", "force_scale", "bool", "1/time", "1/time", "+1 up/-1 down"])
+    t = Table(name, [leg.parameter, "X", "r", "held", "residual", "newton", "stable", "stable_full", "leading",
+                     "leading_full", "direction"],
+              [unit, "length", "length", "bool", "force_scale", "bool", "bool", "bool", "1/time", "1/time",
+               "+1 up/-1 down"])
     sgn = 1.0 if direction == "up" else -1.0
-    for p in leg.points:
-        t.add(p.value, p.X, p.r, p.held, p.residual, p.method == "newton",
-              np.nan if p.leading is None else p.leading,
-              np.nan if p.leading_full is None else p.leading_full, sgn)
-    return t
 
+    def num(v) -> float:
+        return np.nan if v is None else float(v)
+
+    for p in leg.points:
+        t.add(p.value, p.X, p.r, p.held, p.residual, p.method == "newton", num(p.stable), num(p.stable_full),
+              num(p.leading), num(p.leading_full), sgn)
+    return t
 
 def critical_from_legs(up: SweepLeg | None, down: SweepLeg | None, parameter: str) -> dict:
     """Grid critical values, reported on the open side of the jump as the paper does.

@@ -107,7 +107,8 @@ def _structure(model: Model, symmetry: str, pin_mask: np.ndarray, sector: tuple[
     indptr = np.searchsorted(pc, np.arange(n + 1))
     pattern = sp.csc_matrix((np.ones(ukey.size), pr.astype(np.int32), indptr.astype(np.int32)), shape=(n, n))
     gather = np.where(keep, col_of, n)  # y extended by one 0: fixed coordinates read it
-    return dict(rows=rows, col_of=col_of, sign_of=sign_of, particles=particles, local=local, pattern=pattern, reps=reps, b_src=b_src, b_sign=b_sign, gather=gather,
+    return dict(rows=rows, col_of=col_of, sign_of=sign_of, particles=particles, local=local, pattern=pattern,
+                reps=reps, b_src=b_src, b_sign=b_sign, gather=gather,
                 jac_slot=slot.astype(np.intp), jac_src=src.astype(np.intp), jac_w=w, n_slots=int(ukey.size))
 
 
@@ -192,7 +193,8 @@ class DofMap:
     # --- maps -------------------------------------------------------------------
     def full(self, y: np.ndarray) -> np.ndarray:
         """The full state r (N, 3) of the free vector y: b + A y as a gather (A has one +/-1 per row)."""
-        return kernels.gather_state(self.b, self.sign_of, self._st["gather"], np.asarray(y, float)).reshape(self.N, 3)
+        r = kernels.gather_state(self.b, self.sign_of, self._st["gather"], np.asarray(y, float))
+        return r.reshape(self.N, 3)
 
     def free(self, r: np.ndarray) -> np.ndarray:
         """The free vector y read off a full state r (its representative coordinates)."""

@@ -188,10 +188,11 @@ def draw_sweep(axes, v: View) -> None:
         t = v.table(name)
         if t is None:
             continue
-        p, X, held, lead = t.column(parameter), t.column("X"), t.column("held") == 1, t.column("leading_full")
+        p, X, held = t.column(parameter), t.column("X"), t.column("held") == 1
+        stable_full = t.column("stable_full")  # NaN where not labelled
         ax.plot(p, X, **style, label=lab, zorder=2)
         spans += _held_spans(p, held)
-        unstable = np.isfinite(lead) & (lead > 0) & ~held
+        unstable = np.isfinite(stable_full) & (stable_full == 0) & ~held
         broken += list(zip(p[unstable], X[unstable], strict=True))
     for k, (a, b) in enumerate(spans):
         ax.plot([a, b], [0.0, 0.0], **HELD, zorder=1, label="_" if k else "held (contact)")

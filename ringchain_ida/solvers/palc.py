@@ -246,6 +246,7 @@ def pseudo_arclength(
     direction: int = +1,
     events: Sequence[Event] | None = None,
     stability: Callable[[np.ndarray, float], Any] | None = None,
+    hit_stability: Callable[[np.ndarray, float], Any] | None = None,
     observable: Callable[[np.ndarray, float], float] | None = None,
     y_scale: float | np.ndarray = 1.0,
     p_scale: float = 1.0,
@@ -266,7 +267,8 @@ def pseudo_arclength(
     The branch stops when p leaves ``p_range`` (located: events ``p_min`` / ``p_max``),
     after ``max_steps``, at a terminal event, or when the step falls below ``ds_min``.
     Folds are located to ``s_tol`` in arclength, i.e. p_fold to the corrector's accuracy.
-    A step whose corrector (or a location on it) fails is rejected and halved.
+    A step whose corrector (or a location on it) fails is rejected and halved.  ``stability`` labels
+    the branch points in order; ``hit_stability`` (default ``stability``) the located folds.
     """
     wall0 = time.perf_counter()
     y0 = np.asarray(y0, float)
@@ -313,7 +315,8 @@ def pseudo_arclength(
                 y_f, p_f = arc.point(s_f)
                 tf = arc.tangent(s_f)
                 fh = rec.hit("fold", y_f, p_f, tf, s_total + s_f, tf[1])
-                fh.label = stability(y_f, p_f) if stability is not None else None
+                exact = hit_stability or stability  # a located fold is labelled on its own, not along the branch
+                fh.label = exact(y_f, p_f) if exact is not None else None
                 new_hits.append(fh)
             for s_e, k in found:
                 if s_e <= s_end:

@@ -274,6 +274,49 @@ def full_space_stability(problem: Problem, r: np.ndarray, k: int = LEADING_K,
     return Stability(allv, zero, scale, None, best[1], tied, per_sector=per)
 
 
+DECIDED = 1e-6
+"""A computed label may be carried over only if its leading rates are farther than DECIDED x rate_scale from 0
+(a state at a fold or a branch point is marginal: its neighbours' verdicts must be computed)."""
+
+REFRESH = 8
+"""Along a branch, the eigen-solver runs at least every REFRESH points even when no determinant changed sign."""
+
+
+def det_sign(J: sp.spmatrix) -> int:
+    """sign(det J) from its LAPACK band LU (``ShiftInvert`` at shift 0): the product of U's diagonal signs
+    times the parity of the row interchanges; 0 if J is singular to working precision."""
+    si = ShiftInvert(J.tocsc(), 0.0)
+    if si.band is None:
+        lu = si.lu
+        d = lu.U.diagonal()
+        perm = lu.perm_r
+        sign = int(np.prod(np.sign(d))) * _parity(perm) * _parity(lu.perm_c)
+        return sign
+    lub, piv, ml, mu = si.band
+    d = lub[ml + mu]
+    if not np.all(np.isfinite(d)) or np.any(d == 0.0):
+        return 0
+    swaps = int(np.count_nonzero(piv != np.arange(piv.size)))
+    return int(np.prod(np.sign(d))) * (-1 if swaps % 2 else 1)
+
+
+def _parity(perm: np.ndarray) -> int:
+    """+1 for an even permutation, -1 for an odd one."""
+    perm = np.asarray(perm)
+    seen = np.zeros(perm.size, bool)
+    sign = 1
+    for i in range(perm.size):  # cycles (only for the rare wide-band fallback)
+        if not seen[i]:
+            j, length = i, 0
+            while not seen[j]:
+                seen[j] = True
+                j = perm[j]
+                length += 1
+            if length % 2 == 0:
+                sign = -sign
+    return sign
+
+
 @dataclass(frozen=True)
 class Label:
     """The stability verdict of a steady state: symmetric unknowns and (optionally) the full space.
@@ -281,6 +324,10 @@ class Label:
     ``stable_full`` / ``leading_full`` are None when the full space was not asked for; the
     symmetric spectrum is part of the full one, so the full label is never better.
     ``sectors`` lists every symmetry sector tied for the leading full-space rate.
+    ``dets``: sign(det J) of each sector computed (only labels with no exact zero mode and rates off zero carry
+over, ``decided``); ``inferred``: the verdict was carried over from the
+    previous point of a branch because no determinant changed sign (``label``), its rates not computed
+    (``leading`` NaN, reported as null).
     """
 
     stable: bool
@@ -290,6 +337,9 @@ class Label:
     sectors: tuple[tuple[int, int], ...] = ()
     symmetric: Stability | None = field(default=None, repr=False, compare=False)  # for reuse
     full: Stability | None = field(default=None, repr=False, compare=False)  # for warm starts
+    dets: tuple[tuple[tuple[int, int], int], ...] = ()
+    inferred: int = 0  # points carried over since the last eigen-solve
+    decided: bool = False  # the computed rates were clearly off zero (DECIDED): a verdict later points may inherit
 
     @property
     def start(self) -> np.ndarray | None:
@@ -297,23 +347,54 @@ class Label:
         return self.symmetric.start if self.symmetric is not None else None
 
     def as_dict(self) -> dict:
-        out = {"stable": self.stable, "leading": self.leading}
+        lead = None if self.inferred else self.leading
+        out = {"stable": self.stable, "leading": lead}
         if self.stable_full is not None:
-            out.update(stable_full=self.stable_full, leading_full=self.leading_full)
+            out.update(stable_full=self.stable_full, leading_full=None if self.inferred else self.leading_full)
         return out
 
 
+def _dets(problem: Problem, r: np.ndarray, full_space: bool) -> tuple[tuple[tuple[int, int], int], ...]:
+    c = problem.constraints
+    secs = problem.model.sectors(c.symmetry) if full_space else [c.sector]
+    out = []
+    for sec in secs:
+        pr = problem if sec == c.sector else Problem(problem.model, c.with_(sector=sec))
+        out.append((sec, det_sign(pr.jac_matrix_at(r))))
+    return tuple(out)
+
+
 def label(problem: Problem, r: np.ndarray, *, full_space: bool = False, symmetric: Stability | None = None,
-          v0: np.ndarray | None = None, k: int = LEADING_K, warm: Label | None = None) -> Label:
+          v0: np.ndarray | None = None, k: int = LEADING_K, warm: Label | None = None,
+          track: bool = True) -> Label:
     """The one stability label: ``stability`` in ``problem``'s unknowns, then sector by sector.
 
     ``symmetric``: the result in ``problem``'s unknowns if already computed; ``warm``: the label of a
     nearby state in the same unknowns (a warm start, see the module docstring); ``v0`` an ARPACK start.
+
+    With ``warm`` and ``track``, the sign of each sector's det J is compared with the previous point's:
+    a real eigenvalue crossing zero (a fold, a symmetry-breaking pitchfork) flips it.  If none flipped,
+    the verdict is carried over (``inferred``), at the cost of one band LU per sector; the eigen-solver
+    runs where a sign changed, at least every ``REFRESH`` points, and whenever ``symmetric`` is given.
+    A complex pair crossing the imaginary axis keeps the signs: it is caught at the next refresh.
     """
+    if track and warm is not None and symmetric is None and warm.dets and warm.decided and warm.inferred < REFRESH:
+        if bool(warm.stable_full is not None) == full_space:
+            dets = _dets(problem, r, full_space)
+            if dets == warm.dets and all(sgn != 0 for _, sgn in dets):
+                nan = float("nan")
+                return Label(warm.stable, nan, warm.stable_full, None if warm.stable_full is None else nan, (),
+                             warm.symmetric, warm.full, dets, warm.inferred + 1, True)
+    dets = _dets(problem, r, full_space) if track else ()
     sym = symmetric or stability(problem, r, k, v0, warm=warm.symmetric if warm is not None else None)
+    margin = DECIDED * problem.model.rate_scale
     if not full_space:
-        return Label(sym.stable, sym.leading.real, symmetric=sym)
+        return Label(sym.stable, sym.leading.real, symmetric=sym, dets=dets,
+                     decided=abs(sym.leading.real) > margin and not sym.zero_modes)
     full = full_space_stability(problem, r, k, symmetric=sym, warm=warm.full if warm is not None else None)
     lead = max(full.leading.real, sym.leading.real)
+    # an exact zero mode makes its sector's det sign round-off: no verdict can be carried over then
+    decided = abs(sym.leading.real) > margin and not full.zero_modes and all(
+        abs(st.leading.real) > margin for st in full.per_sector.values() if st.eigenvalues.size)
     return Label(sym.stable, sym.leading.real, bool(full.stable and sym.stable), lead,
-                 tuple(full.sectors), symmetric=sym, full=full)
+                 tuple(full.sectors), symmetric=sym, full=full, dets=dets, decided=decided)
