@@ -185,3 +185,79 @@ def draw_critical(axes, v: View) -> None:
     ax.set_ylabel("critical value")
     ax.legend(fontsize=7)
     ax.set_title(f"{v.panel.id}: critical values{v.tag}", fontsize=9)
+
+
+def _sectors_text(secs) -> str:
+    return ", ".join(f"({int(a):+d},{int(b):+d})" for a, b in secs or [])
+
+
+def draw_branch_point(axes, v: View) -> None:
+    """The symmetric branch X(p), its branch point, the bifurcating branch; and the critical mode."""
+    ax, ax2 = axes
+    parameter, res = v.panel.parameter, v.results
+    t = v.table("symmetric_branch")
+    if t is not None:
+        p, X, st, full = t.column(parameter), t.column("X"), t.column("stable") == 1, t.column("stable_full")
+        ax.plot(p, X, "-", color="0.7", lw=0.8)
+        ax.plot(p[st], X[st], **STABLE, label="stable (symmetric)")
+        ax.plot(p[~st], X[~st], **UNSTABLE, label="unstable")
+        broken = st & (full == 0)
+        if broken.any():
+            ax.plot(p[broken], X[broken], **BROKEN, label="full-space unstable")
+    b = v.table("bifurcating_branch")
+    if b is not None:
+        side, p, X, st = b.column("side"), b.column(parameter), b.column("X"), b.column("stable") == 1
+        for s in (-1.0, 1.0):
+            k = side == s
+            ax.plot(p[k], X[k], "-", color="tab:green", lw=1.0 if s > 0 else 0.6,
+                    label="bifurcating branch" if s > 0 else None)
+        ax.plot(p[st], X[st], "o", ms=2, mfc="none", color="tab:green", ls="none", label="bifurcating, stable")
+    bp = res.get(f"branch_point_{parameter}")
+    if bp is not None:
+        tag = res.get("bifurcation") or ""
+        ax.plot([bp], [res["branch_point_X"]], "k*", ms=9,
+                label=f"branch point {bp:.8f} {_sectors_text(res.get('branch_point_sectors'))} {tag}")
+    for f in res.get("symmetric_folds", []):
+        ax.plot([f[parameter]], [f["X"]], "ks", ms=4, mfc="none")
+    ax.set_xlabel(label(parameter))
+    ax.set_ylabel("$X$")
+    ax.legend(fontsize=6)
+    ax.set_title(f"{v.panel.id}: symmetry-breaking branch point{v.tag}", fontsize=9)
+    m = v.table("critical_mode")
+    if m is not None:
+        i = m.column("i")
+        for c, col in (("dx", "tab:blue"), ("dy", "tab:orange"), ("dz", "tab:green")):
+            ax2.plot(i, m.column(c), lw=0.9, color=col, label=f"$\\delta {c[1]}_i$")
+        ax2.set_xlabel("$i$")
+        ax2.set_ylabel("critical mode (max 1)")
+        ax2.legend(fontsize=7)
+    ax2.set_title(f"{v.panel.id}: the critical mode {_sectors_text(res.get('branch_point_sectors'))}", fontsize=9)
+
+
+def draw_fold_curve(axes, v: View) -> None:
+    """The fold curve (and the branch-point curve) in the plane of the two parameters, with the grid."""
+    (ax,) = axes
+    panel, res = v.panel, v.results
+    p1, p2 = panel.parameter, panel.second
+    t = v.table("fold_curve")
+    if t is not None:
+        ax.plot(t.column(p2), t.column(p1), "-", color="tab:blue", lw=1.2, label="fold (continued)")
+    g = v.table("fold_curve_grid")
+    if g is not None:
+        ax.plot(g.column(p2), g.column("grid"), "D", ms=4, mfc="none", color="k", ls="none",
+                label="one-parameter folds (grid)")
+    b = v.table("branch_point_curve")
+    if b is not None:
+        ax.plot(b.column(p2), b.column(p1), "--", color="tab:red", lw=1.0,
+                label="branch point (full-space stability lost)")
+    c = v.table("branch_point_check")
+    if c is not None:
+        ax.plot(c.column(p2), c.column("located"), "x", ms=5, color="tab:red", ls="none",
+                label="one-parameter branch points")
+    cusp = res.get(f"cusp_{p2}")
+    if cusp is not None:
+        ax.plot([cusp], [res[f"cusp_{p1}"]], "k*", ms=9, label=f"fold meets contact: {label(p2)} = {cusp:.6f}")
+    ax.set_xlabel(label(p2))
+    ax.set_ylabel(label(p1))
+    ax.legend(fontsize=7)
+    ax.set_title(f"{panel.id}: fold curve{v.tag}", fontsize=9)

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from ..experiments import dynamics, studies
+from ..experiments import bifurcations, dynamics, studies
 from ..experiments.base import ExperimentResult
 from ..model.base import Model
 from ..solvers.steady import SteadySolver
@@ -111,4 +111,19 @@ KINDS: dict[str, PanelKind] = {
         lambda p, c: studies.continuation_study(c.model, p.parameter, c.solver, c.symmetry, p_max=p.p_max,
                                                 ds_max=p.ds_max, full_space=p.full_space, compare_at=p.compare_at),
         lambda p: 1, _simple(draw.draw_continuation)),
+    "branch_point": PanelKind(
+        schema.BranchPointPanel,
+        lambda p, c: bifurcations.branch_point_study(
+            c.model, p.parameter, c.solver, c.symmetry, p_max=p.p_max, ds_max=p.ds_max, full_space=p.full_space,
+            sectors=p.sectors, switch_branches=p.switch, switch_sectors=p.switch_sectors,
+            switch_steps=p.switch_steps, switch_ds_max=p.switch_ds_max, stop_at_return=p.stop_at_return,
+            confirm_tol=p.confirm_tol),
+        lambda p: 2, _simple(draw.draw_branch_point)),
+    "fold_curve": PanelKind(
+        schema.FoldCurvePanel,
+        lambda p, c: bifurcations.fold_curve_study(
+            c.model, p.parameter, p.second, p.range, c.solver, c.symmetry, p_max=p.p_max, grid=p.grid,
+            ds=p.ds, ds_max=p.ds_max, max_steps=p.max_steps, X_points=p.X_points, branch_point=p.branch_point,
+            branch_point_check=p.branch_point_check, progress=c.progress),
+        lambda p: 1, _simple(draw.draw_fold_curve)),
 }

@@ -294,8 +294,82 @@ class ContinuationPanel(PanelBase):
                                     "branch is reported (cross-checks against sweeps)")
 
 
+class BranchPointPanel(PanelBase):
+    """Symmetry-breaking branch points of the symmetric branch (continued from 0), and the branch they start.
+
+    A branch point is where a symmetry sector's block of the full-space Jacobian is singular: located by
+    the extended system, reported with every sector vanishing there (two when they are isospectral),
+    confirmed by Brent on the sector's leading eigenvalue along the branch (they must agree to
+    ``confirm_tol``), and the bifurcating branch switched onto in the fixed space of the mode's isotropy
+    and continued with full-space stability labels: ``bifurcation`` is subcritical or supercritical.
+    """
+
+    kind: Literal["branch_point"]
+    parameter: Literal["F", "phi0"]
+    p_max: float | None = Field(None, gt=0, description="end of the continuation range (default: pi for phi0, "
+                                "4 x force scale for F)")
+    ds_max: float = Field(0.05, gt=0, le=1, description="largest arclength step of the symmetric branch")
+    full_space: bool = Field(False, description="also label the symmetric branch in the full space (slower)")
+    sectors: list[tuple[Literal[-1, 1], Literal[-1, 1]]] | None = Field(
+        None, description="sectors (chi1, chi2) scanned (default: every non-symmetric sector)")
+    switch: bool = Field(True, description="switch onto the bifurcating branch at the first branch point")
+    switch_sectors: Literal["first", "all"] = Field(
+        "first", description="switch along the first vanishing sector's mode, or along each of them")
+    switch_steps: int = Field(80, ge=1, le=5000, description="largest number of steps of each half of the "
+                              "bifurcating branch")
+    switch_ds_max: float = Field(0.05, gt=0, le=1, description="largest arclength step of the bifurcating branch")
+    stop_at_return: bool = Field(True, description="end a half where it comes back through the branch point "
+                                 "(a closed loop)")
+    confirm_tol: float = Field(1e-6, gt=0, le=1e-2, description="the extended system and the leading eigenvalue "
+                               "must agree to this x the parameter's scale")
+
+
+class FoldCurvePanel(PanelBase):
+    """The fold of the branch in ``parameter`` continued in a second parameter (the extended system).
+
+    Starts from the fold of the one-parameter continuation at ``range[0]`` and ends at ``range[1]`` or where
+    the fold reaches the contact boundary (X = 0), where the hysteresis closes: ``cusp_<second>``.  At
+    every value of ``grid`` the curve is compared with the one-parameter fold of a ``critical_vs`` panel
+    (``grid_max_difference``).  ``branch_point``: the first symmetry-breaking branch point continued
+    likewise (where the symmetric open branch loses full-space stability), checked at
+    ``branch_point_check`` against branch points located on one-parameter continuations.
+    """
+
+    kind: Literal["fold_curve"]
+    parameter: Literal["F", "phi0"]
+    second: Literal["K_prime", "P"] = Field("K_prime", description="the second parameter")
+    range: tuple[float, float] = Field(..., description="the second parameter's range: the curve starts at "
+                                       "the first value")
+    p_max: float | None = Field(None, gt=0, description="largest value of the parameter on the curve (default: "
+                                "pi for phi0, 4 x force scale for F)")
+    grid: list[float] = Field(default_factory=list, description="second-parameter values at which the curve is "
+                              "compared with one-parameter folds")
+    X_points: int = Field(40, ge=5, le=2000, description="points of each grid fold's fixed-X scan")
+    ds: float = Field(0.05, gt=0, le=1, description="first arclength step of the curve")
+    ds_max: float = Field(0.2, gt=0, le=2, description="largest arclength step of the curve")
+    max_steps: int = Field(400, ge=1, le=20000, description="largest number of curve steps")
+    branch_point: bool = Field(False, description="also continue the first branch point in the second parameter")
+    branch_point_check: list[float] = Field(default_factory=list, description="second-parameter values at which "
+                                            "the branch-point curve is compared with one-parameter branch points")
+
+    def parameter_values(self) -> dict[str, tuple[str, list[float]]]:
+        return {"range": (self.second, list(self.range)), "grid": (self.second, self.grid),
+                "branch_point_check": (self.second, self.branch_point_check)}
+
+    @model_validator(mode="after")
+    def _range(self) -> FoldCurvePanel:
+        lo, hi = self.range
+        if not lo < hi:
+            raise ValueError(f"range: the second value must exceed the first, got {list(self.range)}")
+        for name in ("grid", "branch_point_check"):
+            bad = [v for v in getattr(self, name) if not lo <= v <= hi]
+            if bad:
+                raise ValueError(f"{name}: values outside range {list(self.range)}: {bad}")
+        return self
+
+
 PANELS: tuple[type[PanelBase], ...] = (RadiusPanel, ProfilesPanel, SweepPanel, FixedXPanel, CriticalPanel,
-                                       MoviePanel, ContinuationPanel)
+                                       MoviePanel, ContinuationPanel, BranchPointPanel, FoldCurvePanel)
 """Every panel schema; ``kinds.KINDS`` pairs each with its study and drawing (a test checks they match)."""
 Panel = Annotated[typing.Union[PANELS], Field(discriminator="kind")]  # noqa: UP007
 
