@@ -8,6 +8,13 @@ panels:
     driven: F
     values: [0, 32, 64, 128, 192, 256, 320, 384, 448, 512, 576, 640, 768, 1024]
     refine_closing: true
+  - id: fold_curve
+    kind: fold_curve
+    key: fold_curve
+    parameter: F
+    second: K_prime
+    range: [0, 1024]
+    grid: [0, 32, 64, 128, 192, 256, 320, 384, 448, 512, 576, 640, 768, 1024]
 expect:
   - quantity: critical_vs_K_prime.0.lower
     value: critical_vs_K_prime.0.release_theory
@@ -26,3 +33,23 @@ expect:
     tol: 0.0
     source: "Sec. II: 'the subcritical bifurcation changes into the supercritical bifurcation as K'' increases': the closing lies above K' = K"
     tol_reason: "a sign: the hysteresis is still open at K' = K"
+  - quantity: fold_curve.grid_max_difference
+    value: 0
+    tol: 1.0e-8
+    source: "the fold curve continued in K' (extended system) against the grid of one-parameter folds (critical_vs, exact fixed-X maxima) at every grid K' with a fold"
+    tol_reason: "two exact methods; both converge to ~1e-10"
+  - quantity: fold_curve.grid_consistent
+    value: 1
+    tol: 0.0
+    source: "the curve exists (reaches the K') exactly where the grid finds a fold: it ends at the contact before K' = 576"
+    tol_reason: "a flag"
+  - quantity: fold_curve.cusp_K_prime_scaled
+    value: closing_K_prime_over_K
+    tol: 1.0e-6
+    source: "the codimension-two point where the fold meets the contact boundary X = 0 (an event on the curve) against the bisection of the slope dF*/dX at X = 0 (refine_closing)"
+    tol_reason: "the bisection stops at 1e-6 K in K' (xtol); the curve's event is located to 1e-12 in arclength"
+  - quantity: fold_curve.cusp_X
+    value: 0
+    tol: 1.0e-10
+    source: "the curve ends on the contact boundary X = 0"
+    tol_reason: "located by Brent on the gap"
