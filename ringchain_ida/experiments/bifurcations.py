@@ -299,7 +299,10 @@ class Switch:
 
     def summary(self) -> dict:
         r = self.result
+        m = self.family.model
+        scaled = r.a2 * self.family.n * m.length_scale**2 / m.parameter_scale(self.point.parameter)
         return {"sector": list(self.sector), "symmetry": self.symmetry, "bifurcation": r.label, "a2": r.a2,
+                "a2_scaled": scaled,
                 "a2_sides": {str(k): v for k, v in r.a2_sides.items()}, "a2_normal_form": r.a2_normal_form,
                 "coefficients": [float(x) for x in r.coeffs],
                 "critical_eigenvalue": {str(k): v for k, v in r.critical_eigenvalue.items()},
@@ -579,7 +582,8 @@ def branch_point_study(model: Model, parameter: str, solver: SteadySolver, symme
     Results: ``branch_point_<parameter>``, ``branch_point_X``, ``branch_point_sector`` (located in),
     ``branch_point_sectors`` (every sector vanishing there), ``branch_point_eigenvalues``,
     ``branch_point_confirmed_by`` (the second method and the difference), ``bifurcation`` ("subcritical" /
-    "supercritical" from the bifurcating branch), ``a2`` (p - p* = a2 s^2), ``a2_normal_form``,
+    "supercritical" from the bifurcating branch), ``a2`` (p - p* = a2 s^2, s = v.(y - y*), |v| = 1),
+    ``a2_scaled`` (p - p* = a2_scaled (rms(y - y*) / length scale)^2 in the parameter's scale), ``a2_normal_form``,
     ``bifurcating`` (per switched sector: folds, returns, contacts), ``branch_points`` (all located points).
     """
     out = ExperimentResult()
@@ -643,7 +647,7 @@ def branch_point_study(model: Model, parameter: str, solver: SteadySolver, symme
         first = sw_all[_sector_key(secs[0])]
         labels = {v["bifurcation"] for v in sw_all.values()}
         res.update({"bifurcation": first["bifurcation"] if len(labels) == 1 else "mixed: " + ", ".join(
-            f"{k} {v['bifurcation']}" for k, v in sw_all.items()), "a2": first["a2"],
+            f"{k} {v['bifurcation']}" for k, v in sw_all.items()), "a2": first["a2"], "a2_scaled": first["a2_scaled"],
             "a2_normal_form": first["a2_normal_form"], "bifurcating": sw_all})
     else:
         res["bifurcation"] = None
