@@ -20,7 +20,7 @@ from ringchain_ida.experiments.continuation import continue_model
 from ringchain_ida.experiments.states import start_state
 from ringchain_ida.experiments.studies import critical_study
 from ringchain_ida.model.chain import mirror_group
-from ringchain_ida.solvers.testfunctions import probe_dependence
+from ringchain_ida.solvers.testfunctions import SingularityTest, probe_dependence
 
 N_TWIST = 128
 
@@ -56,6 +56,13 @@ def test_sector_dependence_from_the_stencil_contains_the_probed_one(twist) -> No
     assert probed.shape == structural.shape
     assert (probed.astype(int) - probed.multiply(structural).astype(int)).nnz == 0
     assert structural.nnz <= 2 * probed.nnz  # not much more than needed (all 3 coordinates of each site)
+    # the gradient of w.M v from two full-space Jacobians equals the coloured difference over the pattern
+    test = SingularityTest(blk, grad="dependence", dependence=structural, y_scale=seg.family.model.length_scale)
+    test.initialize(b.states[5], (b.p[5],))
+    tv = test.value(b.states[5], (b.p[5],))
+    ref, _ = test.gradient(b.states[5], (b.p[5],), tv)
+    got = -blk.gradient(b.states[5], b.p[5], tv.v, tv.w)
+    assert np.max(np.abs(got - ref)) < 1e-6 * np.max(np.abs(ref))
 
 
 def test_twist_branch_point_sectors_mode_and_second_method(twist) -> None:

@@ -40,7 +40,7 @@ import scipy.sparse as sp
 from scipy.optimize import brentq
 
 from ..model.base import Model, ParameterError
-from ..model.dofs import SYMMETRIES
+from ..model.dofs import SYMMETRIES, full_jacobian
 from ..model.problem import Constraints, Problem
 from ..solvers.bifurcation import (
     BranchSwitch,
@@ -108,10 +108,32 @@ class SectorBlock:
         ok = cols >= 0
         return sp.csr_matrix((np.ones(ok.sum(), bool), (rows[ok], cols[ok])), shape=(sec.n, sym.n))
 
+    def gradient(self, y: np.ndarray, p: float, v: np.ndarray, w: np.ndarray, step: float = 1e-6) -> np.ndarray:
+        """d(w.M(y, p) v)/dy with v, w fixed: two full-space Jacobians instead of a coloured difference of M.
+
+        With W = S^T w and V = A v (the sector's row selection and map, as full vectors), w.M v = W.J(r) V,
+        and as D^2 f is symmetric its gradient in r is [d/de J(r + e V)]^T W (one central difference);
+        r = A_sym y + b maps it to the symmetric unknowns (A_sym^T).
+        """
+        pr = self.problem(p)
+        d = pr.dofs
+        r = self.family.full(y, p)
+        V = d.A @ np.asarray(v, float)
+        W = np.zeros(V.size)
+        W[d.rows] = w
+        h = step * self.family.model.length_scale / max(float(np.max(np.abs(V))), 1e-300)
+        dJ = full_jacobian(pr.model, r + h * V.reshape(r.shape)) - full_jacobian(pr.model, r - h * V.reshape(r.shape))
+        return self.family.ref.dofs.A.T @ (dJ.T @ W) / (2.0 * h)
+
     def mode_full(self, v: np.ndarray, p: float) -> np.ndarray:
         """A sector vector as a perturbation of the full state (n_sites, 3)."""
         dofs = self.problem(p).dofs
         return (dofs.A @ np.asarray(v, float)).reshape(dofs.N, 3)
+
+
+def _grad1(block: SectorBlock) -> Callable:
+    """``SectorBlock.gradient`` in the signature of ``SingularityTest``'s ``grad`` (one parameter)."""
+    return lambda y, ps, v, w: block.gradient(y, ps[0], v, w)
 
 
 def isotropy_symmetry(model: Model, symmetry: str, sector: tuple[int, int]) -> str | None:
@@ -225,7 +247,7 @@ def _segment_branch_points(parameter: str, si: int, seg: Segment, sectors, k: in
     found: list[tuple[Any, tuple[int, int], SectorBlock]] = []
     for sec in scan:
         block = SectorBlock(fam, tuple(sec))
-        pts = locate_singular(fam.G, fam.J, fam.Gp, states, ps, M=block, dependence=block.dependence(),
+        pts = locate_singular(fam.G, fam.J, fam.Gp, states, ps, M=block, grad=_grad1(block),
                               y_scale=m.length_scale, p_scale=scale, f_scale=m.force_scale, ftol=1e-10)
         for q in pts:
             if not math.isfinite(q.p):
@@ -478,14 +500,21 @@ class TwoParameterFamily:
         """M(y, p1, p2): the sector block at (y, p1) of the family at p2."""
 
         def M(y: np.ndarray, a: float, b: float):
-            key = (float(b), tuple(sector))
-            blk = self._blocks.get(key)
-            if blk is None:
-                blk = SectorBlock(self.family(b), sector)
-                self._put(self._blocks, key, blk)
-            return blk(y, a)
+            return self._block(b, sector)(y, a)
 
         return M
+
+    def _block(self, b: float, sector: tuple[int, int]) -> SectorBlock:
+        key = (float(b), tuple(sector))
+        blk = self._blocks.get(key)
+        if blk is None:
+            blk = SectorBlock(self.family(b), sector)
+            self._put(self._blocks, key, blk)
+        return blk
+
+    def sector_gradient(self, sector: tuple[int, int]) -> Callable:
+        """d(w.M v)/dy of ``sector``'s block (``SectorBlock.gradient``) as ``SingularityTest``'s ``grad``."""
+        return lambda y, ps, v, w: self._block(ps[1], sector).gradient(y, ps[0], v, w)
 
     def dependence(self, sector: tuple[int, int]) -> sp.csr_matrix:
         return SectorBlock(self.family(getattr(self.model, self.p2)), sector).dependence()
@@ -520,7 +549,7 @@ def _curve(fam: TwoParameterFamily, kind: str, y0: np.ndarray, a0: float, b0: fl
     opts = dict(p1_range=tuple(p1_range), p2_range=tuple(p2_range), y_scale=m.length_scale,
                 p_scale=(m.parameter_scale(fam.p1), m.parameter_scale(fam.p2)), f_scale=m.force_scale, ftol=ftol)
     if sector is not None:
-        opts.update(M=fam.sector(sector), dependence=fam.dependence(sector))
+        opts.update(M=fam.sector(sector), grad=fam.sector_gradient(sector))
     evs = [CurveEvent("contact", fam.gap, terminal=True, direction=-1)] if contact else []
     cv = continue_singular_curve(fam.G, fam.J, None, y0, a0, b0, ds=ds, ds_max=ds_max, max_steps=max_steps,
                                  direction=direction, events=evs, cusp=cusp and sector is None, **opts)
