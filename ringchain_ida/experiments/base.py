@@ -87,3 +87,20 @@ class Progress(Protocol):
 def no_progress(items: Iterable, total: int | None = None, desc: str = "") -> Iterable:
     return items
 
+
+
+NULLS = "nulls"
+"""The key of the dict {result path: reason} next to results that could not be computed."""
+
+
+def set_null(results: dict[str, Any], key: str, reason: str) -> None:
+    """``results[key] = None`` with its ``reason`` in ``results["nulls"]`` (the one null mechanism).
+
+    ``key`` may be a dotted path below ``results`` (``critical_vs_P.3.upper``): the value there is
+    set by the caller; only the reason is recorded under that path.  A quantity that could not be
+    computed is never a number: it is null, and its reason says why (``runner.checks.nulls``
+    lists them, a check against one fails, ``run`` names each on stderr).
+    """
+    if "." not in key:
+        results[key] = None
+    results.setdefault(NULLS, {})[key] = reason

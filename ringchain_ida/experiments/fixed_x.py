@@ -7,6 +7,13 @@ branches are p*(X), the parameter value at which v(X, p) = 0, traced in X.
 
 * The fold (upper critical value) is the maximum of p*(X), located by bounded
   Brent minimisation to ``xtol`` in X (the parameter converges quadratically).
+  It is accepted only when it is bracketed (``bracket_fold``): a maximum strictly
+  inside the scanned X range whose neighbours on both sides are converged branch
+  points (the scan extends towards X0 or X = 0, or refines next to unconverged
+  points, until it is), and confirmed by a second method (``confirm_fold``): the
+  pseudo-arclength continuation of the free problem from the bracketing branch point
+  on the stable side through the fold must find the same fold value to ``FOLD_RTOL``.
+  A disagreement is an error (``FoldDisagreement``), never a footnote.
 * The release threshold (lower critical value) is p with v(0, p) = 0: the held
   state is the fixed-X state at X = 0, and it is released when v turns outward.
 * For p = F the fixed-X states do not depend on F (F acts on the pinned pair
@@ -23,8 +30,22 @@ from scipy.optimize import brentq, minimize_scalar
 from ..model.base import Model
 from ..model.problem import Constraints, Problem
 from ..solvers.errors import SolverError
+from ..solvers.palc import Event, pseudo_arclength
 from ..solvers.stability import label
 from ..solvers.steady import SteadySolver, SteadyState
+from .continuation import ModelFamily
+
+FOLD_RTOL = 1e-6
+"""Largest relative difference |p_continuation - p_fixed_X| / max(|p|, parameter scale) accepted."""
+
+STATIONARY_TOL = 1e-6
+"""Largest residual (x force scale) of the free (or held, at X = 0) problem at a fixed-X state taken as
+stationary: the fixed-X condition pins whole sites, and only where the model's symmetry makes the
+other pinned coordinates force-free is v(X, p) = 0 a steady state of the model."""
+
+
+class FoldDisagreement(RuntimeError):
+    """The fixed-X fold and the continuation's fold differ by more than ``FOLD_RTOL`` (an error)."""
 
 
 @dataclass
@@ -118,12 +139,16 @@ class FixedXScanner:
 
     def fold(self, Xs: np.ndarray, ps: np.ndarray, bracket: tuple[float, float],
              xtol: float = 1e-8) -> tuple[float, float]:
-        """(X_fold, p_fold): the maximum of p*(X), refined from the best scan point."""
-        ok = np.isfinite(ps)
-        Xs, ps = Xs[ok], ps[ok]
-        i = int(np.argmax(ps))
-        lo = Xs[max(i - 1, 0)]
-        hi = Xs[min(i + 1, Xs.size - 1)]
+        """(X_fold, p_fold): the maximum of p*(X), refined from the best scan point.
+
+        The maximum must lie strictly inside the scan with finite (converged) neighbours
+        on both sides, else ``ValueError`` (``bracket_fold`` extends the scan until it does).
+        """
+        ps = np.asarray(ps, float)
+        i = int(np.argmax(np.where(np.isfinite(ps), ps, -np.inf)))
+        if not (0 < i < ps.size - 1 and np.isfinite(ps[i - 1]) and np.isfinite(ps[i + 1])):
+            raise ValueError(f"the maximum of p*(X) at X = {Xs[i]:.6g} is not bracketed by converged branch points")
+        lo, hi = Xs[i - 1], Xs[i + 1]
         res = minimize_scalar(lambda X: -self.p_star(X, bracket, float(ps[i])), bounds=(min(lo, hi), max(lo, hi)),
                               method="bounded", options={"xatol": xtol})
         return float(res.x), float(-res.fun)
@@ -145,9 +170,174 @@ class FixedXScanner:
         s2 = (self.p_star(2 * d, bracket, p0) - p0) / (2 * d)
         return 2 * s1 - s2
 
+    def free_residual(self, X: float, p: float) -> float:
+        """max|dr/dt| / force scale of the fixed-X state (X, p) in the problem without the fixed-X pins.
+
+        The free problem for X > 0, the held one for X = 0.  Near 0 (< ``STATIONARY_TOL``) where
+        v(X, p) = 0 makes the state a steady state of the model; large where the pins also hold
+        other coordinates of the pinned sites against a force (a mirror symmetry broken).
+        """
+        st = self.state(X, p)
+        m = self.model.with_(**{self.parameter: p})
+        pr = Problem(m, self.base.with_(fixed_X=None, hold=X == 0.0))
+        return float(np.max(np.abs(pr.rhs(pr.free(st.r))))) / m.force_scale
+
     def label(self, X: float, p: float) -> dict:
         """Stability of the stationary state (X, p) as a state of the free problem."""
         st = self.state(X, p)
         m = self.model.with_(**{self.parameter: p})
         free = Problem(m, self.base.with_(fixed_X=None, hold=False))
         return label(free, st.r, full_space=True).as_dict()
+
+
+@dataclass
+class FoldSearch:
+    """The branch p*(X) as scanned (X descending, extended or refined) and its bracketed maximum.
+
+    ``fold_X``/``fold_p`` are None with ``reason`` when no maximum is bracketed; ``subcritical``
+    is True (a bracketed fold above the release), False (p*(X) is largest at X = 0, the release,
+    on a branch without unconverged points: supercritical) or None (undecided, see ``reason``).
+    ``neighbours``: the converged branch points (X, p) on either side of the maximum.
+    """
+
+    X: np.ndarray
+    p: np.ndarray
+    fold_X: float | None = None
+    fold_p: float | None = None
+    subcritical: bool | None = None
+    reason: str | None = None
+    neighbours: tuple[tuple[float, float], tuple[float, float]] | None = None
+    extended: int = 0
+    refined: int = 0
+
+
+def _span(X: list[float]) -> str:
+    return f"X in [{min(X):.6g}, {max(X):.6g}]"
+
+
+def bracket_fold(sc: FixedXScanner, Xs: np.ndarray, ps: np.ndarray, release: float | None,
+                 bracket: tuple[float, float], X_top: float, *, rounds: int = 12, xtol: float = 1e-8) -> FoldSearch:
+    """The maximum of p*(X) over the scan and the release point (X = 0, p = ``release``), bracketed.
+
+    Accepted only strictly inside the branch with converged (finite) neighbours on both sides.
+    A maximum at the largest scanned X extends the scan towards ``X_top`` (just below X0,
+    where p* = 0); one next to an unconverged (NaN) point inserts points between them
+    (continued from the maximum); one at the smallest scanned X without a release point
+    extends the scan towards X = 0.  Then bounded Brent refines it to ``xtol`` in X.
+    """
+    X, p = [float(x) for x in Xs], [float(v) for v in ps]  # X descending
+    out = FoldSearch(np.array(X), np.array(p))
+    rel = release if release is not None and np.isfinite(release) else None
+    for _ in range(rounds):
+        pts_X = X + ([0.0] if rel is not None else [])
+        pts_p = p + ([rel] if rel is not None else [])
+        fin = np.isfinite(pts_p)
+        out.X, out.p = np.array(X), np.array(p)
+        if not fin.any():
+            out.reason = f"no stationary state found in {_span(X)} ({sc.parameter} in [{bracket[0]:g}, {bracket[1]:g}])"
+            return out
+        i = int(np.argmax(np.where(fin, pts_p, -np.inf)))
+        n = len(pts_X)
+        nan_X = [x for x, v in zip(X, p, strict=True) if not np.isfinite(v)]
+        if rel is not None and i == n - 1:
+            if nan_X:
+                out.reason = (f"p*(X) is largest at X = 0 (the release) among the converged points, but the branch "
+                              f"has unconverged points at X = {', '.join(f'{x:.6g}' for x in nan_X[:6])}")
+                return out
+            out.subcritical = False
+            out.reason = ("p*(X) rises monotonically to the release threshold at X = 0: no fold above the "
+                          f"release (supercritical) in {_span(X)}")
+            return out
+        gap = next((j for j in (i - 1, i + 1) if 0 <= j < n and not fin[j]), None)
+        if gap is not None:
+            if abs(pts_X[i] - pts_X[gap]) < 1e-6 * max(X_top, 1e-300):
+                out.reason = (f"the largest p*(X) = {pts_p[i]:.10g} at X = {pts_X[i]:.6g} lies next to "
+                              f"unconverged branch points (X = {pts_X[gap]:.6g}): not a bracketed maximum")
+                return out
+            Xm = 0.5 * (pts_X[i] + pts_X[gap])
+            pm = sc.p_star(Xm, bracket, pts_p[i])
+            k = min(i, gap) + 1
+            X.insert(k, Xm)
+            p.insert(k, pm if np.isfinite(pm) and pm >= 0 else float("nan"))
+            out.refined += 1
+            continue
+        if i == 0:
+            if X[0] >= X_top * (1 - 1e-9):
+                out.reason = (f"p*(X) is largest at the largest admissible X = {X[0]:.6g} (just below X0): "
+                              f"no maximum bracketed in {_span(X)}")
+                return out
+            new = [X[0] + (X_top - X[0]) * f for f in (0.25, 0.5, 0.75, 1.0)]
+            guess, add = p[0], []
+            for Xn in new:  # continued upward from the largest scanned X
+                pn = sc.p_star(Xn, bracket, guess)
+                add.append(pn if np.isfinite(pn) and pn >= 0 else float("nan"))
+                guess = add[-1] if np.isfinite(add[-1]) else guess
+            X[:0], p[:0] = new[::-1], add[::-1]
+            out.extended += 1
+            continue
+        if i == n - 1:  # no release point: extend towards X = 0
+            if X[-1] <= 1e-4 * X_top:
+                out.reason = f"p*(X) is largest at the smallest scanned X = {X[-1]:.6g}: no maximum bracketed"
+                return out
+            new = [X[-1] * f for f in (0.5, 0.25, 0.1)]
+            guess = p[-1]
+            for Xn in new:
+                pn = sc.p_star(Xn, bracket, guess)
+                X.append(Xn)
+                p.append(pn if np.isfinite(pn) and pn >= 0 else float("nan"))
+                guess = p[-1] if np.isfinite(p[-1]) else guess
+            out.extended += 1
+            continue
+        hi_X, lo_X, p_i = pts_X[i - 1], pts_X[i + 1], pts_p[i]
+        res = minimize_scalar(lambda x, g=p_i: -sc.p_star(x, bracket, g), bounds=(lo_X, hi_X), method="bounded",
+                              options={"xatol": xtol})
+        fX, fp = float(res.x), float(-res.fun)
+        if not np.isfinite(fp) or fp < pts_p[i] - 1e-12 * max(abs(pts_p[i]), 1.0):
+            fX, fp = pts_X[i], pts_p[i]  # Brent's end point no better than the scanned maximum
+        out.fold_X, out.fold_p, out.subcritical = fX, fp, True
+        out.neighbours = ((hi_X, pts_p[i - 1]), (lo_X, pts_p[i + 1]))
+        return out
+    out.reason = f"no maximum bracketed after {rounds} extensions/refinements in {_span(X)}"
+    return out
+
+
+def confirm_fold(sc: FixedXScanner, found: FoldSearch, p_range: tuple[float, float], *,
+                 ftol: float = 1e-10, max_steps: int = 200) -> dict:
+    """The fold by a second method: pseudo-arclength continuation of the free problem through it.
+
+    Starts at the bracketing branch point on the open side (the larger X: a steady state of the
+    free problem at p = p*(X)), continues with increasing p, and stops once X has passed the
+    branch point on the other side.  Returns {"method", "p", "X", "difference", "tolerance",
+    "status"}; "p" is None (and "reason" set) when the continuation found no fold there.
+    Raises ``FoldDisagreement`` when it finds one that differs by more than ``FOLD_RTOL``.
+    """
+    (X_hi, p_hi), (X_lo, _) = found.neighbours
+    st = sc.state(X_hi, p_hi)
+    model = sc.model.with_(**{sc.parameter: float(p_hi)})
+    fam = ModelFamily(model, sc.parameter, sc.base.with_(fixed_X=None, hold=False))
+    corr = fam.corrector(ftol=ftol)
+    y0 = fam.problem(p_hi).free(st.r)
+    past = Event("past_fold", lambda y, p: fam.X(y, p) - X_lo, True, -1)
+    scale = model.parameter_scale(sc.parameter)
+    tol = FOLD_RTOL * max(abs(found.fold_p), scale)
+    out: dict = {"method": "continuation", "p": None, "X": None, "difference": None, "tolerance": tol}
+    try:
+        br = pseudo_arclength(fam.G, fam.J, fam.Gp, y0, float(p_hi), ds=1e-3, ds_min=1e-9, ds_max=0.02,
+                              p_range=p_range, max_steps=max_steps, direction=+1, events=[past],
+                              observable=fam.X, corrector=corr, keep_states=False)
+    except SolverError as exc:
+        out["reason"] = f"the confirming continuation failed: {exc}"
+        return out
+    out["status"] = br.status
+    if not br.folds:
+        out["reason"] = (f"the continuation from X = {X_hi:.6g} ({sc.parameter} = {p_hi:.10g}) found no fold "
+                         f"before X = {X_lo:.6g} (status {br.status})")
+        return out
+    f = br.folds[0]
+    out.update(p=f.p, X=f.observable, difference=f.p - found.fold_p)
+    if abs(f.p - found.fold_p) > tol:
+        raise FoldDisagreement(
+            f"fold of {sc.parameter}: fixed-X scan {found.fold_p:.12g} (X = {found.fold_X:.8g}) and continuation "
+            f"{f.p:.12g} (X = {f.observable:.8g}) differ by {f.p - found.fold_p:.3g}, more than the tolerance "
+            f"{tol:.3g} ({FOLD_RTOL:g} relative)")
+    return out

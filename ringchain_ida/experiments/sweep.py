@@ -174,19 +174,43 @@ def critical_from_legs(up: SweepLeg | None, down: SweepLeg | None, parameter: st
     unstable at F = 1.685 and r jumps from r = 0.503"); lower: the first value of the
     down leg after the release ("becomes unstable at F = 1.595 and r jumps from 0 to
     r = 0.978").  Both are grid values, within one step of the exact thresholds.
+    A value the legs do not show is null, with its reason in ``nulls``.
     """
     out: dict = {}
+    nulls: dict[str, str] = {}
     if up is not None:
         j = next((j for j in up.jumps if j["kind"] == "contact"), None)
         out[f"upper_critical_{parameter}"] = j["from"] if j else None
         out["r_before_split"] = j["r_before"] if j else None
         out["X_before_split"] = j["X_before"] if j else None
+        if j is None:
+            why = _no_jump(up, "contact", held_first=True)
+            nulls.update({f"upper_critical_{parameter}": why, "r_before_split": why, "X_before_split": why})
     if down is not None:
         j = next((j for j in down.jumps if j["kind"] == "release"), None)
         out[f"lower_critical_{parameter}"] = j["to"] if j else None
         out["r_after_merge"] = j["r_after"] if j else None
         out["X_after_merge"] = j["X_after"] if j else None
+        if j is None:
+            why = _no_jump(down, "release", held_first=False)
+            nulls.update({f"lower_critical_{parameter}": why, "r_after_merge": why, "X_after_merge": why})
+    if nulls:
+        out["nulls"] = nulls
     return out
+
+
+def _no_jump(leg: SweepLeg, kind: str, held_first: bool) -> str:
+    """Why a leg shows no contact (or release): where it started and what it stayed on."""
+    if not leg.points:
+        return f"the leg has no points (no {kind})"
+    a, b = leg.points[0], leg.points[-1]
+    span = f"{leg.parameter} from {a.value:g} to {b.value:g}"
+    if held_first and a.held:
+        return f"the sweep starts beyond the fold: held at its first point ({leg.parameter} = {a.value:g}), no {kind}"
+    if not held_first and not a.held:
+        return f"the leg starts open ({leg.parameter} = {a.value:g}): nothing to release"
+    state = "held" if a.held else "open"
+    return f"no {kind} on the leg ({span}): it stays {state}"
 
 
 def instability_onset(leg: SweepLeg) -> dict | None:
