@@ -1,12 +1,13 @@
 name: constriction_cusp
 title: "Constriction of the spheroid: fold and release F versus K'/K, and where the hysteresis closes"
+units: natural   # K' values as multiples of K (64)
 model: {N: 1000, K: 64, P: 0.01}
 panels:
   - id: cusp
     kind: critical_vs
     parameter: K_prime
     driven: F
-    values: [0, 32, 64, 128, 192, 256, 320, 384, 448, 512, 576, 640, 768, 1024]
+    values: [0, 0.5, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 12, 16]
     refine_closing: true
 expect:
   - quantity: critical_vs_K_prime.0.lower

@@ -1,5 +1,6 @@
 name: convergence_N
 title: "Convergence in N of the critical values (constriction: F_c / (N P / 2 pi); twist: phi0_c, K' = K), N = 8 mod 16"
+units: natural   # N values are counts in every unit; the twist panel's K_prime in K
 model: {N: 1000, K: 64, P: 0.01}
 panels:
   - id: constriction
@@ -11,7 +12,7 @@ panels:
   - id: twist
     kind: critical_vs
     key: twist
-    model: {K_prime: 64, twist: true}
+    model: {K_prime: 1, twist: true}
     parameter: N
     driven: phi0
     values: [248, 504, 1000, 2008, 4008]

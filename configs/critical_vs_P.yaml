@@ -1,12 +1,13 @@
 name: critical_vs_P
 title: "Upper (fold) and lower (release) critical F versus P, exactly (Fig. 2c as continuous curves; K'' = 0)"
-model: {N: 1000, K: 64}
+units: natural   # P values as multiples of model.P (0.01)
+model: {N: 1000, K: 64, P: 0.01}
 panels:
   - id: critical
     kind: critical_vs
     parameter: P
     driven: F
-    values: [0.002, 0.004, 0.006, 0.008, 0.01, 0.012, 0.015, 0.02, 0.025, 0.03]
+    values: [0.2, 0.4, 0.6, 0.8, 1.0, 1.2, 1.5, 2.0, 2.5, 3.0]
 expect:
   - quantity: upper_scaling_spread
     value: 0
@@ -28,3 +29,4 @@ expect:
     tol: 0.005
     source: "Sec. II: upper critical F = 1.685 at P = 0.01"
     tol_reason: "one paper step"
+    applies_at: {N: 1000, P: 0.01, K_prime/K: 0}

@@ -1,13 +1,12 @@
 name: fig6
 title: "Fig. 6: necking by twist (K' = K): X(phi0) stable and unstable, v(X) at phi0 = 1.51, 1.88, the hysteresis loop"
+units: natural   # phi0 in rad, X in X0 (the scan: 0.005 X0 .. 0.98 X0, extended until the fold is bracketed)
 model: {N: 1000, K: 64, P: 0.01, K_prime: 64, twist: true}
 panels:
   - id: ab_fixed_x
     kind: fixed_x
     parameter: phi0
     curves: [1.51, 1.88]
-    X_min: 0.01
-    X_max: 2.1
     X_points: 31
   - id: c_loop
     kind: sweep
@@ -29,11 +28,13 @@ expect:
     tol: 0.01
     source: "Sec. III: 'A discontinuous transition appears at phi0 ~ 2.07' (Fig. 6a, 6c)"
     tol_reason: "the paper's apparent step in phi0, 0.01; ours is the last open grid point of the loop's up leg"
+    applies_at: {N: 1000, K_prime/K: 1}
   - quantity: fold_phi0
     value: 2.07
     tol: 0.01
     source: "Sec. III, phi0 ~ 2.07: the fold of the open branch (where stable and unstable branches of Fig. 6a meet)"
     tol_reason: "one paper step; our fold is exact (Brent on max phi0*(X))"
+    applies_at: {N: 1000, K_prime/K: 1}
   - quantity: fold_phi0
     value: upper_critical_phi0
     tol: 0.01
@@ -45,6 +46,7 @@ expect:
     source: "Sec. III: 'the necking structure is maintained stably for 1.515 < phi0 < 2.06, when phi0 is decreased'"
     tol_reason: "one paper step (0.01)"
     deviation: "under the contact rule (held while the net force on the pair points inward) the necked state opens at release_phi0 = 1.5738, just above pi/2, and the loop's first open point is 1.57. The held branch is an exact rigid rotation of the untwisted held cells, so the outward force 2 K x_2 cos(phi0) + P (...) changes sign near pi/2 whatever the clamp region; no static release rule on this branch can hold the neck down to 1.515 (see README, known deviations)."
+    applies_at: {N: 1000, K_prime/K: 1}
   - quantity: release_phi0
     value: release_theory
     tol: 1.0e-8

@@ -1,5 +1,6 @@
 name: fig7
 title: "Fig. 7: necking by twist for K' = 0 (sphere) and K' = 1280 (cylinder): profiles and X(phi0) with both critical values"
+units: natural   # phi0 in rad, X in X0, the panels' K_prime in K (20 K = 1280 at K = 64)
 model: {N: 1000, K: 64, P: 0.01, twist: true}
 panels:
   - id: a_profiles_K0
@@ -22,19 +23,18 @@ panels:
     key: K_prime_0
     model: {K_prime: 0}
     parameter: phi0
-    X_min: 0.01
-    X_max: 3.9
+    X_min: 0.0025
     X_points: 40
   - id: c_profiles_K1280
     kind: profiles
     key: K_prime_1280
-    model: {K_prime: 1280}
+    model: {K_prime: 20}
     parameter: phi0
     values: [0.0, 3.2]
   - id: d_loop_K1280
     kind: sweep
     key: K_prime_1280
-    model: {K_prime: 1280}
+    model: {K_prime: 20}
     parameter: phi0
     start: 1.0
     stop: 3.4
@@ -43,10 +43,9 @@ panels:
   - id: d_exact_K1280
     kind: fixed_x
     key: K_prime_1280
-    model: {K_prime: 1280}
+    model: {K_prime: 20}
     parameter: phi0
-    X_min: 0.002
-    X_max: 0.197
+    X_min: 0.01
     X_points: 40
     p_max: 4.5
 expect:
@@ -56,6 +55,7 @@ expect:
     source: "Sec. III, Fig. 7(b): 'The upper critical value is 1.85' (K' = 0)"
     tol_reason: "the paper's apparent step in phi0, 0.01"
     deviation: "the exact fold of the open branch is 1.8330 (K_prime_0.fold_phi0), 0.017 below the paper: the neck closes at 1.84 in a converged quasi-static sweep. The clamp regions' discretisation moves it: with Eq. (7)'s bounds in integer arithmetic (configs/fig7_integer_clamps.yaml) the fold is 1.8399, within one step of the paper."
+    applies_at: {N: 1000}
   - quantity: K_prime_0.fold_phi0
     value: K_prime_0.upper_critical_phi0
     tol: 0.01
@@ -67,6 +67,7 @@ expect:
     source: "Sec. III, Fig. 7(b): 'the lower critical value is 1.525' (K' = 0)"
     tol_reason: "one paper step"
     deviation: "the necked state opens at the exact release threshold K_prime_0.release_phi0 ~ 1.573 (just above pi/2, as for every K'); see the fig6 deviation and README"
+    applies_at: {N: 1000}
   - quantity: K_prime_0.release_phi0
     value: K_prime_0.release_theory
     tol: 1.0e-8
@@ -78,6 +79,7 @@ expect:
     source: "Sec. III, Fig. 7(d): 'The upper critical value is 3.17' (K' = 1280)"
     tol_reason: "the paper's apparent step in phi0, 0.01"
     deviation: "the exact fold is 3.1496 (K_prime_1280.fold_phi0), 0.02 below the paper; the converged sweep closes the neck at 3.15. With Eq. (7)'s bounds in integer arithmetic (configs/fig7_integer_clamps.yaml) the fold is 3.1614, within one step of the paper."
+    applies_at: {N: 1000}
   - quantity: K_prime_1280.fold_phi0
     value: K_prime_1280.upper_critical_phi0
     tol: 0.01
@@ -95,6 +97,7 @@ expect:
     source: "Sec. III, Fig. 7(d): 'the lower critical value is 1.455' (K' = 1280)"
     tol_reason: "one paper step"
     deviation: "the necked state opens at the exact release threshold K_prime_1280.release_phi0 ~ 1.579 (just above pi/2); see the fig6 deviation and README"
+    applies_at: {N: 1000}
   - quantity: K_prime_1280.release_phi0
     value: K_prime_1280.release_theory
     tol: 1.0e-8

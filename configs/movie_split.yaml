@@ -1,12 +1,14 @@
 name: movie_split
-title: "Movie: the one-cell state just below the fold (F = 1.685) pinches and splits into two cells at F = 1.70 (K'' = 0)"
+title: "Movie: the one-cell state just below the fold (F = 0.9975 fold = 1.685) pinches and splits into two cells at F = 1.0064 fold = 1.70 (K'' = 0)"
 model: {N: 1000, K: 64, P: 0.01}
 panels:
   - id: split
     kind: movie
+    units: fold    # F as multiples of the exact fold (1.689186 at the paper's parameters): right at any N, P, K
     parameter: F
-    from_value: 1.685
-    to_value: 1.70
+    from_value: 0.9975
+    to_value: 1.0064
+    ramp_step: 0.01
     frames: 60
     spacing: motion
     snapshots: 6
@@ -26,6 +28,7 @@ expect:
     tol: 0.032
     source: "Sec. II: 'r jumps from r = 0.503 to 0' (r = X in the symmetric states)"
     tol_reason: "as for fig2's r_before_split: |dr/dF| ~ 13 at F = 1.685 times half a paper step (0.0025)"
+    applies_at: {N: 1000, P/K: 0.00015625, K_prime/K: 0}
   - quantity: cell_radius
     value: cell_radius_theory
     tol: 1.0e-4

@@ -1,12 +1,13 @@
 name: twist_phase
 title: "Necking by twist: upper (fold) and lower (release) critical phi0 versus K'/K from 0 to 20"
+units: natural   # K' values as multiples of K (64), phi0 in rad
 model: {N: 1000, K: 64, P: 0.01, twist: true}
 panels:
   - id: phase
     kind: critical_vs
     parameter: K_prime
     driven: phi0
-    values: [0, 32, 64, 128, 192, 256, 384, 512, 768, 1024, 1280]
+    values: [0, 0.5, 1, 2, 3, 4, 6, 8, 12, 16, 20]
     p_max: 4.5
 expect:
   - quantity: critical_vs_K_prime.2.upper
@@ -14,6 +15,7 @@ expect:
     tol: 0.01
     source: "Sec. III: upper critical phi0 = 2.07 at K' = K"
     tol_reason: "one paper step"
+    applies_at: {N: 1000}
   - quantity: critical_vs_K_prime.10.width
     value: critical_vs_K_prime.0.width
     relation: greater

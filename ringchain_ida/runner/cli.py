@@ -15,7 +15,8 @@ Exit codes
     2    an invalid config or ``--set``, or an impossible model parameter (``ParameterError``)
     130  interrupted by Ctrl-C (the partial result is written as for 1)
 
-Errors are one line ``error: ...`` on stderr; ``--debug`` adds the traceback.
+Errors are one line ``error: ...`` on stderr; ``--debug`` adds the traceback.  A result that
+could not be computed (null) is one line ``null: <path>: <reason>`` on stderr each.
 """
 
 from __future__ import annotations
@@ -32,7 +33,7 @@ from pathlib import Path
 from typing import Any
 
 from ..experiments.base import ExperimentAborted, ExperimentResult
-from .checks import evaluate, failed, format_table
+from .checks import evaluate, failed, format_table, nulls
 from .config import ConfigError, load_config
 from .progress import make_progress
 from .results import write_results
@@ -169,6 +170,8 @@ def _run_one(config: Config, out_root: Path, quiet: bool | None, executor) -> Ou
         return Outcome(EXIT_FAIL, folder)
 
     checks = evaluate(config, result.results)
+    for path, why in nulls(result.results):  # every quantity that could not be computed, with its reason
+        print(f"null: {path}: {' '.join(why.split())}", file=sys.stderr)
     wall = time.time() - start
     try:
         folder = write_results(outdir, config, result, checks, start, wall,

@@ -44,15 +44,25 @@ A config is one YAML file: one experiment, written to `results/<name>/` by
 ```yaml
 name: fig3                       # results/fig3/
 title: "Fig. 3: the fixed-X condition"
+units: natural                   # F in the force scale K 2 pi R / N, X in X0 (the default)
 model: {N: 1000, K: 64, P: 0.01} # the paper's parameters; the rest take their defaults
 panels:                          # the computations, drawn into one figure
   - id: fixed_x
     kind: fixed_x                # one of the panel kinds below
     parameter: F
-    curves: [1.62, 1.67]
-expect:                          # checks against the paper
-  - {quantity: fold_F, value: 1.685, tol: 0.005, source: "Sec. II"}
+    curves: [1.02, 1.05]         # F = 1.623, 1.671 at these parameters
+expect:                          # checks against the paper (a paper's number: at its parameters only)
+  - {quantity: fold_F, value: 1.685, tol: 0.005, source: "Sec. II", applies_at: {N: 1000, P: 0.01}}
 ```
+
+Units: with `units: natural` (the default) a panel's parameter values are in the model's natural
+units, so the same config describes the same physics at any N, P, K, K': F in the force scale
+K 2 pi R / N (~ N P / (2 pi)), X in X0 (the unforced state's neck radius), P in the model's P, K'
+in K; phi0 is in rad (already natural); N is a count. `units: absolute` reads them in the model's
+own units; `units: fold` (movie, profiles, sweep, continuation panels) as multiples of the exact
+fold. Results are always in the model's own units; keys that name a parameter value
+(`X_up.1.02`, `zeros.1.02`) use the value as written in the panel. A quantity that could not be
+computed is null, with its reason in the `nulls` dict next to it; a check against it fails.
 
 The model is dimensionless, as in the paper: lengths, times and forces are in the units of
 Eq. (1) (dr/dt = force), angles in radians; a unit is listed where the schema states one.

@@ -74,41 +74,85 @@ def _movie_axes(panel) -> int:
     return N_AXES
 
 
+def _unit(panel, ctx: RunContext, parameter: str) -> float:
+    """The absolute value of one unit of ``parameter`` in the panel's ``units`` (``schema.UNITS_DOC``)."""
+    if panel.units == "absolute" or parameter == "N":
+        return 1.0
+    if panel.units == "fold":
+        return studies.fold_unit(ctx.model, parameter, ctx.solver, ctx.symmetry)
+    return ctx.model.parameter_scale(parameter)
+
+
+def absolute(panel, ctx: RunContext) -> dict[str, Any]:
+    """The panel's parameter-valued fields (``SCALED``) in the model's units, and ``scale`` (the key unit).
+
+    ``scale`` is the unit of the panel's first such field: results keyed by a value use value / scale.
+    """
+    units: dict[str, float] = {}
+    out: dict[str, Any] = {}
+    for field in panel.SCALED:
+        parameter = panel.scaled_parameter(field)
+        if parameter not in units:
+            units[parameter] = _unit(panel, ctx, parameter)
+        u, v = units[parameter], getattr(panel, field)
+        out[field] = None if v is None else [x * u for x in v] if isinstance(v, list) else v * u
+    out["scale"] = units[panel.scaled_parameter(next(iter(panel.SCALED)))]
+    return out
+
+
+def _radius(p, c: RunContext) -> ExperimentResult:
+    a = absolute(p, c)
+    return studies.radius_vs_P(c.model, a["P"], c.solver, c.symmetry, scale=a["scale"])
+
+
+def _profiles(p, c: RunContext) -> ExperimentResult:
+    a = absolute(p, c)
+    return studies.profiles(c.model, p.parameter, a["values"], c.solver, c.symmetry, step=a["step"],
+                            scale=a["scale"])
+
+
+def _sweep(p, c: RunContext) -> ExperimentResult:
+    a = absolute(p, c)
+    return studies.sweep_study(c.model, p.parameter, a["start"], a["stop"], a["step"], a["back_to"], c.solver,
+                               c.symmetry, with_stability=p.stability, progress=c.progress, scale=a["scale"])
+
+
+def _fixed_x(p, c: RunContext) -> ExperimentResult:
+    a = absolute(p, c)
+    return studies.fixed_x_study(c.model, p.parameter, a["curves"], p.X_min, p.X_max, p.X_points, c.solver,
+                                 c.symmetry, fold=p.fold, p_max=a["p_max"], release=p.release, progress=c.progress,
+                                 X_unit="absolute" if p.units == "absolute" else "X0", scale=a["scale"])
+
+
+def _critical(p, c: RunContext) -> ExperimentResult:
+    a = absolute(p, c)
+    # p_max in the unit of each row's own model (its force scale for F): the rows differ in P, K' or N
+    return studies.critical_study(c.model, p.parameter, a["values"], p.driven, c.solver, c.symmetry,
+                                  progress=c.progress, X_points=p.X_points, p_max=p.p_max,
+                                  p_max_natural=p.units != "absolute", refine_closing=p.refine_closing,
+                                  executor=c.executor)
+
+
+def _movie(p, c: RunContext) -> ExperimentResult:
+    a = absolute(p, c)
+    return dynamics.movie_study(c.model, p.parameter, a["from_value"], a["to_value"], c.solver, c.symmetry,
+                                frames=p.frames, spacing=p.spacing, t_max=p.t_max, ramp_step=a["ramp_step"])
+
+
+def _continuation(p, c: RunContext) -> ExperimentResult:
+    a = absolute(p, c)
+    return studies.continuation_study(c.model, p.parameter, c.solver, c.symmetry, p_max=a["p_max"],
+                                      ds_max=p.ds_max, full_space=p.full_space, compare_at=a["compare_at"],
+                                      scale=a["scale"])
+
+
 KINDS: dict[str, PanelKind] = {
-    "radius_vs_P": PanelKind(
-        schema.RadiusPanel,
-        lambda p, c: studies.radius_vs_P(c.model, p.P, c.solver, c.symmetry),
-        lambda p: 2, _simple(draw.draw_radius)),
-    "profiles": PanelKind(
-        schema.ProfilesPanel,
-        lambda p, c: studies.profiles(c.model, p.parameter, p.values, c.solver, c.symmetry),
-        lambda p: 2, _simple(draw.draw_profiles, (None, "3d"))),
-    "sweep": PanelKind(
-        schema.SweepPanel,
-        lambda p, c: studies.sweep_study(c.model, p.parameter, p.start, p.stop, p.step, p.back_to, c.solver,
-                                         c.symmetry, with_stability=p.stability, progress=c.progress),
-        lambda p: 1, _simple(draw.draw_sweep)),
-    "fixed_x": PanelKind(
-        schema.FixedXPanel,
-        lambda p, c: studies.fixed_x_study(c.model, p.parameter, p.curves, p.X_min, p.X_max, p.X_points, c.solver,
-                                           c.symmetry, fold=p.fold, p_max=p.p_max, release=p.release,
-                                           progress=c.progress),
-        lambda p: 2 if p.curves else 1, _simple(draw.draw_fixed_x)),
-    "critical_vs": PanelKind(
-        schema.CriticalPanel,
-        lambda p, c: studies.critical_study(c.model, p.parameter, p.values, p.driven, c.solver, c.symmetry,
-                                            progress=c.progress, X_points=p.X_points, p_max=p.p_max,
-                                            refine_closing=p.refine_closing, executor=c.executor),
-        lambda p: 1, _simple(draw.draw_critical)),
-    "movie": PanelKind(
-        schema.MoviePanel,
-        lambda p, c: dynamics.movie_study(c.model, p.parameter, p.from_value, p.to_value, c.solver, c.symmetry,
-                                          frames=p.frames, spacing=p.spacing, t_max=p.t_max,
-                                          ramp_step=p.ramp_step),
-        _movie_axes, _draw_movie),
-    "continuation": PanelKind(
-        schema.ContinuationPanel,
-        lambda p, c: studies.continuation_study(c.model, p.parameter, c.solver, c.symmetry, p_max=p.p_max,
-                                                ds_max=p.ds_max, full_space=p.full_space, compare_at=p.compare_at),
-        lambda p: 1, _simple(draw.draw_continuation)),
+    "radius_vs_P": PanelKind(schema.RadiusPanel, _radius, lambda p: 2, _simple(draw.draw_radius)),
+    "profiles": PanelKind(schema.ProfilesPanel, _profiles, lambda p: 2, _simple(draw.draw_profiles, (None, "3d"))),
+    "sweep": PanelKind(schema.SweepPanel, _sweep, lambda p: 1, _simple(draw.draw_sweep)),
+    "fixed_x": PanelKind(schema.FixedXPanel, _fixed_x, lambda p: 2 if p.curves else 1, _simple(draw.draw_fixed_x)),
+    "critical_vs": PanelKind(schema.CriticalPanel, _critical, lambda p: 1, _simple(draw.draw_critical)),
+    "movie": PanelKind(schema.MoviePanel, _movie, _movie_axes, _draw_movie),
+    "continuation": PanelKind(schema.ContinuationPanel, _continuation, lambda p: 1,
+                              _simple(draw.draw_continuation)),
 }

@@ -12,7 +12,7 @@ import dataclasses
 import math
 import re
 import typing
-from typing import Annotated, Any, Literal
+from typing import Annotated, Any, ClassVar, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, create_model, field_validator, model_validator
 
@@ -20,6 +20,14 @@ from ..model import MODELS, Model, ParameterError, make_model
 
 MAX_POINTS = 100_000
 _NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")
+
+Units = Literal["natural", "absolute", "fold"]
+UNITS_DOC = (
+    "units of this panel's parameter values (null: the config's `units`). natural: F in the force scale "
+    "K 2 pi R / N (~ N P / (2 pi), Eq. 5; the fold is ~1.06 of it at K' = 0), phi0 in rad, P in the model's P, "
+    "K' in K, X (fixed_x X_min/X_max) in X0, the neck radius of the unforced state; N is a count in every unit. "
+    "absolute: the model's own units. fold: values of F or phi0 as multiples of the exact fold of the panel's "
+    "model (located by a fixed-X scan confirmed by continuation first; movie, profiles, sweep, continuation only)")
 
 
 class Strict(BaseModel):
@@ -115,10 +123,25 @@ def _check_overrides(v: dict[str, Any]) -> dict[str, Any]:
     return v
 
 
+NATURAL_OVERRIDES = {"P": "P", "K_prime": "K"}
+"""Panel model overrides read in natural units: parameter -> the config model's parameter it is a multiple of."""
+
+
 class PanelBase(Strict):
     id: str = Field(..., description="panel name, used in file names and plot titles")
     key: str | None = Field(None, description="nest this panel's results under this key")
-    model: dict[str, Any] = Field(default_factory=dict, description="model parameters that differ in this panel")
+    model: dict[str, Any] = Field(default_factory=dict, description="model parameters that differ in this panel "
+                                  "(in natural units P is a multiple of the config's P and K_prime of its K; the "
+                                  "others are absolute)")
+    units: Units | None = Field(None, description=UNITS_DOC)
+
+    SCALED: ClassVar[dict[str, str]] = {}
+    """The fields holding parameter values: field -> 'parameter' (the panel's) or a parameter name."""
+
+    def scaled_parameter(self, field: str) -> str:
+        """The model parameter whose unit the values of ``field`` are in."""
+        which = self.SCALED[field]
+        return getattr(self, which) if which in ("parameter", "driven") else which
 
     @field_validator("model")
     @classmethod
@@ -141,7 +164,12 @@ class RadiusPanel(PanelBase):
     """Fig. 1: circle radius R versus P against Eq. (3)."""
 
     kind: Literal["radius_vs_P"]
-    P: list[float] = Field(..., min_length=1, description="pressures P to relax the circle at")
+    P: list[float] = Field(..., min_length=1, description="pressures P to relax the circle at (natural units: "
+                           "multiples of the model's P); the results are keyed by these values")
+    SCALED: ClassVar[dict[str, str]] = {"P": "P"}
+
+    def parameter_values(self) -> dict[str, tuple[str, list[float]]]:
+        return {"P": ("P", self.P)}
 
     @field_validator("P")
     @classmethod
@@ -156,7 +184,11 @@ class ProfilesPanel(PanelBase):
 
     kind: Literal["profiles"]
     parameter: Literal["F", "phi0", "P", "K_prime"]
-    values: list[float] = Field(..., min_length=1)
+    values: list[float] = Field(..., min_length=1, description="parameter values (in the panel's units); the "
+                                "results are keyed by these values")
+    step: float = Field(0.05, gt=0, description="step of the quasi-static continuation between the values "
+                        "(in the panel's units)")
+    SCALED: ClassVar[dict[str, str]] = {"values": "parameter", "step": "parameter"}
 
     def parameter_values(self) -> dict[str, tuple[str, list[float]]]:
         return {"values": (self.parameter, self.values)}
@@ -182,11 +214,15 @@ class SweepPanel(PanelBase):
 
     kind: Literal["sweep"]
     parameter: Literal["F", "phi0"]
-    start: float
-    stop: float
-    step: float = Field(..., description="signed step; its sign must lead from start to stop")
+    start: float = Field(..., description="first value (in the panel's units); start below the fold, on the "
+                         "open branch (natural units: F = 0.94 is below the fold at every N for K' = 0)")
+    stop: float = Field(..., description="last value of the up leg (in the panel's units)")
+    step: float = Field(..., description="signed step (in the panel's units); its sign must lead from start to "
+                        "stop; X_up/X_down are keyed by the grid values in these units")
     back_to: float | None = Field(None, description="if set, sweep back from stop to here (a hysteresis loop)")
     stability: bool = Field(False, description="label each point by the leading eigenvalues (symmetric and full space)")
+    SCALED: ClassVar[dict[str, str]] = {"start": "parameter", "stop": "parameter", "step": "parameter",
+                                        "back_to": "parameter"}
 
     def parameter_values(self) -> dict[str, tuple[str, list[float]]]:
         out = {"start": (self.parameter, [self.start]), "stop": (self.parameter, [self.stop])}
@@ -207,14 +243,21 @@ class FixedXPanel(PanelBase):
 
     kind: Literal["fixed_x"]
     parameter: Literal["F", "phi0"]
-    curves: list[float] = Field(default_factory=list, description="parameter values of the v(X) curves")
-    X_min: float | None = Field(None, gt=0, description="smallest X of the scans (default 0.005 X0 of the start state)")
-    X_max: float | None = Field(None, gt=0, description="largest X of the scans (default 0.98 X0 of the start state)")
+    curves: list[float] = Field(default_factory=list, description="parameter values of the v(X) curves (in the "
+                                "panel's units; zeros.<value> in the results)")
+    X_min: float | None = Field(None, gt=0, description="smallest X of the scans: a fraction of X0, the neck radius "
+                                "of the unforced state (natural units), or a length (absolute); default 0.005 X0")
+    X_max: float | None = Field(None, gt=0, description="largest X of the scans (as X_min); default 0.98 X0. The "
+                                "scan extends towards X0 or X = 0, or refines, until the fold is bracketed")
     X_points: int = Field(41, ge=3, le=2000)
-    p_max: float | None = Field(None, gt=0, description="largest parameter value searched for stationary states "
-                                "(default: pi for phi0, 4 x force scale for F)")
-    fold: bool = Field(True, description="locate the fold (maximum of the parameter along the branch) exactly")
+    p_max: float | None = Field(None, gt=0, description="largest parameter value searched for stationary states, "
+                                "in the panel's units (default: pi for phi0, 4 x force scale for F)")
+    fold: bool = Field(True, description="locate the fold (maximum of the parameter along the branch) exactly: "
+                       "accepted only if bracketed by converged branch points on both sides and confirmed by a "
+                       "continuation to 1e-6 relative (fold_confirmed_by); a disagreement fails the run")
     release: bool = Field(True, description="locate the exact release threshold of the held (split/necked) state")
+
+    SCALED: ClassVar[dict[str, str]] = {"curves": "parameter", "p_max": "parameter"}
 
     def parameter_values(self) -> dict[str, tuple[str, list[float]]]:
         return {"curves": (self.parameter, self.curves)}
@@ -231,11 +274,18 @@ class CriticalPanel(PanelBase):
 
     kind: Literal["critical_vs"]
     parameter: Literal["P", "K_prime", "N"]
-    values: list[float] = Field(..., min_length=1)
+    values: list[float] = Field(..., min_length=1, description="values of the parameter (natural units: P in the "
+                                "model's P, K' in K; N always a count)")
     driven: Literal["F", "phi0"] = Field("F", description="the parameter whose critical values are found")
-    X_points: int = Field(40, ge=5, le=2000, description="points of each fixed-X branch scan")
-    p_max: float | None = Field(None, gt=0, description="largest value of the driven parameter searched")
+    X_points: int = Field(40, ge=5, le=2000, description="points of each fixed-X branch scan (0.005 X0 .. 0.98 X0, "
+                          "extended until the fold is bracketed)")
+    p_max: float | None = Field(None, gt=0, description="largest value of the driven parameter searched "
+                                "(in the panel's units, of each row's model)")
+    SCALED: ClassVar[dict[str, str]] = {"values": "parameter", "p_max": "driven"}
     refine_closing: bool = Field(False, description="locate where the hysteresis closes by bisection in K'")
+
+    def parameter_values(self) -> dict[str, tuple[str, list[float]]]:
+        return {} if self.parameter == "N" else {"values": (self.parameter, self.values)}
 
     @model_validator(mode="after")
     def _values(self) -> CriticalPanel:
@@ -259,16 +309,20 @@ class MoviePanel(PanelBase):
 
     kind: Literal["movie"]
     parameter: Literal["F", "phi0"]
-    from_value: float = Field(..., description="parameter value of the initial steady state")
-    to_value: float = Field(..., description="parameter value the state relaxes at")
+    from_value: float = Field(..., description="parameter value of the initial steady state (in the panel's "
+                              "units; units: fold puts it relative to the exact fold at any N)")
+    to_value: float = Field(..., description="parameter value the state relaxes at (in the panel's units)")
     frames: int = Field(60, ge=2, le=2000, description="number of recorded frames (output times)")
     t_max: float | None = Field(None, gt=0, description="stop at this time (default: when steady) [time]")
     spacing: Literal["linear", "geometric", "motion"] = Field(
         "linear", description="frame times: linear in t, geometric in t, or equal steps of the path length "
         "travelled by the membrane (motion)")
-    ramp_step: float = Field(0.05, gt=0, description="step of the quasi-static ramp from 0 to from_value")
+    ramp_step: float = Field(0.05, gt=0, description="step of the quasi-static ramp from 0 to from_value "
+                             "(in the panel's units)")
     snapshots: int = Field(6, ge=1, le=24, description="snapshots in the PNG strip")
     fps: int = Field(12, ge=1, le=60, description="frames per second of the animation")
+    SCALED: ClassVar[dict[str, str]] = {"from_value": "parameter", "to_value": "parameter",
+                                        "ramp_step": "parameter"}
 
     def parameter_values(self) -> dict[str, tuple[str, list[float]]]:
         return {"from_value": (self.parameter, [self.from_value]), "to_value": (self.parameter, [self.to_value])}
@@ -286,12 +340,14 @@ class ContinuationPanel(PanelBase):
 
     kind: Literal["continuation"]
     parameter: Literal["F", "phi0"]
-    p_max: float | None = Field(None, gt=0, description="end of the continuation range (default: pi for phi0, "
-                                "4 x force scale for F)")
+    p_max: float | None = Field(None, gt=0, description="end of the continuation range, in the panel's units "
+                                "(default: pi for phi0, 4 x force scale for F)")
     ds_max: float = Field(0.05, gt=0, le=1, description="largest arclength step")
     full_space: bool = Field(False, description="also label each point in the full space (slower)")
-    compare_at: list[float] = Field(default_factory=list, description="parameter values at which X on the open "
-                                    "branch is reported (cross-checks against sweeps)")
+    compare_at: list[float] = Field(default_factory=list, description="parameter values (in the panel's units) at "
+                                    "which X on the open branch is reported (X_at.<value>, X_unstable_at.<value>: "
+                                    "cross-checks against sweeps)")
+    SCALED: ClassVar[dict[str, str]] = {"p_max": "parameter", "compare_at": "parameter"}
 
 
 PANELS: tuple[type[PanelBase], ...] = (RadiusPanel, ProfilesPanel, SweepPanel, FixedXPanel, CriticalPanel,
@@ -313,6 +369,24 @@ class Expect(Strict):
     tol_reason: str = Field("", description="why this tolerance")
     deviation: str | None = Field(
         None, description="a known deviation from the paper: the reason; reported, not failed")
+    tol_unit: Literal["F", "phi0", "P", "K", "K_prime"] | None = Field(
+        None, description="tol is in the natural unit of this parameter of the config's model (F: the force scale "
+        "K 2 pi R / N), e.g. one sweep step in natural units; null: tol is absolute")
+    applies_at: dict[str, float] | None = Field(
+        None, description="the model parameters (or ratios 'a/b' of two) at which the reference value holds, e.g. "
+        "a paper's F: {N: 1000, P: 0.01, K_prime/K: 0} (F scales with P at fixed N and K'/K, whatever K); a length: "
+        "{N: 1000, P/K: 0.00015625, K_prime/K: 0}; an angle: {N: 1000, K_prime/K: 1}. Where the config's model "
+        "differs the check is 'not applicable' (reported, not failed)")
+
+    @field_validator("applies_at")
+    @classmethod
+    def _applies(cls, v: dict[str, float] | None) -> dict[str, float] | None:
+        for k in v or {}:
+            for part in k.split("/"):
+                if part not in MODEL_KEYS or k.count("/") > 1:
+                    raise ValueError(f"{k!r}: a model parameter or a ratio a/b of two "
+                                     f"(allowed: {', '.join(MODEL_KEYS)})")
+        return v
 
 
 class OutputSection(Strict):
@@ -323,6 +397,9 @@ class OutputSection(Strict):
 class Config(Strict):
     name: str = Field(..., description="results folder name: results/<name>/")
     title: str = Field("", description="what this config reproduces")
+    units: Literal["natural", "absolute"] = Field(
+        "natural", description="default units of every panel's parameter values (a panel's `units` overrides it): "
+        "natural (the same config describes the same physics at any N, P, K, K') or absolute")
     model: ModelUnion = Field(default_factory=lambda: MODEL_SECTIONS["planar"]())
     solver: SolverSection = Field(default_factory=SolverSection)
     panels: list[Panel] = Field(..., min_length=1)
@@ -342,8 +419,19 @@ class Config(Strict):
         return legacy_kind(v)
 
     def panel_model(self, panel: PanelBase) -> Model:
-        """The panel's model: the config's ``model`` with the panel's overrides (validated here)."""
-        merged = legacy_kind({**self.model.model_dump(), **legacy_kind_override(panel.model)})
+        """The panel's model: the config's ``model`` with the panel's overrides (validated here).
+
+        In natural (or fold) units the overrides of P and K' are multiples of the config model's
+        P and K (``NATURAL_OVERRIDES``), so that a panel's model scales with the config's.
+        """
+        base = self.model.model_dump()
+        over = legacy_kind_override(panel.model)
+        units = panel.units or self.units
+        if units != "absolute":
+            for k, ref in NATURAL_OVERRIDES.items():
+                if k in over and isinstance(over[k], (int, float)) and isinstance(base.get(ref), (int, float)):
+                    over[k] = over[k] * base[ref]
+        merged = legacy_kind({**base, **over})
         sec = MODEL_SECTIONS.get(merged["kind"])
         if sec is None:
             raise ValueError(f"panel {panel.id}: model.kind must be one of {sorted(MODEL_SECTIONS)}")
@@ -357,6 +445,18 @@ class Config(Strict):
             err = exc.errors()[0]
             msg = str(err["msg"]).removeprefix("Value error, ")
             raise ParameterError(msg if err["type"] == "value_error" else f"{err['loc'][-1]}: {msg}") from None
+
+    @model_validator(mode="after")
+    def _units(self) -> Config:
+        """Each panel's ``units`` resolved (null: the config's); ``fold`` only for F and phi0 values."""
+        for i, p in enumerate(self.panels):
+            if p.units is None:
+                p.units = self.units
+            if p.units == "fold" and (p.kind not in ("movie", "profiles", "sweep", "continuation")
+                                      or getattr(p, "parameter", None) not in ("F", "phi0")):
+                raise ValueError(f"panels[{i}].units: 'fold' needs a movie, profiles, sweep or continuation "
+                                 f"panel of F or phi0 (got a {p.kind} panel)")
+        return self
 
     @model_validator(mode="after")
     def _models(self) -> Config:
@@ -375,9 +475,10 @@ class Config(Strict):
                 where = f"panels[{i}].model.{first}" if first in MODEL_KEYS else f"panels[{i}].model"
                 raise ValueError(f"{where}: {exc}") from None
             for name, (parameter, values) in p.parameter_values().items():
+                unit = m.parameter_scale(parameter) if p.units in ("natural", "fold") and parameter != "N" else 1.0
                 for v in values:
                     try:
-                        m.with_(**{parameter: v})
+                        m.with_(**{parameter: v * unit})
                     except (ParameterError, TypeError) as exc:
                         raise ValueError(f"panels[{i}].{name}: {exc}") from None
         return self
