@@ -82,6 +82,10 @@ def rigid_modes(problem: Problem, r: np.ndarray) -> dict[str, np.ndarray]:
     return out
 
 
+DENSE_MAX = 64  # unknowns up to which all eigenvalues are computed densely: O(n^3), 83 ms at n = 248
+#                (N = 496) against 3 ms for shift-invert ARPACK on the band, which was why N ~ 500 ran slower
+#                than N = 1000; at n = 64 both take ~1 ms
+
 LEADING_K = 6  # eigenvalues sought near 0: with fewer, a positive one farther from the shift than
 #               two negative ones can be missed (seen with k = 2 on the twist branch near X -> 0)
 
@@ -100,7 +104,7 @@ def stability(problem: Problem, r: np.ndarray, k: int = LEADING_K, v0: np.ndarra
             if np.linalg.norm(J @ v) <= 1e-9 * jnorm * np.linalg.norm(v)]
     kk = min(k + len(zero), n - 2)
     start = None
-    if n <= 400:
+    if n <= DENSE_MAX:
         vals = np.linalg.eigvals(J.toarray())
     else:
         sigma = 0.0137 * scale  # off every exact eigenvalue, near the slow end
