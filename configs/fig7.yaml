@@ -54,7 +54,7 @@ expect:
     tol: 0.01
     source: "Sec. III, Fig. 7(b): 'The upper critical value is 1.85' (K' = 0)"
     tol_reason: "the paper's apparent step in phi0, 0.01"
-    deviation: "the exact fold of the open branch is 1.8330 (K_prime_0.fold_phi0), 0.017 below the paper: the neck closes at 1.84 in a converged quasi-static sweep. The clamp regions' discretisation moves it: with Eq. (7)'s bounds in integer arithmetic (configs/fig7_integer_clamps.yaml) the fold is 1.8399, within one step of the paper."
+    deviation: "the exact fold of the open branch is 1.8330 (K_prime_0.fold_phi0), 0.017 below the paper: the neck closes at 1.84 in a converged quasi-static sweep. Eq. (7)'s bounds in integer arithmetic do not explain it: they break the mirror symmetry, and the full ring's open branch then folds already at 1.6377 (configs/fig7_integer_clamps.yaml)."
     applies_at: {N: 1000}
   - quantity: K_prime_0.fold_phi0
     value: K_prime_0.upper_critical_phi0
@@ -78,7 +78,7 @@ expect:
     tol: 0.01
     source: "Sec. III, Fig. 7(d): 'The upper critical value is 3.17' (K' = 1280)"
     tol_reason: "the paper's apparent step in phi0, 0.01"
-    deviation: "the exact fold is 3.1496 (K_prime_1280.fold_phi0), 0.02 below the paper; the converged sweep closes the neck at 3.15. With Eq. (7)'s bounds in integer arithmetic (configs/fig7_integer_clamps.yaml) the fold is 3.1614, within one step of the paper."
+    deviation: "the exact fold is 3.1496 (K_prime_1280.fold_phi0), 0.02 below the paper; the converged sweep closes the neck at 3.15. (The value 3.1614 reported earlier for Eq. (7)'s bounds in integer arithmetic came from a fixed-X construction that is not valid for those bounds: configs/fig7_integer_clamps.yaml.)"
     applies_at: {N: 1000}
   - quantity: K_prime_1280.fold_phi0
     value: K_prime_1280.upper_critical_phi0
