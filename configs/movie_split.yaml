@@ -31,6 +31,7 @@ expect:
     applies_at: {N: 1000, P/K: 0.00015625, K_prime/K: 0}
   - quantity: cell_radius
     value: cell_radius_theory
-    tol: 1.0e-4
+    tol: 2.5e-5
+    tol_unit: length
     source: "Sec. II: 'The two cells take a circular form of radius R' ~ P N^2 / (16 K pi^2)'; on the lattice exactly P / (4 K sin^2(2 pi / N))"
-    tol_reason: "the movie ends at the relaxation criterion max|dr/dt| <= 1e-7 x force scale, unpolished; the slow breathing mode leaves ~2e-5"
+    tol_reason: "the movie ends at the relaxation criterion max|dr/dt| <= 1e-7 x force scale, unpolished; the slow breathing mode leaves ~2e-5 (N/1000) relative; 2.5e-5 R = 1e-4 at the paper's parameters"

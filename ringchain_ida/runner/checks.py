@@ -215,7 +215,8 @@ def evaluate(config: Config, results: dict[str, Any]) -> list[dict[str, Any]]:
         rows.append(row)
         if e.tol_unit is not None:
             model = model or config.model.build()
-            row["tol"] = e.tol * model.parameter_scale(e.tol_unit)
+            unit = model.length_scale if e.tol_unit == "length" else model.parameter_scale(e.tol_unit)
+            row["tol"] = e.tol * unit
             row["tol_unit"] = e.tol_unit
         tol = row["tol"]
         na = _not_applicable(config, e)

@@ -369,9 +369,10 @@ class Expect(Strict):
     tol_reason: str = Field("", description="why this tolerance")
     deviation: str | None = Field(
         None, description="a known deviation from the paper: the reason; reported, not failed")
-    tol_unit: Literal["F", "phi0", "P", "K", "K_prime"] | None = Field(
+    tol_unit: Literal["F", "phi0", "P", "K", "K_prime", "length"] | None = Field(
         None, description="tol is in the natural unit of this parameter of the config's model (F: the force scale "
-        "K 2 pi R / N), e.g. one sweep step in natural units; null: tol is absolute")
+        "K 2 pi R / N), e.g. one sweep step in natural units, or (length) in the model's length scale R of Eq. (3); "
+        "null: tol is absolute")
     applies_at: dict[str, float] | None = Field(
         None, description="the model parameters (or ratios 'a/b' of two) at which the reference value holds, e.g. "
         "a paper's F: {N: 1000, P: 0.01, K_prime/K: 0} (F scales with P at fixed N and K'/K, whatever K); a length: "
