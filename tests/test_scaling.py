@@ -33,16 +33,16 @@ from ringchain_ida.runner.execute import run_config
 
 CONFIGS = Path(__file__).resolve().parent.parent / "configs"
 
-# config, reduced N (the shipped configs' figure physics holds there), slow?
+# config, reduced N (the shipped configs' figure physics holds there), slow? (fast: ~20 s together)
 CASES = [
     ("fig1", 200, False),
-    ("fig2", 200, False),
+    ("fig2", 200, True),
     ("fig3", 400, False),
-    ("fig4", 200, False),
+    ("fig4", 200, True),
     ("fig5", 200, True),
     ("fig6", 200, True),
     ("fig7", 200, True),
-    ("movie_split", 200, True),
+    ("movie_split", 200, False),
     ("movie_neck", 200, True),
 ]
 
