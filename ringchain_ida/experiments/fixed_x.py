@@ -216,14 +216,16 @@ def _span(X: list[float]) -> str:
 
 
 def bracket_fold(sc: FixedXScanner, Xs: np.ndarray, ps: np.ndarray, release: float | None,
-                 bracket: tuple[float, float], X_top: float, *, rounds: int = 12, xtol: float = 1e-8) -> FoldSearch:
+                 bracket: tuple[float, float], X_top: float, *, rounds: int = 12, max_refine: int = 6,
+                 xtol: float = 1e-8) -> FoldSearch:
     """The maximum of p*(X) over the scan and the release point (X = 0, p = ``release``), bracketed.
 
     Accepted only strictly inside the branch with converged (finite) neighbours on both sides.
     A maximum at the largest scanned X extends the scan towards ``X_top`` (just below X0,
     where p* = 0); one next to an unconverged (NaN) point inserts points between them
-    (continued from the maximum); one at the smallest scanned X without a release point
-    extends the scan towards X = 0.  Then bounded Brent refines it to ``xtol`` in X.
+    (continued from the maximum, at most ``max_refine`` times); one at the smallest scanned X
+    without a release point extends the scan towards X = 0.  Then bounded Brent refines it to
+    ``xtol`` in X.
     """
     X, p = [float(x) for x in Xs], [float(v) for v in ps]  # X descending
     out = FoldSearch(np.array(X), np.array(p))
@@ -250,7 +252,7 @@ def bracket_fold(sc: FixedXScanner, Xs: np.ndarray, ps: np.ndarray, release: flo
             return out
         gap = next((j for j in (i - 1, i + 1) if 0 <= j < n and not fin[j]), None)
         if gap is not None:
-            if abs(pts_X[i] - pts_X[gap]) < 1e-6 * max(X_top, 1e-300):
+            if out.refined >= max_refine or abs(pts_X[i] - pts_X[gap]) < 1e-6 * max(X_top, 1e-300):
                 out.reason = (f"the largest p*(X) = {pts_p[i]:.10g} at X = {pts_X[i]:.6g} lies next to "
                               f"unconverged branch points (X = {pts_X[gap]:.6g}): not a bracketed maximum")
                 return out
