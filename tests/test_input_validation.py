@@ -92,6 +92,8 @@ CLASSES = {
 
 
 def _has_float(ann) -> bool:
+    if typing.get_origin(ann) is dict:
+        return False  # a mapping of floats (applies_at) is checked by its own test
     return ann is float or any(_has_float(a) for a in typing.get_args(ann))
 
 
@@ -140,7 +142,7 @@ def test_base_is_valid_and_every_float_field_is_covered():
         "panels[5].t_max",
         "panels[6].compare_at[0]",
     } <= names
-    assert len(FLOATS) == 29  # a new float field is covered automatically; this counts them
+    assert len(FLOATS) == 30  # a new float field is covered automatically; this counts them
 
 
 @pytest.mark.parametrize(
@@ -421,7 +423,7 @@ def test_set_model_key_that_reaches_no_panel_is_an_error():
 
 def test_set_model_key_that_some_panels_override_warns():
     c = load_config(FIG2, ["model.P=0.02"])
-    assert c.model.P == 0.02 and c.panels[0].model == {"P": 0.006}  # the panel keeps its own value
+    assert c.model.P == 0.02 and c.panels[0].model == {"P": 0.6}  # the panel keeps its own value (in model P)
     (w,) = override_warnings(c, ["model.P=0.02"])
     assert "a_profiles sets P itself" in w and "c_critical (critical_vs) varies P" in w
     assert "panels.a_profiles.model.P=0.02" in w
@@ -453,7 +455,8 @@ def test_quiet_means_quiet(tmp_path, capsys):
     plots.render = lambda config, result, d: []
     sys.modules["ringchain_ida.runner.plots"], saved = plots, sys.modules.get("ringchain_ida.runner.plots")
     try:
-        cfg = write(tmp_path, {**SMALL, "panels": [PANELS["sweep"] | {"back_to": None}]})
+        # F in force scales: through the fold (~1.06) to the contact, so that no result is null
+        cfg = write(tmp_path, {**SMALL, "panels": [PANELS["sweep"] | {"start": 0.5, "stop": 1.5, "back_to": None}]})
         code, out, err = cli(capsys, "run", cfg, "--out", tmp_path / "o", "--quiet")
         assert code == 0 and err == "" and "results in" in out
         code, out, err = cli(capsys, "run", cfg, "--out", tmp_path / "o")

@@ -27,6 +27,7 @@ Exit codes
 Errors are one line ``error: ...`` on stderr; ``--debug`` adds the traceback.  ``--quiet``
 prints no progress at all (errors and warnings still go to stderr); otherwise a terminal gets
 progress bars and a log or pipe a few plain lines per loop.
+A result that could not be computed (null) is one line ``null: <path>: <reason>`` on stderr each.
 """
 
 from __future__ import annotations
@@ -46,7 +47,7 @@ from typing import Any
 
 from ..experiments.base import ExperimentAborted, ExperimentResult
 from . import signals
-from .checks import evaluate, failed, format_table
+from .checks import evaluate, failed, format_table, nulls
 from .config import ConfigError, load_config, override_warnings
 from .cost import preflight
 from .progress import make_progress
@@ -247,6 +248,8 @@ def _run_one(config: Config, out_root: Path, quiet: bool, executor, source: Sour
         return stopped(result, result.reason or "the run stopped early", None, EXIT_FAIL)
 
     checks = evaluate(config, result.results)
+    for path, why in nulls(result.results):  # every quantity that could not be computed, with its reason
+        print(f"null: {path}: {' '.join(why.split())}", file=sys.stderr)
     wall = time.time() - start
     try:
         folder = write_results(

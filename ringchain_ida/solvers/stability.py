@@ -112,6 +112,10 @@ def rigid_modes(problem: Problem, r: np.ndarray) -> dict[str, np.ndarray]:
     return out
 
 
+DENSE_MAX = 64  # unknowns up to which all eigenvalues are computed densely: O(n^3), 83 ms at n = 248
+#                (N = 496) against 3 ms for shift-invert ARPACK on the band, which was why N ~ 500 ran slower
+#                than N = 1000; at n = 64 both take ~1 ms
+
 LEADING_K = 6  # eigenvalues sought near 0: with fewer, a positive one farther from the shift than
 #               two negative ones can be missed (seen with k = 2 on the twist branch near X -> 0)
 
@@ -199,7 +203,7 @@ def stability(problem: Problem, r: np.ndarray, k: int = LEADING_K, v0: np.ndarra
     kk = min(k + len(zero), n - 2)
     start = modes = None
     method = "dense"
-    if n <= 400:
+    if n <= DENSE_MAX:
         vals = np.linalg.eigvals(J.toarray())
     else:
         sigma = 0.0137 * scale  # off every exact eigenvalue, near the slow end
