@@ -12,6 +12,7 @@ panels:
   - id: fold_curve
     kind: fold_curve
     key: fold_curve
+    units: absolute   # K' in its own units (the curve's range and grid), F in force units
     parameter: F
     second: K_prime
     range: [0, 1024]

@@ -12,6 +12,7 @@ panels:
   - id: fold_curve
     kind: fold_curve
     key: fold_curve
+    units: absolute   # K' in its own units (the curve's range and grid), phi0 in rad
     parameter: phi0
     second: K_prime
     range: [0, 1280]
@@ -22,6 +23,7 @@ panels:
   - id: branch_point
     kind: branch_point
     key: branch_point
+    units: absolute
     model: {K_prime: 64}
     parameter: phi0
     p_max: 3.14159265

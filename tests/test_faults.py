@@ -30,6 +30,7 @@ ROOT = Path(__file__).resolve().parent.parent
 
 SWEEP = {  # ~4 ms a point at N = 200: 1001 + 751 points take ~7 s, the signal comes after ~100
     "name": "sweep",
+    "units": "absolute",  # F values as written (the fault handling is under test, not the units)
     "model": {"N": 200},
     "panels": [
         {"id": "s", "kind": "sweep", "parameter": "F", "start": 0.0, "stop": 2.0, "step": 0.002, "back_to": 0.5}
@@ -37,6 +38,7 @@ SWEEP = {  # ~4 ms a point at N = 200: 1001 + 751 points take ~7 s, the signal c
 }
 PROFILES = {  # a short sweep (to know when it is done), then a profiles panel ramping F in 0.05 steps
     "name": "prof",
+    "units": "absolute",
     "model": {"N": 400},
     "panels": [
         {"id": "s", "kind": "sweep", "parameter": "F", "start": 0.0, "stop": 0.3, "step": 0.01},

@@ -243,6 +243,18 @@ def bracket_fold(sc: FixedXScanner, Xs: np.ndarray, ps: np.ndarray, release: flo
         i = int(np.argmax(np.where(fin, pts_p, -np.inf)))
         n = len(pts_X)
         nan_X = [x for x, v in zip(X, p, strict=True) if not np.isfinite(v)]
+        if rel is not None and i == n - 1 and X[-1] > 1e-4 * X_top and out.extended < rounds // 2:
+            # largest at X = 0 among the points: a fold may still sit between X = 0 and the smallest X
+            # (near the cusp it moves to X -> 0): probe towards X = 0 before calling it supercritical
+            new = [X[-1] * f for f in (0.5, 0.25, 0.1)]
+            guess = rel
+            for Xn in new:
+                pn = sc.p_star(Xn, bracket, guess)
+                X.append(Xn)
+                p.append(pn if np.isfinite(pn) and pn >= 0 else float("nan"))
+                guess = p[-1] if np.isfinite(p[-1]) else guess
+            out.extended += 1
+            continue
         if rel is not None and i == n - 1:
             if nan_X:
                 out.reason = (f"p*(X) is largest at X = 0 (the release) among the converged points, but the branch "

@@ -359,6 +359,9 @@ def validate(data: dict[str, Any], path: str | Path | None = None, overrides: It
 
 def panel_ignores(config: Config, panel: Any, key: str) -> str | None:
     """Why ``panel`` does not use the config's ``model.<key>`` (None if it does)."""
+    natural = (panel.units or config.units) != "absolute"
+    if natural and key == "P":
+        return None  # natural units: the panel's P values and overrides are multiples of the config's P
     if key in panel.model:
         return f"{panel.id} sets {key} itself"
     if key in panel.varied_parameters():
