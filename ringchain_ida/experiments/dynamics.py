@@ -86,7 +86,7 @@ def _integrate(model: Model, r0: np.ndarray, constraints: Constraints, observer:
     limit = math.inf if t_max is None else float(t_max)
 
     def run(problem: Problem, r: np.ndarray) -> tuple[str, np.ndarray]:
-        held, t0 = problem.constraints.hold, clock["t0"]
+        held, t0 = problem.constraints.held, clock["t0"]
 
         def obs(t: float, y: np.ndarray) -> None:
             observer(t0 + t, problem.full(y), held)
@@ -96,8 +96,8 @@ def _integrate(model: Model, r0: np.ndarray, constraints: Constraints, observer:
                    observer=obs)
         clock["steps"] += rr.stats.get("steps", 0)
         clock["t0"] += rr.t
-        if rr.status in (contacts.CONTACT, contacts.RELEASE):
-            events.append({"kind": rr.status, "t": clock["t0"]})
+        if isinstance(rr.status, contacts.Switch):
+            events.append({"kind": rr.status.kind, "t": clock["t0"], "what": contacts.describe(rr.status.what)})
         elif rr.status == "t_max" and t_max is None:
             raise SolverError("relax (CVODE)", None,
                               f"not steady by t = {clock['t0']:.3g} (residual {rr.residual:.2e})")
@@ -147,14 +147,14 @@ def record(model: Model, r0: np.ndarray, constraints: Constraints, *, frames: in
         last["r"], last["s"] = r, last["s"] + d
         rows.append([t, model.neck_radius(r), model.half_distance(r), float(held), last["s"]])
 
-    rows.append([0.0, model.neck_radius(r0), model.half_distance(r0), float(constraints.hold), 0.0])
+    rows.append([0.0, model.neck_radius(r0), model.half_distance(r0), float(constraints.held), 0.0])
     status, events, r_end, steps = _integrate(model, r0, constraints, first, **opts)
     trace = np.asarray(rows, float)
     times = frame_times(trace, frames, spacing, t_max)
 
     states = np.empty((frames, *r0.shape))
     held = np.zeros(frames, bool)
-    prev = {"t": 0.0, "r": r0, "h": constraints.hold, "k": 0}
+    prev = {"t": 0.0, "r": r0, "h": constraints.held, "k": 0}
 
     def fill(t: float, r: np.ndarray, h: bool) -> None:
         k = prev["k"]
@@ -166,7 +166,7 @@ def record(model: Model, r0: np.ndarray, constraints: Constraints, *, frames: in
             k += 1
         prev.update(t=t, r=r, h=h, k=k)
 
-    fill(0.0, r0, constraints.hold)
+    fill(0.0, r0, constraints.held)
     _integrate(model, r0, constraints, fill, **opts)
     for k in range(prev["k"], frames):  # frames at or beyond the last step: the final state
         states[k], held[k] = prev["r"], prev["h"]

@@ -67,7 +67,7 @@ def _newton_step(solver: SteadySolver, model: Model, prev: SteadyState,
         return None
     if st.stages[-1].get("newton_iters", 99) > 6:
         return None
-    if contacts.violation(st.problem, st.r) is not None:
+    if contacts.violation(st.problem, st.r, ref=prev.r) is not None:
         return None
     lab = label(st.problem, st.r, v0=v0)
     return (st, lab) if lab.stable else None

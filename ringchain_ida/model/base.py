@@ -46,6 +46,17 @@ closed curve a figure draws).
 Parameters.  ``parameter_scale(name)`` (the natural unit of a parameter, e.g. the force
 scale for F), ``parameter_range(name)`` (the default range a study explores) and
 ``parameter_unit(name)`` (the unit's name in tables).
+
+Contacts.  The rule is ``solvers.contacts``; the model says where contacts happen and what
+holds them.  ``contact_geometry(constraints)`` returns a ``ContactGeometry``: the gaps of
+the open candidates (arrays, > 0 open, continuous in time through a memory that ``accept``
+carries from step to step), the hold each candidate's zero makes (or None: the zero is a
+pass, not a contact), the release force of each site or pair hold, the position of each
+sliding (bond) hold on its bond and the site hold it becomes at a bond's end, and a check
+of the chain's topology (e.g. a self-intersection).  A hold is a constraint: pinned
+coordinates (``pins``), coordinates shared by a glued pair (``shares``) or a quadratic
+``Link`` (``links``, e.g. a bond held through an axis).  The default geometry is the single
+pair candidate of ``contact_gap`` / ``release_force`` held by ``Constraints(hold=True)``.
 """
 
 from __future__ import annotations
@@ -174,6 +185,23 @@ class Model(ABC):
         """
         return {}
 
+    # --- contacts (the rule is ``solvers.contacts``) -----------------------------------
+    def contact_geometry(self, constraints: Any) -> ContactGeometry:
+        """Where contacts can happen under ``constraints`` (default: the pair of ``contact_gap``)."""
+        return PairGeometry(self, constraints)
+
+    def shares(self, constraints: Any) -> tuple[tuple[int, int, int], ...]:
+        """Coordinates (site q, component c) that follow site p's unknown: (q, c, p) (a glued pair)."""
+        return ()
+
+    def links(self, constraints: Any) -> list:
+        """The quadratic constraints (``problem.Link``) of the holds in ``constraints`` (none by default)."""
+        return []
+
+    def winding(self, r: np.ndarray) -> np.ndarray | None:
+        """A topological invariant of the state that the contact rule conserves (None if none)."""
+        return None
+
     def structure_key(self) -> tuple:
         """Hashable: equal for two models with the same sites, stencil and symmetry group.
 
@@ -195,3 +223,61 @@ class Model(ABC):
         for name, v in values.items():
             if not math.isfinite(v):
                 raise ParameterError(f"{name} must be finite, got {v!r}")
+
+
+class ContactGeometry(ABC):
+    """The model's side of the contact rule for one set of constraints (``solvers.contacts``).
+
+    Candidates are the places a contact can happen while they are open; ``gaps(r)`` gives one
+    number per candidate, > 0 while open, continuous in time (``accept(r)`` after every
+    accepted step carries any memory, e.g. unwrapped angles).  ``holds`` lists the holds in
+    force in the order of ``releases`` and ``slides`` (``solvers.contacts.holds``).
+    """
+
+    def __init__(self, model: Model, constraints: Any) -> None:
+        self.model, self.constraints = model, constraints
+
+    @abstractmethod
+    def gaps(self, r: np.ndarray) -> np.ndarray: ...
+
+    def accept(self, r: np.ndarray) -> None:  # noqa: B027 (optional hook: most geometries keep no memory)
+        """Carry the memory to the accepted state r (nothing by default)."""
+
+    @abstractmethod
+    def made(self, k: int, r: np.ndarray) -> Any:
+        """The hold candidate k's zero makes at r: "pair", a ``problem.Contact``, or None (a pass)."""
+
+    @abstractmethod
+    def releases(self, r: np.ndarray, f: np.ndarray, holds: list) -> np.ndarray:
+        """One release force per hold ("pair" or site; links are generic): > 0 ends it."""
+
+    def slides(self, r: np.ndarray, holds: list) -> np.ndarray:
+        """(len(holds), 2): a sliding hold's distance from its two ends (inf if it does not slide)."""
+        return np.full((len(holds), 2), np.inf)
+
+    def slid(self, hold: Any, end: int, r: np.ndarray) -> Any:
+        """The hold that a sliding hold becomes when it reaches end 0 or 1."""
+        raise NotImplementedError
+
+    def reanchor(self, r: np.ndarray, holds: list) -> list:
+        """The holds with their memory refreshed from the state r (unchanged by default)."""
+        return list(holds)
+
+    def topology_error(self, r: np.ndarray) -> str | None:
+        """What is wrong with the state's topology (e.g. a self-intersection), or None."""
+        return None
+
+
+class PairGeometry(ContactGeometry):
+    """The default: one candidate, the model's ``contact_gap``, held by ``Constraints(hold=True)``."""
+
+    def gaps(self, r: np.ndarray) -> np.ndarray:
+        if self.constraints.hold or self.constraints.fixed_X is not None:
+            return np.zeros(0)
+        return np.array([self.model.contact_gap(r)])
+
+    def made(self, k: int, r: np.ndarray) -> Any:
+        return "pair"
+
+    def releases(self, r: np.ndarray, f: np.ndarray, holds: list) -> np.ndarray:
+        return np.array([self.model.release_force(r) for _ in holds])

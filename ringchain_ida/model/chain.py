@@ -166,15 +166,27 @@ class RingChain(Model):
         return [0, self.N // 2]
 
     def pins(self, constraints: Any) -> tuple[np.ndarray, np.ndarray]:
-        """Frozen coordinates: the model's own (``_model_pins``), the contact hold, fixed X."""
+        """Frozen coordinates: the model's own (``_model_pins``), the contact holds, fixed X.
+
+        The pair hold puts both forced particles on the axis, x = 0 (and z = 0), where the
+        mirror symmetries make that their meeting point; where they do not (symmetry "half"
+        or "none") the pair is glued instead (``shares``).  A site contact holds its particle
+        (and its mirror images) at x = z = 0 with y free.
+        """
         N = self.N
         mask = np.zeros((N, 3), bool)
         vals = np.zeros((N, 3))
         self._model_pins(constraints, mask, vals)
         pair = self.pair
-        if constraints.hold:  # the pair on the axis: x = 0 (and z = 0)
+        if constraints.hold and not self._pair_glued(constraints):  # the pair on the axis: x = 0 (and z = 0)
             mask[pair, 0] = True
             mask[pair, 2] = True
+        sites = [c.sites[0] for c in getattr(constraints, "contacts", ()) if c.kind == "site"]
+        if sites:
+            _, group = self.symmetry_group(constraints.symmetry)
+            images = np.unique([g[0][m] for g in group for m in sites])
+            mask[images, 0] = True
+            mask[images, 2] = True
         if constraints.fixed_X is not None:  # x_1 = -x_{N/2+1} = X, y = z = 0
             mask[pair] = True
             vals[pair] = 0.0
@@ -183,6 +195,15 @@ class RingChain(Model):
 
     @abstractmethod
     def _model_pins(self, constraints: Any, mask: np.ndarray, vals: np.ndarray) -> None: ...
+
+    def _pair_glued(self, constraints: Any) -> bool:
+        """The pair hold glues the pair (shared coordinates) rather than pinning it at x = 0: when
+        no mirror maps one forced particle onto the other (symmetry "half" or "none")."""
+        return False
+
+    def bond_length(self) -> float:
+        """The bond length 2 R sin(pi/N) of the circle of Eq. (3)."""
+        return 2.0 * self.length_scale * math.sin(math.pi / self.N)
 
     # --- the force field ----------------------------------------------------------------
     @abstractmethod

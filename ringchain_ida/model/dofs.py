@@ -53,12 +53,16 @@ def full_pattern(nbr: np.ndarray, rows: np.ndarray | None = None) -> tuple[np.nd
     return rows_.ravel().copy(), cols.ravel().copy()
 
 
-def _structure(model: Model, symmetry: str, pin_mask: np.ndarray, sector: tuple[int, int] = (1, 1)) -> dict:
+def _structure(model: Model, symmetry: str, pin_mask: np.ndarray, sector: tuple[int, int] = (1, 1),
+               shares: tuple[tuple[int, int, int], ...] = ()) -> dict:
     """Everything of a DofMap that depends on which coordinates are free, not on pin values.
 
     ``sector`` (chi1, chi2): the characters of S1 and S2.  (1, 1) is the symmetric subspace;
     the others are the perturbations odd under S1 and/or S2, with which the full-space
     Jacobian at a symmetric state splits into four quarter-size blocks (for spectra only).
+    ``shares``: (q, c, p) makes coordinate c of site q follow the unknown of site p (a glued
+    pair); that unknown moves with the mean of the two forces.  q and p must be
+    representatives mapped to themselves by the group.
     """
     N = model.n_sites
     reps, group = model.symmetry_group(symmetry)
@@ -70,9 +74,16 @@ def _structure(model: Model, symmetry: str, pin_mask: np.ndarray, sector: tuple[
     for img, sgn in group[1:]:
         self_map = img[reps] == reps
         forced_zero |= self_map[:, None] & (sgn[None, :] < 0)
-    fixed = pin_mask[reps] | forced_zero
+    rep_of = -np.ones(N, int)
+    rep_of[reps] = np.arange(reps.size)
+    share_mask = np.zeros((reps.size, 3), bool)
+    for q, c, p in shares:
+        if rep_of[q] < 0 or rep_of[p] < 0 or any(img[q] != q or img[p] != p for img, _ in group):
+            raise ValueError(f"a shared coordinate needs self-mapped representatives, got sites {q}, {p}")
+        share_mask[rep_of[q], c] = True
+    fixed = pin_mask[reps] | forced_zero | share_mask
     free_rc = np.argwhere(~fixed)  # (n, 2): rep index, component
-    pos = model.band_position()[reps[free_rc[:, 0]]]
+    pos = (model.band_position() if not shares else _glued_position(model, shares))[reps[free_rc[:, 0]]]
     free_rc = free_rc[np.lexsort((free_rc[:, 1], pos))]
     n = free_rc.shape[0]
     col_index = -np.ones((reps.size, 3), int)
@@ -86,28 +97,54 @@ def _structure(model: Model, symmetry: str, pin_mask: np.ndarray, sector: tuple[
         flat = 3 * img[reps][:, None] + np.arange(3)[None, :]
         col_of[flat] = col_index
         sign_of[flat] = np.where(col_index >= 0, sgn[None, :], 0.0)
-        b_src[flat] = np.where(fixed & ~forced_zero, rc, -1)
-        b_sign[flat] = np.where(fixed & ~forced_zero, sgn[None, :], 0.0)
+        b_src[flat] = np.where(fixed & ~forced_zero & ~share_mask, rc, -1)
+        b_sign[flat] = np.where(fixed & ~forced_zero & ~share_mask, sgn[None, :], 0.0)
+    for q, c, p in shares:
+        col_of[3 * q + c], sign_of[3 * q + c] = col_index[rep_of[p], c], 1.0
     keep = col_of >= 0
     A = sp.csr_matrix((sign_of[keep], (np.flatnonzero(keep), col_of[keep])), shape=(3 * N, n))
     rows = 3 * reps[free_rc[:, 0]] + free_rc[:, 1]
-    particles = np.unique(rows // 3)
+    share_rows = np.array([3 * q + c for q, c, _ in shares], int)
+    share_k = np.array([col_index[rep_of[p], c] for _, c, p in shares], int)
+    particles = np.unique(np.concatenate([rows // 3, share_rows // 3]))
     local = np.searchsorted(particles, rows // 3) * 3 + rows % 3
+    share_local = np.searchsorted(particles, share_rows // 3) * 3 + share_rows % 3
     # The sparse map from the Jacobian blocks of the active particles to S J A (CSC order).
     frow, fcol = full_pattern(model.neighbours(), particles)
     row_inv = -np.ones(3 * N, int)
     row_inv[rows] = np.arange(n)
+    row_w = np.ones(3 * N)
+    if shares:  # a shared unknown's equation is the mean of its two rows
+        row_inv[share_rows] = share_k
+        row_w[share_rows] = row_w[rows[share_k]] = 0.5
     k, l = row_inv[frow], col_of[fcol]
     ok = (k >= 0) & (l >= 0)
     src = np.flatnonzero(ok)
-    k, l, w = k[ok], l[ok], sign_of[fcol[ok]]
+    k, l, w = k[ok], l[ok], sign_of[fcol[ok]] * row_w[frow[ok]]
     ukey, slot = np.unique(l * n + k, return_inverse=True)
     jac_map = sp.csr_matrix((w, (slot, src)), shape=(ukey.size, frow.size))
     pr, pc = ukey % n, ukey // n
     indptr = np.searchsorted(pc, np.arange(n + 1))
     pattern = sp.csc_matrix((np.ones(ukey.size), pr.astype(np.int32), indptr.astype(np.int32)), shape=(n, n))
     return dict(rows=rows, A=A, col_of=col_of, sign_of=sign_of, particles=particles, local=local,
-                jac_map=jac_map, pattern=pattern, reps=reps, b_src=b_src, b_sign=b_sign)
+                jac_map=jac_map, pattern=pattern, reps=reps, b_src=b_src, b_sign=b_sign,
+                share_k=share_k, share_rows=share_rows, share_local=share_local)
+
+
+def _glued_position(model: Model, shares: tuple[tuple[int, int, int], ...]) -> np.ndarray:
+    """A banded order of the sites when shares glue distant sites: reverse Cuthill-McKee on the
+    graph of the stencil plus the glue (a ring glued at two points is a figure eight)."""
+    from scipy.sparse.csgraph import reverse_cuthill_mckee
+
+    nbr = model.neighbours()
+    N = model.n_sites
+    i = np.concatenate([np.repeat(np.arange(N), nbr.shape[0]), [q for q, _, _ in shares]])
+    j = np.concatenate([nbr.T.ravel(), [p for _, _, p in shares]])
+    g = sp.csr_matrix((np.ones(i.size), (i, j)), shape=(N, N))
+    perm = reverse_cuthill_mckee((g + g.T).tocsr(), symmetric_mode=True)
+    pos = np.empty(N, int)
+    pos[perm] = np.arange(N)
+    return pos
 
 
 @dataclass
@@ -133,6 +170,9 @@ class DofMap:
     local: np.ndarray  # position of each unknown in forces(..., rows=particles).ravel()
     _jac_map: sp.csr_matrix = field(repr=False)
     pattern: sp.csc_matrix = field(repr=False)
+    share_k: np.ndarray = field(default_factory=lambda: np.zeros(0, int), repr=False)  # shared unknowns
+    share_rows: np.ndarray = field(default_factory=lambda: np.zeros(0, int), repr=False)  # their 2nd rows
+    share_local: np.ndarray = field(default_factory=lambda: np.zeros(0, int), repr=False)
 
     @property
     def n(self) -> int:
@@ -146,18 +186,20 @@ class DofMap:
         pin_mask: np.ndarray | None = None,
         pin_values: np.ndarray | None = None,
         sector: tuple[int, int] = (1, 1),
+        shares: tuple[tuple[int, int, int], ...] = (),
     ) -> DofMap:
         N = model.n_sites
+        shares = tuple(tuple(int(v) for v in s) for s in shares)
         pin_mask = np.zeros((N, 3), bool) if pin_mask is None else np.asarray(pin_mask, bool)
         pin_values = np.zeros((N, 3)) if pin_values is None else np.asarray(pin_values, float)
         if symmetry == "none":
             sector = (1, 1)
         elif symmetry == "half":
             sector = (sector[0], 1)
-        key = (model.structure_key(), symmetry, pin_mask.tobytes(), tuple(sector))
+        key = (model.structure_key(), symmetry, pin_mask.tobytes(), tuple(sector), shares)
         st = _STRUCTURES.get(key)
         if st is None:
-            st = _structure(model, symmetry, pin_mask, tuple(sector))
+            st = _structure(model, symmetry, pin_mask, tuple(sector), shares)
             if len(_STRUCTURES) >= _MAX_CACHED:
                 _STRUCTURES.pop(next(iter(_STRUCTURES)))
             _STRUCTURES[key] = st
@@ -165,7 +207,7 @@ class DofMap:
         src = st["b_src"]
         b = np.where(src >= 0, st["b_sign"] * vals[np.maximum(src, 0)], 0.0)
         return cls(N, symmetry, st["rows"], st["A"], b, st["col_of"], st["sign_of"], st["particles"],
-                   st["local"], st["jac_map"], st["pattern"])
+                   st["local"], st["jac_map"], st["pattern"], st["share_k"], st["share_rows"], st["share_local"])
 
     # --- maps -------------------------------------------------------------------
     def full(self, y: np.ndarray) -> np.ndarray:
@@ -179,9 +221,12 @@ class DofMap:
     def reduce_forces(self, f: np.ndarray) -> np.ndarray:
         """dy/dt = S f: the unknowns' own force components, from forces at all particles
         (shape (N, 3)) or at ``particles`` only."""
-        if f.shape[0] == self.N and self.particles.size != self.N:
-            return f.reshape(-1)[self.rows]
-        return f.reshape(-1)[self.local]
+        flat = f.reshape(-1)
+        full = f.shape[0] == self.N and self.particles.size != self.N
+        out = flat[self.rows] if full else flat[self.local]
+        if self.share_k.size:  # a glued pair moves with the mean of its two forces
+            out[self.share_k] = 0.5 * (out[self.share_k] + flat[self.share_rows if full else self.share_local])
+        return out
 
     def reduce_jacobian(self, blocks: np.ndarray) -> np.ndarray:
         """The CSC data of S J A (pattern ``self.pattern``) from ``jacobian_blocks`` at all

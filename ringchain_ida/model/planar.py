@@ -1,4 +1,10 @@
-"""The planar ring chain: z = 0 and the pressure along e_z (Eqs. 1-6)."""
+"""The planar ring chain: z = 0 and the pressure along e_z (Eqs. 1-6).
+
+Its contact (``PairMeeting``) is the forced pair meeting, wherever the two particles are:
+their x-gap closing while they are within a bond length of each other in y.  If the gap
+closes farther apart in y the pair passes by (no contact).  A ring that crosses itself is
+an error naming the crossing bonds (``self_intersection``).
+"""
 
 from __future__ import annotations
 
@@ -8,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from .base import register
+from .base import ContactGeometry, register
 from .chain import RingChain
 
 
@@ -35,3 +41,104 @@ class PlanarChain(RingChain):
 
     def _model_pins(self, constraints: Any, mask: np.ndarray, vals: np.ndarray) -> None:
         mask[:, 2] = True  # z = 0 (Eqs. 1-6)
+
+    def _pair_glued(self, constraints: Any) -> bool:
+        return constraints.symmetry in ("half", "none")
+
+    def shares(self, constraints: Any) -> tuple[tuple[int, int, int], ...]:
+        """The held pair glued where it met: x (and y in the full space) of N/2+1 follow i = 1's."""
+        if not (constraints.hold and self._pair_glued(constraints)):
+            return ()
+        q = self.N // 2
+        return ((q, 0, 0),) if constraints.symmetry == "half" else ((q, 0, 0), (q, 1, 0))
+
+    def contact_geometry(self, constraints: Any) -> ContactGeometry:
+        return PairMeeting(self, constraints)
+
+
+class PairMeeting(ContactGeometry):
+    """The planar contact: the forced pair meeting (``PlanarChain``).
+
+    Gap sigma (x_1 - x_{N/2+1}) / 2, with sigma the side the pair is on (kept from step to
+    step; in the symmetric states sigma = +1 and this is the paper's X).  Its zero is a contact
+    if |y_1 - y_{N/2+1}| <= one bond length (always, in the mirror-symmetric states), else a pass.
+    Release: the net outward force on the pair, (f_x(1) - f_x(N/2+1)) / 2 > 0.
+    """
+
+    def __init__(self, model: PlanarChain, constraints: Any) -> None:
+        super().__init__(model, constraints)
+        self.open = not constraints.hold and constraints.fixed_X is None
+        self.sigma: float | None = None
+        self.check_every_step = constraints.symmetry != "quarter"  # both mirrors keep the ring simple
+
+    def _dx(self, r: np.ndarray) -> float:
+        return float(r[0, 0] - r[self.model.N // 2, 0])
+
+    def gaps(self, r: np.ndarray) -> np.ndarray:
+        if not self.open:
+            return np.zeros(0)
+        if self.sigma is None:
+            self.accept(r)
+        return np.array([self.sigma * 0.5 * self._dx(r)])
+
+    def accept(self, r: np.ndarray) -> None:
+        if not self.open:
+            return
+        dx = self._dx(r)
+        if abs(dx) > 1e-9 * self.model.bond_length():
+            self.sigma = 1.0 if dx > 0 else -1.0
+        elif self.sigma is None:  # on the meeting line: the side the pair is moving to
+            f = self.model.forces(r, np.array(self.model.pair))
+            self.sigma = 1.0 if f[0, 0] - f[1, 0] >= 0 else -1.0
+
+    def made(self, k: int, r: np.ndarray) -> Any:
+        dy = abs(float(r[0, 1] - r[self.model.N // 2, 1]))
+        return "pair" if dy <= self.model.bond_length() else None
+
+    def releases(self, r: np.ndarray, f: np.ndarray, holds: list) -> np.ndarray:
+        return np.array([self.model.release_force(r) for _ in holds])
+
+    def topology_error(self, r: np.ndarray) -> str | None:
+        hit = self_intersection(r)
+        if hit is None:
+            return None
+        a, b = hit
+        N = self.model.N
+        return (f"the ring crosses itself: bond ({a + 1}, {(a + 1) % N + 1}) crosses bond ({b + 1}, {(b + 1) % N + 1}) "
+                f"(particles i, 1-based)")
+
+
+def self_intersection(r: np.ndarray) -> tuple[int, int] | None:
+    """The first pair of bonds (a, a+1), (b, b+1) of the closed (x, y) polygon that properly cross, or None.
+
+    Candidate pairs are the bonds whose midpoints lie within the longest bond of each other
+    (``scipy.spatial.cKDTree``), O(N log N); the crossing test is vectorised over them.
+    Bonds sharing a particle, and bonds that only touch (at a held contact), do not count.
+    """
+    from scipy.spatial import cKDTree
+
+    p = np.asarray(r, float)[:, :2]
+    N = p.shape[0]
+    q = np.roll(p, -1, axis=0)
+    d = q - p
+    length = np.sqrt(np.einsum("ij,ij->i", d, d))
+    pairs = cKDTree(0.5 * (p + q)).query_pairs(float(length.max()) * (1.0 + 1e-9), output_type="ndarray")
+    if pairs.size == 0:
+        return None
+    i, j = pairs[:, 0], pairs[:, 1]
+    adjacent = ((j - i) % N == 1) | ((i - j) % N == 1) | (i == j)
+    i, j = i[~adjacent], j[~adjacent]
+    if i.size == 0:
+        return None
+
+    def orient(a, b, c):
+        return (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0])
+
+    o1, o2 = orient(p[i], q[i], p[j]), orient(p[i], q[i], q[j])
+    o3, o4 = orient(p[j], q[j], p[i]), orient(p[j], q[j], q[i])
+    cross = (o1 * o2 < 0) & (o3 * o4 < 0)
+    if not cross.any():
+        return None
+    k = int(np.flatnonzero(cross)[0])
+    a, b = sorted((int(i[k]), int(j[k])))
+    return a, b

@@ -41,13 +41,13 @@ class NewtonPolisher:
             raise SolverError("polish (KINSOL)", flag, "SUNContext_Create failed")
         # Failures are reported through the returned flag (SolverError), not printed.
         core.SUNContext_ClearErrHandlers(self.ctx)
-        ml, mu = problem.dofs.bandwidths()
+        ml, mu = problem.bandwidths()
         self.u = core.N_VNew_Serial(n, self.ctx)
         self.A = core.SUNBandMatrix(n, mu, ml, self.ctx)
         self.LS = core.SUNLinSol_Band(self.u, self.A, self.ctx)
         ldim = core.SUNBandMatrix_LDim(self.A)
         smu = core.SUNBandMatrix_StoredUpperBandwidth(self.A)
-        pat = problem.dofs.pattern
+        pat = problem.pattern
         cols = np.repeat(np.arange(n), np.diff(pat.indptr))
         self._band_index = cols * ldim + (pat.indices - cols + smu)
         self.njev = 0
@@ -97,7 +97,7 @@ class NewtonPolisher:
 
     def retarget(self, problem: Problem) -> bool:
         """Point this polisher at another problem with the same unknowns; False if it can't."""
-        a, b = self.problem.dofs.pattern, problem.dofs.pattern
+        a, b = self.problem.pattern, problem.pattern
         if a.shape != b.shape or a.nnz != b.nnz or not (
             np.array_equal(a.indptr, b.indptr) and np.array_equal(a.indices, b.indices)
         ):

@@ -6,8 +6,10 @@ analytic Jacobian through scikit-sundae's 1D CSC template on the banded pattern 
 Jacobian by difference quotients (no (3N)^2 template either).  scikit-sundae's band
 path with a user jacfn allocates a dense (3N)^2 array, so it is never used here.
 
-Contact and release are CVODE root-finding events (the rule is ``contacts``); the
-steady state is declared on the residual max|dy/dt| / force_scale after each internal step.
+Contact, release and slide are CVODE root-finding events (the rule is ``contacts``: its
+``Tracker`` gives the event functions and carries their memory from step to step, and
+checks the chain's topology); the steady state is declared on the residual
+max|dy/dt| / force_scale after each internal step.
 """
 
 from __future__ import annotations
@@ -21,18 +23,19 @@ import numpy as np
 from sksundae.cvode import CVODE
 
 from ..model.problem import Problem
-from .contacts import CONTACT, RELEASE, event_function, starts_switched
+from .contacts import Switch, Tracker
 from .errors import SolverError
 
 
 @dataclass
 class RelaxResult:
-    """Outcome of one CVODE run: ``status`` is 'steady', 'contact', 'release' or 't_max'."""
+    """Outcome of one CVODE run: ``status`` is 'steady', 't_max' or the rule's ``Switch``
+    (str(status) is its kind: 'contact', 'release', 'slide'; ``y`` the state before it)."""
 
     y: np.ndarray
     t: float
     residual: float
-    status: str
+    status: str | Switch
     stats: dict = field(default_factory=dict)
 
 
@@ -66,31 +69,32 @@ def relax(
 
     opts: dict = dict(method="BDF", rtol=rtol, atol=atol, max_num_steps=max_steps)
     if linsolver == "sparse":
-        opts.update(linsolver="sparse", sparsity=problem.dofs.pattern)
+        opts.update(linsolver="sparse", sparsity=problem.pattern)
 
         def jacfn(t, y, yp, JJ):
             JJ[:] = problem.jac(y)
 
         opts["jacfn"] = jacfn
     elif linsolver == "band":
-        ml, mu = problem.dofs.bandwidths()
+        ml, mu = problem.bandwidths()
         opts.update(linsolver="band", lband=ml, uband=mu)
     else:
         raise ValueError(f"linsolver must be 'sparse' or 'band', got {linsolver!r}")
 
-    g = event_function(problem) if events else None
-    if g is not None:
-        held = problem.constraints.hold
-        due = starts_switched(problem, y0)
+    tracker = Tracker(problem, problem.full(y0)) if events else None
+    if tracker is not None:
+        tracker.check(problem.full(y0))
+        due = tracker.switch(y0, due_only=True)
         if due is not None:
             return RelaxResult(y0.copy(), 0.0, problem.residual(y0), due, {"steps": 0})
+    if tracker is not None and tracker.n:
 
         def eventsfn(t, y, ev):
-            ev[0] = g(y)
+            ev[:] = tracker.values(y)
 
-        eventsfn.terminal = [True]
-        eventsfn.direction = [1 if held else -1]
-        opts.update(eventsfn=eventsfn, num_events=1)
+        eventsfn.terminal = [False] * tracker.n  # the rule decides (a pass goes on)
+        eventsfn.direction = list(tracker.directions)
+        opts.update(eventsfn=eventsfn, num_events=tracker.n)
 
     res0 = problem.residual(y0) if n else 0.0
     if res0 <= tol:
@@ -111,8 +115,12 @@ def relax(
         if observer is not None:
             observer(t, y)
         if out.status == 2:
-            status = RELEASE if problem.constraints.hold else CONTACT
-            break
+            sw = tracker.switch(y, fired=np.flatnonzero(out.i_events[-1]))
+            if sw is not None:
+                status = sw
+                break
+        if tracker is not None:
+            tracker.accept(y)
         if problem.residual(y) <= tol:
             status = "steady"
             break

@@ -40,8 +40,8 @@ class SteadyState:
 
     @property
     def held(self) -> bool:
-        """True if the contact sites are on the hold."""
-        return self.problem.constraints.hold
+        """True if anything is on the hold (the paper's pair, or any other contact)."""
+        return self.problem.constraints.held
 
     @property
     def y(self) -> np.ndarray:
@@ -96,7 +96,7 @@ class SteadySolver:
 
     def _polisher(self, problem: Problem) -> NewtonPolisher:
         c = problem.constraints
-        key = (problem.model.structure_key(), c.symmetry, c.hold, c.fixed_X is not None)
+        key = (problem.model.structure_key(), c.symmetry, c.hold_key(), c.fixed_X is not None)
         p = self._polishers.get(key)
         if p is None or not p.retarget(problem):
             p = NewtonPolisher(problem, ftol=self.options.tol)
@@ -133,8 +133,8 @@ class SteadySolver:
                 if rr.status == "t_max":
                     raise SolverError("relax (CVODE)", None,
                                       f"not steady by t = {rr.t:.3g} (residual {rr.residual:.2e})")
-                if rr.status in (contacts.CONTACT, contacts.RELEASE):
-                    stages.append({"stage": rr.status, "t": rr.t})
+                if isinstance(rr.status, contacts.Switch):
+                    stages.append({"stage": rr.status.kind, "t": rr.t})
                     return rr.status, r
                 if not o.polish:
                     residual[0] = rr.residual
@@ -146,13 +146,17 @@ class SteadySolver:
                 if tol[0] > self.FLOOR:
                     tol[0] = max(tol[0] * 1e-2, self.FLOOR)  # relax further from the relaxed (unpolished) state
                     continue
-                if verdict in (contacts.CONTACT, contacts.RELEASE):  # at the floor: follow the rule from here
-                    stages.append({"stage": verdict, "t": None})
-                    return verdict, cand
+                if verdict in contacts.SWITCHES:  # at the floor: follow the rule from here
+                    sw = contacts.Tracker(problem, r).switch(problem.free(cand))
+                    if sw is not None:
+                        stages.append({"stage": sw.kind, "t": None})
+                        return sw, cand
                 raise SolverError("steady state", None, f"relaxation stalls at a {verdict} state "
                                                         f"(residual {rr.residual:.1e} x force scale)")
 
         _, problem, r = contacts.follow(model, r0, constraints or Constraints(), run, max_switches=o.max_switches)
+        if problem.constraints.contacts:  # the holds' memory (the side each came from) at the final state
+            problem = Problem(model, contacts.Tracker(problem, r).reanchored(problem.free(r)))
         return SteadyState(r, problem, residual[0], stages, time.perf_counter() - t0)
 
     def _polish_and_check(self, problem: Problem, y: np.ndarray, stages: list[dict]) -> tuple[str, np.ndarray]:
@@ -164,7 +168,7 @@ class SteadySolver:
             return "failed", problem.full(y)
         stages.append({"stage": "polish", **pr.stats})
         r = problem.full(pr.y)
-        broken = contacts.violation(problem, r)
+        broken = contacts.violation(problem, r, ref=problem.full(y))
         if broken is not None:
             return broken, r
         if self.options.verify and not stability(problem, r).stable:
