@@ -7,6 +7,12 @@ accepted only when it provably stays on the branch the dynamics follow at this
 resolution: KINSOL converged from the previous state, the new state obeys the
 contact rule, and it is linearly stable in the same unknowns (so the previous
 state, a small step away, relaxes to it).  Anything else falls back to relaxation.
+
+With ``perturb`` (a ``Perturbation``: a seed and an amplitude in units of the length scale)
+every relaxation starts from the previous state plus a small random displacement of the
+unknowns, reproducible from the seed: where the branch is stable it decays (the steady state
+is the same), where it is unstable (e.g. a symmetry-breaking instability in the full space)
+the state leaves it as the dynamics would, at the linear rate, instead of from round-off.
 """
 
 from __future__ import annotations
@@ -24,6 +30,17 @@ from ..solvers.steady import SteadySolver, SteadyState
 from .base import Table, no_progress
 
 
+@dataclass(frozen=True)
+class Perturbation:
+    """A reproducible small displacement of the unknowns before each relaxation of a sweep."""
+
+    seed: int
+    amplitude: float  # in units of the model's length scale
+
+    def rng(self) -> np.random.Generator:
+        return np.random.default_rng(self.seed)
+
+
 @dataclass
 class SweepPoint:
     value: float
@@ -36,6 +53,8 @@ class SweepPoint:
     leading_full: float | None = None
     sector: tuple[int, int] | None = None  # symmetry sector of the leading full-space eigenvalue
     sectors: list[tuple[int, int]] = field(default_factory=list)  # all sectors tied for it
+    necks: list[float] = field(default_factory=list)  # where the holds are (``Model.neck_positions``)
+    holds: list[str] = field(default_factory=list)  # the holds in words
 
 
 @dataclass
@@ -76,6 +95,8 @@ def _newton_step(solver: SteadySolver, model: Model, prev: SteadyState,
 def _classify(prev: SweepPoint, cur: SweepPoint) -> str | None:
     if prev.held != cur.held:
         return "contact" if cur.held else "release"
+    if len(prev.holds) != len(cur.holds):
+        return "contact" if len(cur.holds) > len(prev.holds) else "release"
     scale = max(abs(prev.X), abs(cur.X), 1e-12)
     if abs(cur.X - prev.X) > 0.5 * scale:
         return "jump"
@@ -94,14 +115,17 @@ def run_leg(
     keep_states: bool = False,
     progress=no_progress,
     desc: str = "sweep",
+    perturb: Perturbation | None = None,
 ) -> SweepLeg:
     """Step ``parameter`` through ``values`` from the steady state ``start``.
 
+    ``perturb``: start every relaxation from a reproducibly perturbed state (module docstring).
     A solver failure or Ctrl-C raises ``LegAborted`` carrying the points done so far.
     """
     leg = SweepLeg(parameter, last=start)
     try:
-        _steps(leg, model, parameter, values, solver, accelerate, with_stability, keep_states, progress, desc)
+        _steps(leg, model, parameter, values, solver, accelerate, with_stability, keep_states, progress, desc,
+               perturb)
     except SolverError as exc:
         raise LegAborted(str(exc), leg) from exc
     except KeyboardInterrupt as exc:
@@ -111,10 +135,12 @@ def run_leg(
 
 
 def _steps(leg: SweepLeg, model: Model, parameter: str, values: Sequence[float], solver: SteadySolver,
-           accelerate: bool, with_stability: bool, keep_states: bool, progress, desc: str) -> None:
+           accelerate: bool, with_stability: bool, keep_states: bool, progress, desc: str,
+           perturb: Perturbation | None = None) -> None:
     prev = leg.last
     prev_pt: SweepPoint | None = None
     v0 = None
+    rng = perturb.rng() if perturb is not None else None
     for v in progress(values, total=len(values), desc=desc):
         m = model.with_(**{parameter: float(v)})
         accepted = _newton_step(solver, m, prev, v0) if accelerate else None
@@ -123,11 +149,16 @@ def _steps(leg: SweepLeg, model: Model, parameter: str, values: Sequence[float],
         v0 = stab.start if stab is not None else None
         if st is None:
             method = "relax"
+            r0 = prev.r
+            if rng is not None:
+                r0 = perturbed(prev.problem, prev.r, rng, perturb.amplitude * m.length_scale)
             try:
-                st = solver.solve(m, prev.r, prev.problem.constraints)
+                st = solver.solve(m, r0, prev.problem.constraints)
             except SolverError as exc:
                 raise SolverError(exc.stage, exc.flag, f"{exc.meaning} (at {parameter} = {v:g})") from exc
-        pt = SweepPoint(float(v), st.X, st.half_distance, st.held, st.residual, method)
+        pt = SweepPoint(float(v), st.X, st.half_distance, st.held, st.residual, method,
+                        necks=m.neck_positions(st.r, st.problem.constraints),
+                        holds=[contacts.describe(h) for h in contacts.holds(st.problem.constraints)])
         if with_stability:
             # the full space on the open branch only (the held one is a rigid rotation of the untwisted cells)
             lab = label(st.problem, st.r, full_space=not st.held, symmetric=stab.symmetric if stab else None)
@@ -140,12 +171,19 @@ def _steps(leg: SweepLeg, model: Model, parameter: str, values: Sequence[float],
             if kind:
                 leg.jumps.append({"kind": kind, "from": prev_pt.value, "to": pt.value,
                                   "X_before": prev_pt.X, "X_after": pt.X,
-                                  "r_before": prev_pt.r, "r_after": pt.r})
+                                  "r_before": prev_pt.r, "r_after": pt.r,
+                                  "necks_after": list(pt.necks), "holds_after": list(pt.holds)})
         leg.points.append(pt)
         if keep_states:
             leg.states.append(st.r.copy())
         prev, prev_pt = st, pt
         leg.last = prev
+
+
+def perturbed(problem, r: np.ndarray, rng: np.random.Generator, size: float) -> np.ndarray:
+    """r plus ``size`` x a standard normal displacement of the unknowns (the constraints kept)."""
+    y = problem.free(r)
+    return problem.full(y + size * rng.standard_normal(y.size))
 
 
 def grid(start: float, stop: float, step: float) -> np.ndarray:

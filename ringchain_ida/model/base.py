@@ -198,7 +198,11 @@ class Model(ABC):
         """The quadratic constraints (``problem.Link``) of the holds in ``constraints`` (none by default)."""
         return []
 
-    def winding(self, r: np.ndarray) -> np.ndarray | None:
+    def neck_positions(self, r: np.ndarray, constraints: Any) -> list[float]:
+        """Where the holds of ``constraints`` are along the model's axis (none by default)."""
+        return []
+
+    def winding(self, r: np.ndarray, constraints: Any = None) -> np.ndarray | None:
         """A topological invariant of the state that the contact rule conserves (None if none)."""
         return None
 
@@ -258,6 +262,12 @@ class ContactGeometry(ABC):
     def slid(self, hold: Any, end: int, r: np.ndarray) -> Any:
         """The hold that a sliding hold becomes when it reaches end 0 or 1."""
         raise NotImplementedError
+
+    def let_go(self, hold: Any, r: np.ndarray) -> np.ndarray:
+        """The state just after ``hold`` is released: by default r itself.  A geometry whose
+        memory cannot tell the side of an element exactly on the obstacle moves it off by a
+        negligible distance to the side it was held on."""
+        return r
 
     def reanchor(self, r: np.ndarray, holds: list) -> list:
         """The holds with their memory refreshed from the state r (unchanged by default)."""

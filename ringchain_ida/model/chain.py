@@ -332,6 +332,19 @@ class RingChain(Model):
         """f_x on particle i = 1 (Eq. 4): v = dx_1/dt of Figs. 3, 6b; the release force when held."""
         return float(self.forces(r, np.array([0]))[0, 0])
 
+    def neck_positions(self, r: np.ndarray, constraints: Any) -> list[float]:
+        """y of every hold in ``constraints`` (the pair: y_1; a site: its y; a bond: y at its contact point)."""
+        out = [float(r[0, 1])] if constraints.hold else []
+        for c in getattr(constraints, "contacts", ()):
+            if c.kind == "site":
+                out.append(float(r[c.sites[0], 1]))
+            else:
+                a, b = c.sites
+                pa, d = r[a, [0, 2]], r[b, [0, 2]] - r[a, [0, 2]]
+                s = float(np.clip(-(pa @ d) / max(float(d @ d), 1e-300), 0.0, 1.0))
+                out.append(float((1.0 - s) * r[a, 1] + s * r[b, 1]))
+        return sorted(out, reverse=True)
+
     def contact_gap(self, r: np.ndarray) -> float:
         """(x_1 - x_{N/2+1}) / 2: the hold starts when it falls to 0 (x_1 = X in symmetric states)."""
         return 0.5 * float(r[0, 0] - r[self.N // 2, 0])

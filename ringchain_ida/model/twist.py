@@ -21,6 +21,8 @@ from .chain import RingChain
 from .problem import Contact, Link
 
 _EPS_RHO = 1e-300
+LET_GO = 1e-9
+"""How far (x the length scale) a released site or bond is moved off the axis, to its side."""
 TWO_PI = 2.0 * math.pi
 BOND_Q = np.array([[0.0, 0.0, 0.0, 1.0], [0.0, 0.0, -1.0, 0.0], [0.0, -1.0, 0.0, 0.0], [1.0, 0.0, 0.0, 0.0]])
 """g = v^T Q v / 2 = x_a z_b - z_a x_b for v = (x_a, z_a, x_b, z_b): the bond (a, b) meets the y axis."""
@@ -316,6 +318,25 @@ class AxisGeometry(ContactGeometry):
         nxt = float(self._azimuth(r, np.array([(b + 1) % N]))[0])
         w = half + float(wrap(nxt - math.atan2(d[1], d[0])))
         return Contact("site", (b,), prev + 0.5 * w)
+
+    def let_go(self, hold: Any, r: np.ndarray) -> np.ndarray:
+        """A released site or bond moved ``LET_GO`` x the length scale off the axis, to the side it was
+        held on (the site along the azimuth it came from; the bond normal to itself, so that g has
+        its open sign): exactly on the axis its side is not defined by the state."""
+        if hold == "pair":
+            return r
+        eps = LET_GO * self.model.length_scale
+        r = np.array(r, float)
+        if hold.kind == "site":
+            m = hold.sites[0]
+            r[m, 0] += eps * math.cos(hold.side)
+            r[m, 2] += eps * math.sin(hold.side)
+            return r
+        a, b = hold.sites
+        d = r[b, [0, 2]] - r[a, [0, 2]]
+        n = np.array([d[1], -d[0]]) / max(float(np.hypot(*d)), 1e-300)  # n x d = |d|: g grows along n
+        r[[a, b]] += math.copysign(eps, hold.side) * np.array([n[0], 0.0, n[1]])
+        return r
 
     def reanchor(self, r: np.ndarray, holds: list) -> list:
         out = []

@@ -210,7 +210,7 @@ class Tracker:
     def _to(self, kind: str, what, hs: list, r: np.ndarray) -> Switch:
         c = with_holds(self.problem.constraints, hs)
         if kind == RELEASE:
-            return Switch(kind, what, c, r)
+            return Switch(kind, what, c, self.geometry.let_go(what, r))
         return Switch(kind, what, c, snap(Problem(self.problem.model, c), r))
 
     def reanchored(self, y: np.ndarray) -> Constraints:
