@@ -21,7 +21,7 @@ from ..solvers.steady import SteadySolver, SteadyState
 from .base import ExperimentAborted, ExperimentResult, Table, no_progress
 from .fixed_x import FixedXScanner
 from .states import start_state
-from .sweep import LegAborted, critical_from_legs, grid, instability_onset, leg_table, run_leg
+from .sweep import LegAborted, Perturbation, critical_from_legs, grid, instability_onset, leg_table, run_leg
 
 
 def _key(v: float) -> str:
@@ -96,20 +96,23 @@ def profiles(model: Model, parameter: str, values: list[float], solver: SteadySo
 def sweep_study(model: Model, parameter: str, start: float, stop: float, step: float,
                 back_to: float | None, solver: SteadySolver, symmetry: str, *,
                 with_stability: bool = False, accelerate: bool = True, progress=no_progress,
-                ramp_step: float | None = None) -> ExperimentResult:
-    """Quasi-static sweep start -> stop (-> back_to): the branch, its jumps, grid critical values."""
+                ramp_step: float | None = None, perturb: Perturbation | None = None) -> ExperimentResult:
+    """Quasi-static sweep start -> stop (-> back_to): the branch, its jumps, grid critical values.
+
+    ``perturb``: every relaxation of the legs starts from a reproducibly perturbed state (``sweep``).
+    """
     out = ExperimentResult()
     st, _ = _ramp(model, parameter, start, solver, symmetry, ramp_step or 5.0 * abs(step))
     legs: dict[str, object] = {}
     try:
         up = run_leg(model, parameter, grid(start, stop, step), st, solver, accelerate=accelerate,
-                     with_stability=with_stability, progress=progress, desc=f"{parameter} sweep")
+                     with_stability=with_stability, progress=progress, desc=f"{parameter} sweep", perturb=perturb)
         legs["up"] = up
         down = None
         if back_to is not None:
             down = run_leg(model, parameter, grid(stop, back_to, -step), up.last, solver,
                            accelerate=accelerate, with_stability=with_stability, progress=progress,
-                           desc=f"{parameter} sweep back")
+                           desc=f"{parameter} sweep back", perturb=perturb)
             legs["down"] = down
     except LegAborted as exc:
         legs["aborted"] = exc.leg

@@ -13,8 +13,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from ..experiments import dynamics, studies
+from ..experiments import dynamics, full_space, studies
 from ..experiments.base import ExperimentResult
+from ..experiments.sweep import Perturbation
 from ..model.base import Model
 from ..solvers.steady import SteadySolver
 from . import draw, schema
@@ -74,6 +75,20 @@ def _movie_axes(panel) -> int:
     return N_AXES
 
 
+def _sweep_unknowns(panel, ctx: RunContext) -> tuple[SteadySolver, str]:
+    """The solver and unknowns of a sweep panel (its own ``symmetry`` if set)."""
+    if panel.symmetry is None or panel.symmetry == ctx.symmetry:
+        return ctx.solver, ctx.symmetry
+    return SteadySolver(ctx.solver.options.with_(symmetry=panel.symmetry)), panel.symmetry
+
+
+def _draw_full_space(fig, specs, view: draw.View, outdir: Path, config) -> list[Path]:
+    from .draw_full import draw_full_space
+
+    draw_full_space(_axes(fig, specs, (None, None, None, "3d")), view)
+    return []
+
+
 KINDS: dict[str, PanelKind] = {
     "radius_vs_P": PanelKind(
         schema.RadiusPanel,
@@ -85,8 +100,9 @@ KINDS: dict[str, PanelKind] = {
         lambda p: 2, _simple(draw.draw_profiles, (None, "3d"))),
     "sweep": PanelKind(
         schema.SweepPanel,
-        lambda p, c: studies.sweep_study(c.model, p.parameter, p.start, p.stop, p.step, p.back_to, c.solver,
-                                         c.symmetry, with_stability=p.stability, progress=c.progress),
+        lambda p, c: studies.sweep_study(c.model, p.parameter, p.start, p.stop, p.step, p.back_to,
+                                         *_sweep_unknowns(p, c), with_stability=p.stability, progress=c.progress,
+                                         perturb=None if p.seed is None else Perturbation(p.seed, p.amplitude)),
         lambda p: 1, _simple(draw.draw_sweep)),
     "fixed_x": PanelKind(
         schema.FixedXPanel,
@@ -111,4 +127,10 @@ KINDS: dict[str, PanelKind] = {
         lambda p, c: studies.continuation_study(c.model, p.parameter, c.solver, c.symmetry, p_max=p.p_max,
                                                 ds_max=p.ds_max, full_space=p.full_space, compare_at=p.compare_at),
         lambda p: 1, _simple(draw.draw_continuation)),
+    "full_space": PanelKind(
+        schema.FullSpacePanel,
+        lambda p, c: full_space.full_space_study(c.model, p.parameter, p.start, p.stop, p.step, p.back_to, c.solver,
+                                                 c.symmetry, seed=p.seed, amplitude=p.amplitude, rates_at=p.rates_at,
+                                                 with_stability=p.stability, progress=c.progress),
+        lambda p: 4, _draw_full_space),
 }

@@ -187,6 +187,12 @@ class SweepPanel(PanelBase):
     step: float = Field(..., description="signed step; its sign must lead from start to stop")
     back_to: float | None = Field(None, description="if set, sweep back from stop to here (a hysteresis loop)")
     stability: bool = Field(False, description="label each point by the leading eigenvalues (symmetric and full space)")
+    seed: int | None = Field(None, description="if set, start every relaxation from the previous state plus a "
+                             "reproducible random displacement (this seed) of the unknowns, so that an instability "
+                             "is followed as the dynamics would follow it")
+    amplitude: float = Field(1e-4, gt=0, lt=1, description="size of that displacement [length scale R]")
+    symmetry: Literal["quarter", "half", "none"] | None = Field(
+        None, description="the unknowns of this panel (default: solver.symmetry); none: the full space")
 
     def parameter_values(self) -> dict[str, tuple[str, list[float]]]:
         out = {"start": (self.parameter, [self.start]), "stop": (self.parameter, [self.stop])}
@@ -294,8 +300,44 @@ class ContinuationPanel(PanelBase):
                                     "branch is reported (cross-checks against sweeps)")
 
 
+class FullSpacePanel(PanelBase):
+    """The loop start -> stop -> back_to in the symmetric unknowns beside the same loop in the full space.
+
+    The full-space loop starts every relaxation from a reproducibly perturbed state (``seed``,
+    ``amplitude``) and follows the geometric contact rule (necks anywhere); reported: the
+    leading full-space rate of the symmetric branch at ``rates_at``, where the full-space up leg
+    leaves the symmetric branch, and each jump with the neck positions of the state it lands in.
+    """
+
+    kind: Literal["full_space"]
+    parameter: Literal["F", "phi0"]
+    start: float
+    stop: float
+    step: float = Field(..., description="signed step; its sign must lead from start to stop")
+    back_to: float | None = Field(None, description="if set, sweep back from stop to here (a hysteresis loop)")
+    seed: int = Field(1, description="seed of the perturbations of the full-space loop")
+    amplitude: float = Field(1e-4, gt=0, lt=1, description="size of the perturbations [length scale R]")
+    rates_at: list[float] = Field(default_factory=list, description="values at which the leading full-space "
+                                  "eigenvalue of the symmetric open branch is reported")
+    stability: bool = Field(True, description="label every point by its leading eigenvalues")
+
+    def parameter_values(self) -> dict[str, tuple[str, list[float]]]:
+        out = {"start": (self.parameter, [self.start]), "stop": (self.parameter, [self.stop]),
+               "rates_at": (self.parameter, self.rates_at)}
+        if self.back_to is not None:
+            out["back_to"] = (self.parameter, [self.back_to])
+        return out
+
+    @model_validator(mode="after")
+    def _steps(self) -> FullSpacePanel:
+        _n_points(self.start, self.stop, self.step, "full_space")
+        if self.back_to is not None:
+            _n_points(self.stop, self.back_to, -self.step, "full_space back")
+        return self
+
+
 PANELS: tuple[type[PanelBase], ...] = (RadiusPanel, ProfilesPanel, SweepPanel, FixedXPanel, CriticalPanel,
-                                       MoviePanel, ContinuationPanel)
+                                       MoviePanel, ContinuationPanel, FullSpacePanel)
 """Every panel schema; ``kinds.KINDS`` pairs each with its study and drawing (a test checks they match)."""
 Panel = Annotated[typing.Union[PANELS], Field(discriminator="kind")]  # noqa: UP007
 
