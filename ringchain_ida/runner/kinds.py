@@ -120,7 +120,9 @@ KINDS: dict[str, PanelKind] = {
         schema.MoviePanel,
         lambda p, c: dynamics.movie_study(c.model, p.parameter, p.from_value, p.to_value, c.solver, c.symmetry,
                                           frames=p.frames, spacing=p.spacing, t_max=p.t_max,
-                                          ramp_step=p.ramp_step),
+                                          ramp_step=p.ramp_step, trajectory_symmetry=p.symmetry,
+                                          perturbation=p.perturbation, amplitude=p.amplitude, seed=p.seed,
+                                          mode_sector=p.mode_sector),
         _movie_axes, _draw_movie),
     "continuation": PanelKind(
         schema.ContinuationPanel,

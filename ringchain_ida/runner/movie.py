@@ -1,4 +1,4 @@
-"""Movies and 3D views of the membrane: a GIF (and MP4 with ffmpeg), a PNG strip, the NPZ data.
+"""Movies and 3D views of the membrane: a GIF and an MP4, a PNG strip, the NPZ data.
 
 The membrane is drawn in 3D as the surface of revolution of its profile (r_i, y_i) about the
 y axis (r_i = sqrt(x_i^2 + z_i^2); for the planar problems r_i = x_i on the right half) with
@@ -9,7 +9,8 @@ are (x, z, y), so the axis of revolution y points up.
 Files of a ``movie`` panel ``<id>`` (written by ``write_movie`` into the results folder):
 
 ``<id>.gif``             the animation (matplotlib's Pillow writer)
-``<id>.mp4``             the same, only if ``ffmpeg`` is on the PATH
+``<id>.mp4``             the same as H.264 MP4 (matplotlib's FFMpegWriter with the ffmpeg binary that the
+                         ``imageio-ffmpeg`` wheel ships; a system ffmpeg on the PATH is the fallback)
 ``<id>_strip.png``       ``snapshots`` frames side by side: 3D view above, profile below
 ``<id>_trajectory.npz``  ``t`` (frames,), ``r`` (frames, N, 3), ``held`` (frames,), ``trace``
                          (steps, 5: t, X, r, held, path length), ``parameter``, ``from_value``,
@@ -207,8 +208,21 @@ def write_strip(path: Path, data: dict[str, Any], *, snapshots: int = 6, dpi: in
     return path
 
 
+def ffmpeg_path() -> str | None:
+    """The ffmpeg executable: imageio-ffmpeg's bundled binary, else one on the PATH, else None."""
+    try:
+        import imageio_ffmpeg
+
+        return imageio_ffmpeg.get_ffmpeg_exe()
+    except (ImportError, RuntimeError):
+        return shutil.which("ffmpeg")
+
+
 def ffmpeg_available() -> bool:
-    return shutil.which("ffmpeg") is not None
+    exe = ffmpeg_path()
+    if exe is not None:
+        matplotlib.rcParams["animation.ffmpeg_path"] = exe
+    return exe is not None
 
 
 def write_movie(outdir: Path, panel_id: str, data: dict[str, Any], *, fps: int = 12, snapshots: int = 6,

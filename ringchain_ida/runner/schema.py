@@ -260,7 +260,7 @@ class MoviePanel(PanelBase):
     The state at ``from_value`` is reached quasi-statically from 0 in steps of ``ramp_step``;
     then the parameter is set to ``to_value`` and the CVODE trajectory (contact and release
     followed) is recorded at ``frames`` output times, written as data (CSV, NPZ) and as a
-    GIF (MP4 too if ffmpeg is installed) and a PNG strip of snapshots with 3D views.
+    GIF and an MP4 (the ffmpeg of imageio-ffmpeg) and a PNG strip of snapshots with 3D views.
     """
 
     kind: Literal["movie"]
@@ -275,6 +275,16 @@ class MoviePanel(PanelBase):
     ramp_step: float = Field(0.05, gt=0, description="step of the quasi-static ramp from 0 to from_value")
     snapshots: int = Field(6, ge=1, le=24, description="snapshots in the PNG strip")
     fps: int = Field(12, ge=1, le=60, description="frames per second of the animation")
+    symmetry: Literal["quarter", "half", "none"] | None = Field(
+        None, description="unknowns of the trajectory (default: those of the start state, solver.symmetry); "
+        "none: the full space")
+    perturbation: Literal["none", "mode", "random"] = Field(
+        "none", description="start from the steady state displaced along its leading full-space eigenmode (mode) "
+        "or randomly (random, seed), by amplitude; the growth rate is then measured")
+    amplitude: float = Field(1e-3, gt=0, lt=1, description="size of the displacement (max |dr_i|) [length scale R]")
+    seed: int = Field(1, description="seed of a random perturbation")
+    mode_sector: tuple[int, int] | None = Field(
+        None, description="symmetry sector (chi1, chi2) of the eigenmode (default: the leading one)")
 
     def parameter_values(self) -> dict[str, tuple[str, list[float]]]:
         return {"from_value": (self.parameter, [self.from_value]), "to_value": (self.parameter, [self.to_value])}
