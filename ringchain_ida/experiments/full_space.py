@@ -105,6 +105,9 @@ def full_space_study(model: Model, parameter: str, start: float, stop: float, st
         res[f"full_space_onset_{parameter}"] = _interpolated_onset(loops["symmetric"]["up"])
     full = loops["full"]
     jumps = _jumps(full)
+    dep = _departure(loops["symmetric"].get("up"), full.get("up"), model.length_scale)
+    if dep is not None and not any(j["leg"] == "up" and j["from"] <= dep["from"] for j in jumps):
+        jumps.insert(0, dep)  # left the symmetric branch without a jump in X or holds (e.g. the planar ring turning)
     res["full_space_jumps"] = jumps
     first = next((j for j in jumps if j["leg"] == "up"), None)
     res[f"full_space_upper_critical_{parameter}"] = first["from"] if first else None
@@ -123,7 +126,7 @@ def full_space_study(model: Model, parameter: str, start: float, stop: float, st
         res["full_space_rate_sectors"] = rr["sectors"]
         res["full_space_rate_over_rate_scale"] = {k: v / rr["rate_scale"] for k, v in rr["rate"].items()}
     out.results = res
-    out.plot_data["landing"] = _landing(model, full, parameter)
+    out.plot_data["landing"] = _landing(model, full, parameter, [j for j in jumps if j["kind"] == "departure"])
     out.plot_data["start_state"] = loops["symmetric"]["up"].states[0] if loops["symmetric"].get("up") else None
     return out
 
@@ -138,6 +141,28 @@ def _jumps(legs: dict[str, SweepLeg]) -> list[dict]:
     return [{"leg": name, **{k: j[k] for k in keep if k in j}} for name, leg in legs.items() for j in leg.jumps]
 
 
+DEPARTURE = 1e-3
+"""The full-space state has left the symmetric branch when its half distance r (Fig. 2b) differs by
+more than DEPARTURE x the length scale (r is blind to rigid translations and rotations)."""
+
+
+def _departure(sym: SweepLeg | None, full: SweepLeg | None, scale: float) -> dict | None:
+    """The first step of the full-space up leg whose state is no longer the symmetric leg's state."""
+    if sym is None or full is None:
+        return None
+    ref = {round(p.value, 12): p for p in sym.points}
+    prev = None
+    for p in full.points:
+        q = ref.get(round(p.value, 12))
+        if q is not None and (abs(p.r - q.r) > DEPARTURE * scale or p.held != q.held):
+            if prev is None:
+                return None
+            return {"leg": "up", "kind": "departure", "from": prev.value, "to": p.value, "X_before": prev.X,
+                    "X_after": p.X, "necks_after": list(p.necks), "holds_after": list(p.holds)}
+        prev = p
+    return None
+
+
 def _interpolated_onset(leg: SweepLeg) -> float | None:
     """Where the full-space leading rate of the open branch crosses 0 (linear between grid points)."""
     pts = [p for p in leg.points if p.leading_full is not None and not p.held]
@@ -147,12 +172,12 @@ def _interpolated_onset(leg: SweepLeg) -> float | None:
     return None
 
 
-def _landing(model: Model, legs: dict[str, SweepLeg], parameter: str) -> list[dict]:
+def _landing(model: Model, legs: dict[str, SweepLeg], parameter: str, extra: list[dict] = ()) -> list[dict]:
     """The states each jump of the full-space loop lands in (and each leg's last state)."""
     out = []
     for name, leg in legs.items():
         vals = [p.value for p in leg.points]
-        for j in leg.jumps:
+        for j in [*[e for e in extra if e["leg"] == name], *leg.jumps]:
             k = vals.index(j["to"])
             out.append({"leg": name, parameter: j["to"], "kind": j["kind"], "r": leg.states[k],
                         "necks": j.get("necks_after", [])})

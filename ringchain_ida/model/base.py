@@ -263,6 +263,10 @@ class ContactGeometry(ABC):
         """The hold that a sliding hold becomes when it reaches end 0 or 1."""
         raise NotImplementedError
 
+    def inherit(self, previous: ContactGeometry) -> None:  # noqa: B027 (optional hook)
+        """Take over the memory of the candidates that ``previous`` (the geometry before a switch) shares
+        with this one: two contacts within one step are then both seen."""
+
     def let_go(self, hold: Any, r: np.ndarray) -> np.ndarray:
         """The state just after ``hold`` is released: by default r itself.  A geometry whose
         memory cannot tell the side of an element exactly on the obstacle moves it off by a

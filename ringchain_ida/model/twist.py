@@ -21,8 +21,9 @@ from .chain import RingChain
 from .problem import Contact, Link
 
 _EPS_RHO = 1e-300
-LET_GO = 1e-9
-"""How far (x the length scale) a released site or bond is moved off the axis, to its side."""
+LET_GO = 1e-7
+"""How far (x the length scale) a released site or bond is put off the axis, to its side: ten times
+CVODE's absolute tolerance (1e-8 x the length scale), so the side is not lost in the integration error."""
 TWO_PI = 2.0 * math.pi
 BOND_Q = np.array([[0.0, 0.0, 0.0, 1.0], [0.0, 0.0, -1.0, 0.0], [0.0, -1.0, 0.0, 0.0], [1.0, 0.0, 0.0, 0.0]])
 """g = v^T Q v / 2 = x_a z_b - z_a x_b for v = (x_a, z_a, x_b, z_b): the bond (a, b) meets the y axis."""
@@ -119,6 +120,15 @@ class TwistChain(RingChain):
             sides.update({c.sites[0]: c.side for c in constraints.contacts if c.kind == "site"})
             for m, th in sides.items():
                 az[m] = th
+            rho = np.hypot(r[:, 0], r[:, 2])
+            for c in constraints.contacts:  # a held bond's nearer end: exactly opposite the other (g = 0)
+                if c.kind == "bond":
+                    a, b = c.sites
+                    half = math.copysign(math.pi, c.side)
+                    if rho[a] < rho[b]:
+                        az[a] = az[b] - half
+                    else:
+                        az[b] = az[a] + half
             inc = wrap(np.roll(az, -1) - az)
             for c in constraints.contacts:
                 if c.kind == "bond":
@@ -172,6 +182,9 @@ def _axis_candidates(model: TwistChain, c: Any, group: list) -> tuple[np.ndarray
     keys = (np.minimum(ia, ib) * N + np.maximum(ia, ib)).min(axis=0)  # one number per bond orbit
     own = np.minimum(a, b) * N + np.maximum(a, b)
     held = [h.sites for h in c.contacts if h.kind == "bond"]
+    for x, y in held:  # next to a held bond the contact is its slide, not a new contact
+        for s_ in (x, y):
+            blocked[imgs[:, s_]] = True
     held_keys = {int(keys[x]) if (x + 1) % N == y else int(keys[y]) for x, y in held}
     ok = ~(xz_pinned[a] & xz_pinned[b]) & ~blocked[a] & ~blocked[b] & (keys == own) & ~np.isin(keys, list(held_keys))
     return sites, pair, m[ok]
@@ -252,7 +265,23 @@ class AxisGeometry(ContactGeometry):
             f3[ends] = self.model.forces(r, ends)
             g_dot = (f3[a, 0] * r[b, 2] + r[a, 0] * f3[b, 2] - f3[a, 2] * r[b, 0] - r[a, 2] * f3[b, 0])
             d[near] = np.where(g_dot >= 0.0, 1.0, -1.0) * math.pi
+        inherited = getattr(self, "_inherited", None)
+        if inherited is not None:  # continue the memory from before the switch
+            turns, sides = inherited
+            for j, a in enumerate(self.bonds.tolist()):
+                if a in turns:
+                    d[j] = turns[a] + wrap(d[j] - turns[a])
+            for k, s_ in enumerate(self.sites.tolist()):
+                if s_ in sides:
+                    self.sigma[k] = sides[s_]
         self.dth = d
+
+    def inherit(self, previous: ContactGeometry) -> None:
+        """The unwrapped turns of the bonds and the sides of the sites that stay candidates."""
+        if not isinstance(previous, AxisGeometry) or previous.dth is None:
+            return
+        self._inherited = (dict(zip(previous.bonds.tolist(), previous.dth.tolist(), strict=True)),
+                           dict(zip(previous.sites.tolist(), previous.sigma.tolist(), strict=True)))
 
     def accept(self, r: np.ndarray) -> None:
         if self.sigma is None:
@@ -329,13 +358,16 @@ class AxisGeometry(ContactGeometry):
         r = np.array(r, float)
         if hold.kind == "site":
             m = hold.sites[0]
-            r[m, 0] += eps * math.cos(hold.side)
-            r[m, 2] += eps * math.sin(hold.side)
+            r[m, 0] = eps * math.cos(hold.side)
+            r[m, 2] = eps * math.sin(hold.side)
             return r
         a, b = hold.sites
         d = r[b, [0, 2]] - r[a, [0, 2]]
-        n = np.array([d[1], -d[0]]) / max(float(np.hypot(*d)), 1e-300)  # n x d = |d|: g grows along n
-        r[[a, b]] += math.copysign(eps, hold.side) * np.array([n[0], 0.0, n[1]])
+        nd = max(float(np.hypot(*d)), 1e-300)
+        n = np.array([d[1], -d[0]]) / nd  # moving both ends by delta n changes g by delta |d|
+        g = float(r[a, 0] * r[b, 2] - r[a, 2] * r[b, 0])
+        delta = (math.copysign(eps, hold.side) * nd - g) / nd  # the bond's line at eps from the axis, on its side
+        r[[a, b]] += delta * np.array([n[0], 0.0, n[1]])
         return r
 
     def reanchor(self, r: np.ndarray, holds: list) -> list:

@@ -71,6 +71,7 @@ class Switch:
     what: object
     constraints: Constraints
     r: np.ndarray
+    geometry: object = None  # the geometry before the switch: its memory carries on (``ContactGeometry.inherit``)
 
     def __str__(self) -> str:  # the status string of the relaxation that stopped at it
         return self.kind
@@ -109,6 +110,9 @@ class Tracker:
         c = problem.constraints
         self.active = c.fixed_X is None
         self.geometry = problem.model.contact_geometry(c)
+        previous = getattr(problem, "previous_geometry", None)
+        if previous is not None:  # right after a switch: the candidates that stay open keep their memory
+            self.geometry.inherit(previous)
         self.holds = holds(c)
         self.static = [h for h in self.holds if h == PAIR or h.kind != "bond"]
         self.sliding = [h for h in self.holds if h != PAIR and h.kind == "bond"]
@@ -210,8 +214,8 @@ class Tracker:
     def _to(self, kind: str, what, hs: list, r: np.ndarray) -> Switch:
         c = with_holds(self.problem.constraints, hs)
         if kind == RELEASE:
-            return Switch(kind, what, c, self.geometry.let_go(what, r))
-        return Switch(kind, what, c, snap(Problem(self.problem.model, c), r))
+            return Switch(kind, what, c, self.geometry.let_go(what, r), self.geometry)
+        return Switch(kind, what, c, snap(Problem(self.problem.model, c), r), self.geometry)
 
     def reanchored(self, y: np.ndarray) -> Constraints:
         """The constraints with the holds' memory refreshed from the state y."""
@@ -263,15 +267,17 @@ def follow(
     c = constraints
     r = np.asarray(r0, float)
     kinds: list[str] = []
+    previous = None
     for _ in range(max_switches + 1):
         problem = Problem(model, c)
+        problem.previous_geometry = previous  # two contacts in one step: the second keeps its memory
         status, r = run(problem, r)
         if not isinstance(status, Switch):
             return status, problem, r
         if on_switch is not None:
             on_switch(status.kind, problem, r)
         kinds.append(f"{status.kind} {describe(status.what)}")
-        c, r = status.constraints, status.r
+        c, r, previous = status.constraints, status.r, status.geometry
     raise SolverError("steady state", None, f"contact switched {max_switches} times: {', '.join(kinds[-6:])}")
 
 
