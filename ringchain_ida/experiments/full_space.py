@@ -100,9 +100,9 @@ def full_space_study(model: Model, parameter: str, start: float, stop: float, st
     res["symmetric_loop"] = critical_from_legs(*inc(loops["symmetric"]), parameter)
     res["symmetric_loop"]["jumps"] = _jumps(loops["symmetric"])
     if with_stability and "up" in loops["symmetric"]:
-        onset = instability_onset(loops["symmetric"]["up"])
+        onset = instability_onset(loops["symmetric"]["up"], tol=1e-9 * model.rate_scale)  # as ``Stability.stable``
         res["full_space_onset"] = onset
-        res[f"full_space_onset_{parameter}"] = _interpolated_onset(loops["symmetric"]["up"])
+        res[f"full_space_onset_{parameter}"] = _interpolated_onset(loops["symmetric"]["up"], 1e-9 * model.rate_scale)
     full = loops["full"]
     jumps = _jumps(full)
     dep = _departure(loops["symmetric"].get("up"), full.get("up"), model.length_scale)
@@ -163,11 +163,11 @@ def _departure(sym: SweepLeg | None, full: SweepLeg | None, scale: float) -> dic
     return None
 
 
-def _interpolated_onset(leg: SweepLeg) -> float | None:
+def _interpolated_onset(leg: SweepLeg, tol: float = 0.0) -> float | None:
     """Where the full-space leading rate of the open branch crosses 0 (linear between grid points)."""
     pts = [p for p in leg.points if p.leading_full is not None and not p.held]
     for a, b in zip(pts[:-1], pts[1:], strict=False):
-        if a.leading_full <= 0 < b.leading_full:
+        if a.leading_full <= tol < b.leading_full:
             return float(a.value + (b.value - a.value) * (-a.leading_full) / (b.leading_full - a.leading_full))
     return None
 

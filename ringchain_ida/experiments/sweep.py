@@ -227,10 +227,10 @@ def critical_from_legs(up: SweepLeg | None, down: SweepLeg | None, parameter: st
     return out
 
 
-def instability_onset(leg: SweepLeg) -> dict | None:
-    """The first point of a leg whose full-space leading eigenvalue is positive (open branch)."""
+def instability_onset(leg: SweepLeg, tol: float = 0.0) -> dict | None:
+    """The first point of a leg whose full-space leading eigenvalue is above ``tol`` (open branch)."""
     for p in leg.points:
-        if p.leading_full is not None and not p.held and p.leading_full > 0:
+        if p.leading_full is not None and not p.held and p.leading_full > tol:
             return {"value": p.value, "X": p.X, "leading_full": p.leading_full,
                     "sector": list(p.sector) if p.sector else None,
                     "sectors": [list(s) for s in p.sectors]}

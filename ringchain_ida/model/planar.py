@@ -39,6 +39,11 @@ class PlanarChain(RingChain):
         return {"cell_radius": float(np.linalg.norm(cell - cell.mean(axis=0), axis=1).mean()),
                 "cell_radius_theory": self.P / (4.0 * self.K * math.sin(2.0 * math.pi / self.N) ** 2)}
 
+    def neck_radius(self, r: np.ndarray) -> float:
+        """X = |x_1 - x_{N/2+1}| / 2, half the x-gap of the forced pair wherever it is (x_1 in the
+        mirror-symmetric states; blind to the translations of the full space)."""
+        return 0.5 * abs(float(r[0, 0] - r[self.N // 2, 0]))
+
     def _model_pins(self, constraints: Any, mask: np.ndarray, vals: np.ndarray) -> None:
         mask[:, 2] = True  # z = 0 (Eqs. 1-6)
 

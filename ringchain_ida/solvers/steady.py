@@ -21,7 +21,7 @@ from .errors import SolverError
 from .options import SolverOptions
 from .polish import NewtonPolisher
 from .relax import relax
-from .stability import stability
+from .stability import rigid_modes, stability
 
 
 @dataclass
@@ -108,7 +108,7 @@ class SteadySolver:
         t0 = time.perf_counter()
         problem = Problem(model, constraints)
         pr = self._polisher(problem).solve(problem.free(r0))
-        return SteadyState(problem.full(pr.y), problem, pr.residual,
+        return SteadyState(_recentred(problem, problem.full(pr.y), r0), problem, pr.residual,
                            [{"stage": "polish", **pr.stats}], time.perf_counter() - t0)
 
     def solve(self, model: Model, r0: np.ndarray, constraints: Constraints | None = None) -> SteadyState:
@@ -167,7 +167,7 @@ class SteadySolver:
             stages.append({"stage": "polish", "failed": str(exc)})
             return "failed", problem.full(y)
         stages.append({"stage": "polish", **pr.stats})
-        r = problem.full(pr.y)
+        r = _recentred(problem, problem.full(pr.y), problem.full(y))
         broken = contacts.violation(problem, r, ref=problem.full(y))
         if broken is not None:
             return broken, r
@@ -175,6 +175,39 @@ class SteadySolver:
             stages.append({"stage": "unstable"})
             return "unstable", r
         return "ok", r
+
+
+def _recentred(problem: Problem, r: np.ndarray, ref: np.ndarray) -> np.ndarray:
+    """Newton's result r without the rigid translation it made from ``ref`` along an exact zero mode.
+
+    In the full planar space a translation is an exact symmetry (K'' = 0: x and y; else y), so the
+    Jacobian is singular along it and Newton's step may carry the state far along it; the
+    translated state is an equally good steady state, so the translation is undone.  Where the
+    unknowns allow no translation (the mirror-symmetric states, the clamped twist) r is returned as is.
+    """
+    modes = _translation_modes(problem, ref)
+    if not modes:
+        return r
+    out = np.array(r, float)
+    for c in modes:
+        out[:, c] -= float(np.mean(out[:, c] - ref[:, c]))
+    return problem.full(problem.free(out))
+
+
+def _translation_modes(problem: Problem, r: np.ndarray) -> list[int]:
+    """The coordinates c whose rigid translation the unknowns represent and the Jacobian maps to ~0."""
+    cache = getattr(problem, "_translations", None)
+    if cache is not None:
+        return cache
+    cand = {name: v for name, v in rigid_modes(problem, r).items() if name.startswith("translation")}
+    out = []
+    if cand:
+        J = problem.jac_matrix_at(r)
+        jnorm = float(abs(J).sum(axis=0).max())
+        out = ["xyz".index(name[-1]) for name, v in cand.items()
+               if np.linalg.norm(J @ v) <= 1e-9 * jnorm * np.linalg.norm(v)]
+    problem._translations = out  # type: ignore[attr-defined]
+    return out
 
 
 def steady_state(model: Model, initial: np.ndarray | None = None, constraints: Constraints | None = None,
