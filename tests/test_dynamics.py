@@ -114,7 +114,7 @@ def test_movie_panel_schema() -> None:
             validate(data)
 
 
-@pytest.mark.parametrize("name", ["movie_split", "movie_neck"])
+@pytest.mark.parametrize("name", ["movie_split", "movie_neck", "movie_escape"])
 def test_movie_configs_are_valid(name: str) -> None:
     from pathlib import Path
 
@@ -127,11 +127,11 @@ def test_render_writes_gif_strip_and_npz(tmp_path) -> None:
     result = run_config(c)
     paths = plots.render(c, result, tmp_path)
     names = sorted(p.name for p in paths)
-    expected = ["mv.png", "split.gif", "split_strip.png", "split_trajectory.npz"]
-    if movie.ffmpeg_available():
-        expected.append("split.mp4")
+    expected = ["mv.png", "split.gif", "split.mp4", "split_strip.png", "split_trajectory.npz"]
+    assert movie.ffmpeg_available()  # imageio-ffmpeg ships the encoder
     assert names == sorted(expected)
     assert all((tmp_path / n).stat().st_size > 0 for n in names)
+    assert (tmp_path / "split.mp4").read_bytes()[4:8] == b"ftyp"  # an MP4 container
     z = np.load(tmp_path / "split_trajectory.npz")
     np.testing.assert_array_equal(z["r"], result.plot_data["split"]["states"])
     assert z["t"].shape == (6,) and str(z["parameter"]) == "F" and str(z["kind"]) == "planar"
