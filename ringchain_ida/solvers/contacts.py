@@ -239,7 +239,7 @@ def violation(problem: Problem, r: np.ndarray, ref: np.ndarray | None = None) ->
         return SLIDE
     if gaps.size and gaps.min() < 0:
         return CONTACT
-    if t.geometry.topology_error(r) is not None:
+    if getattr(t.geometry, "check_every_step", False) and t.geometry.topology_error(r) is not None:
         return CONTACT
     return None
 

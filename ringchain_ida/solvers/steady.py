@@ -194,12 +194,22 @@ def _recentred(problem: Problem, r: np.ndarray, ref: np.ndarray) -> np.ndarray:
     return problem.full(problem.free(out))
 
 
+_REPRESENTABLE: dict[int, bool] = {}
+
+
 def _translation_modes(problem: Problem, r: np.ndarray) -> list[int]:
     """The coordinates c whose rigid translation the unknowns represent and the Jacobian maps to ~0."""
     cache = getattr(problem, "_translations", None)
     if cache is not None:
         return cache
+    key = id(problem.dofs.A)  # the A of a cached DofMap structure: which translations it can represent
+    if _REPRESENTABLE.get(key) is False:
+        problem._translations = []  # type: ignore[attr-defined]
+        return []
     cand = {name: v for name, v in rigid_modes(problem, r).items() if name.startswith("translation")}
+    if len(_REPRESENTABLE) > 256:
+        _REPRESENTABLE.clear()
+    _REPRESENTABLE[key] = bool(cand) or (_REPRESENTABLE.get(key) or False)
     out = []
     if cand:
         J = problem.jac_matrix_at(r)
