@@ -26,7 +26,7 @@ def _loop(ax, v: View, prefix: str, title: str) -> None:
         ax.plot(p, X, mk, ms=3, color=col, mfc="none", label=lab)
         unstable = np.isfinite(lead) & (lead > 0) & (held == 0)
         if unstable.any() and prefix == "symmetric":
-            ax.plot(p[unstable], X[unstable], **BROKEN, label="unstable in the full space")
+            ax.plot(p[unstable], X[unstable], **BROKEN, label="unstable in the full space" if lab == "up" else None)
         if prefix == "full" and (held == 1).any():
             ax.plot(p[held == 1], X[held == 1], "s", ms=4, mfc="none", color="tab:purple",
                     label="held at a neck" if lab == "up" else None)
