@@ -27,7 +27,7 @@ import math
 import numpy as np
 
 from ..model.base import Model
-from ..model.problem import Constraints, Problem
+from ..model.problem import Constraints
 from ..solvers.stability import label
 from ..solvers.steady import SteadySolver
 from .base import ExperimentAborted, ExperimentResult, Table, no_progress
@@ -209,7 +209,3 @@ def _tables(out: ExperimentResult, loops: dict, parameter: str) -> None:
             land.extend(np.column_stack([np.full(n, j["to"]), np.arange(1, n + 1), r, np.hypot(r[:, 0], r[:, 2])]))
     out.tables.append(land)
 
-
-def full_space_state(model: Model, r_sym: np.ndarray, constraints: Constraints) -> Problem:
-    """The full-space problem of a symmetric state's constraints (the same holds, all unknowns)."""
-    return Problem(model, constraints.with_(symmetry=FULL, sector=(1, 1)))
