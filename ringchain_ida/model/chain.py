@@ -190,15 +190,27 @@ class RingChain(Model):
         return [0, self.N // 2]
 
     def pins(self, constraints: Any) -> tuple[np.ndarray, np.ndarray]:
-        """Frozen coordinates: the model's own (``_model_pins``), the contact hold, fixed X."""
+        """Frozen coordinates: the model's own (``_model_pins``), the contact holds, fixed X.
+
+        The pair hold puts both forced particles on the axis, x = 0 (and z = 0), where the
+        mirror symmetries make that their meeting point; where they do not (symmetry "half"
+        or "none") the pair is glued instead (``shares``).  A site contact holds its particle
+        (and its mirror images) at x = z = 0 with y free.
+        """
         N = self.N
         mask = np.zeros((N, 3), bool)
         vals = np.zeros((N, 3))
         self._model_pins(constraints, mask, vals)
         pair = self.pair
-        if constraints.hold:  # the pair on the axis: x = 0 (and z = 0)
+        if constraints.hold and not self._pair_glued(constraints):  # the pair on the axis: x = 0 (and z = 0)
             mask[pair, 0] = True
             mask[pair, 2] = True
+        sites = [c.sites[0] for c in getattr(constraints, "contacts", ()) if c.kind == "site"]
+        if sites:
+            _, group = self.symmetry_group(constraints.symmetry)
+            images = np.unique([g[0][m] for g in group for m in sites])
+            mask[images, 0] = True
+            mask[images, 2] = True
         if constraints.fixed_X is not None:  # x_1 = -x_{N/2+1} = X, y = z = 0
             mask[pair] = True
             vals[pair] = 0.0
@@ -207,6 +219,15 @@ class RingChain(Model):
 
     @abstractmethod
     def _model_pins(self, constraints: Any, mask: np.ndarray, vals: np.ndarray) -> None: ...
+
+    def _pair_glued(self, constraints: Any) -> bool:
+        """The pair hold glues the pair (shared coordinates) rather than pinning it at x = 0: when
+        no mirror maps one forced particle onto the other (symmetry "half" or "none")."""
+        return False
+
+    def bond_length(self) -> float:
+        """The bond length 2 R sin(pi/N) of the circle of Eq. (3)."""
+        return 2.0 * self.length_scale * math.sin(math.pi / self.N)
 
     # --- the force field ----------------------------------------------------------------
     TWISTED_PRESSURE: ClassVar[bool] = False  # e = e_t of Eq. (8) (True) or e_z of Eq. (1) (False)
@@ -289,6 +310,19 @@ class RingChain(Model):
     def pair_force(self, r: np.ndarray) -> float:
         """f_x on particle i = 1 (Eq. 4): v = dx_1/dt of Figs. 3, 6b; the release force when held."""
         return float(self.forces(r, np.array([0]))[0, 0])
+
+    def neck_positions(self, r: np.ndarray, constraints: Any) -> list[float]:
+        """y of every hold in ``constraints`` (the pair: y_1; a site: its y; a bond: y at its contact point)."""
+        out = [float(r[0, 1])] if constraints.hold else []
+        for c in getattr(constraints, "contacts", ()):
+            if c.kind == "site":
+                out.append(float(r[c.sites[0], 1]))
+            else:
+                a, b = c.sites
+                pa, d = r[a, [0, 2]], r[b, [0, 2]] - r[a, [0, 2]]
+                s = float(np.clip(-(pa @ d) / max(float(d @ d), 1e-300), 0.0, 1.0))
+                out.append(float((1.0 - s) * r[a, 1] + s * r[b, 1]))
+        return sorted(out, reverse=True)
 
     def contact_gap(self, r: np.ndarray) -> float:
         """(x_1 - x_{N/2+1}) / 2: the hold starts when it falls to 0 (x_1 = X in symmetric states)."""

@@ -13,8 +13,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from ..experiments import bifurcations, dynamics, studies
+from ..experiments import bifurcations, dynamics, full_space, studies
 from ..experiments.base import ExperimentResult
+from ..experiments.sweep import Perturbation
 from ..model.base import Model
 from ..solvers.steady import SteadySolver
 from . import draw, schema
@@ -113,8 +114,10 @@ def _profiles(p, c: RunContext) -> ExperimentResult:
 
 def _sweep(p, c: RunContext) -> ExperimentResult:
     a = absolute(p, c)
-    return studies.sweep_study(c.model, p.parameter, a["start"], a["stop"], a["step"], a["back_to"], c.solver,
-                               c.symmetry, with_stability=p.stability, progress=c.progress, scale=a["scale"])
+    return studies.sweep_study(c.model, p.parameter, a["start"], a["stop"], a["step"], a["back_to"],
+                               *_sweep_unknowns(p, c), with_stability=p.stability, progress=c.progress,
+                               scale=a["scale"],
+                               perturb=None if p.seed is None else Perturbation(p.seed, p.amplitude))
 
 
 def _fixed_x(p, c: RunContext) -> ExperimentResult:
@@ -136,7 +139,9 @@ def _critical(p, c: RunContext) -> ExperimentResult:
 def _movie(p, c: RunContext) -> ExperimentResult:
     a = absolute(p, c)
     return dynamics.movie_study(c.model, p.parameter, a["from_value"], a["to_value"], c.solver, c.symmetry,
-                                frames=p.frames, spacing=p.spacing, t_max=p.t_max, ramp_step=a["ramp_step"])
+                                frames=p.frames, spacing=p.spacing, t_max=p.t_max, ramp_step=a["ramp_step"],
+                                trajectory_symmetry=p.symmetry, perturbation=p.perturbation,
+                                amplitude=p.amplitude, seed=p.seed, mode_sector=p.mode_sector)
 
 
 def _continuation(p, c: RunContext) -> ExperimentResult:
@@ -144,6 +149,20 @@ def _continuation(p, c: RunContext) -> ExperimentResult:
     return studies.continuation_study(c.model, p.parameter, c.solver, c.symmetry, p_max=a["p_max"],
                                       ds_max=p.ds_max, full_space=p.full_space, compare_at=a["compare_at"],
                                       scale=a["scale"])
+
+
+def _sweep_unknowns(panel, ctx: RunContext) -> tuple[SteadySolver, str]:
+    """The solver and unknowns of a sweep panel (its own ``symmetry`` if set)."""
+    if panel.symmetry is None or panel.symmetry == ctx.symmetry:
+        return ctx.solver, ctx.symmetry
+    return SteadySolver(ctx.solver.options.with_(symmetry=panel.symmetry)), panel.symmetry
+
+
+def _draw_full_space(fig, specs, view: draw.View, outdir: Path, config) -> list[Path]:
+    from .draw_full import draw_full_space
+
+    draw_full_space(_axes(fig, specs, (None, None, None, "3d")), view)
+    return []
 
 
 KINDS: dict[str, PanelKind] = {
@@ -155,6 +174,12 @@ KINDS: dict[str, PanelKind] = {
     "movie": PanelKind(schema.MoviePanel, _movie, _movie_axes, _draw_movie),
     "continuation": PanelKind(schema.ContinuationPanel, _continuation, lambda p: 1,
                               _simple(draw.draw_continuation)),
+    "full_space": PanelKind(
+        schema.FullSpacePanel,
+        lambda p, c: full_space.full_space_study(c.model, p.parameter, p.start, p.stop, p.step, p.back_to, c.solver,
+                                                 c.symmetry, seed=p.seed, amplitude=p.amplitude, rates_at=p.rates_at,
+                                                 with_stability=p.stability, progress=c.progress),
+        lambda p: 4, _draw_full_space),
     "branch_point": PanelKind(
         schema.BranchPointPanel,
         lambda p, c: bifurcations.branch_point_study(

@@ -308,6 +308,13 @@ class SweepPanel(PanelBase):
     stability: bool = Field(False, description="label each point by the leading eigenvalues (symmetric and full space)")
     SCALED: ClassVar[dict[str, str]] = {"start": "parameter", "stop": "parameter", "step": "parameter",
                                         "back_to": "parameter"}
+    seed: int | None = Field(None, description="if set, start every relaxation from the previous state plus a "
+                             "reproducible random displacement (this seed) of the unknowns, so that an instability "
+                             "is followed as the dynamics would follow it")
+    amplitude: Real = Field(1e-4, gt=0, lt=1, description="size of that displacement [length scale R]")
+    symmetry: Literal["quarter", "half", "none"] | None = Field(
+        None, description="the unknowns of this panel (default: solver.symmetry); none: the full space")
+
 
     @model_validator(mode="after")
     def _steps(self) -> SweepPanel:
@@ -387,7 +394,7 @@ class MoviePanel(PanelBase):
     The state at ``from_value`` is reached quasi-statically from 0 in steps of ``ramp_step``;
     then the parameter is set to ``to_value`` and the CVODE trajectory (contact and release
     followed) is recorded at ``frames`` output times, written as data (CSV, NPZ) and as a
-    GIF (MP4 too if ffmpeg is installed) and a PNG strip of snapshots with 3D views.
+    GIF and an MP4 (the ffmpeg of imageio-ffmpeg) and a PNG strip of snapshots with 3D views.
     """
 
     kind: Literal["movie"]
@@ -406,6 +413,17 @@ class MoviePanel(PanelBase):
     fps: int = Field(12, ge=1, le=60, description="frames per second of the animation")
     SCALED: ClassVar[dict[str, str]] = {"from_value": "parameter", "to_value": "parameter",
                                         "ramp_step": "parameter"}
+    symmetry: Literal["quarter", "half", "none"] | None = Field(
+        None, description="unknowns of the trajectory (default: those of the start state, solver.symmetry); "
+        "none: the full space")
+    perturbation: Literal["none", "mode", "random"] = Field(
+        "none", description="start from the steady state displaced along its leading full-space eigenmode (mode) "
+        "or randomly (random, seed), by amplitude; the growth rate is then measured")
+    amplitude: Real = Field(1e-3, gt=0, lt=1, description="size of the displacement (max |dr_i|) [length scale R]")
+    seed: int = Field(1, description="seed of a random perturbation")
+    mode_sector: tuple[int, int] | None = Field(
+        None, description="symmetry sector (chi1, chi2) of the eigenmode (default: the leading one)")
+
 
     @model_validator(mode="after")
     def _values(self) -> MoviePanel:
@@ -506,8 +524,39 @@ class FoldCurvePanel(PanelBase):
         return self
 
 
+class FullSpacePanel(PanelBase):
+    """The loop start -> stop -> back_to in the symmetric unknowns beside the same loop in the full space.
+
+    The full-space loop starts every relaxation from a reproducibly perturbed state (``seed``,
+    ``amplitude``) and follows the geometric contact rule (necks anywhere); reported: the
+    leading full-space rate of the symmetric branch at ``rates_at``, where the full-space up leg
+    leaves the symmetric branch, and each jump with the neck positions of the state it lands in.
+    """
+
+    kind: Literal["full_space"]
+    parameter: Literal["F", "phi0"]
+    start: Real
+    stop: Real
+    step: Real = Field(..., description="signed step; its sign must lead from start to stop")
+    back_to: Real | None = Field(None, description="if set, sweep back from stop to here (a hysteresis loop)")
+    seed: int = Field(1, description="seed of the perturbations of the full-space loop")
+    amplitude: Real = Field(1e-4, gt=0, lt=1, description="size of the perturbations [length scale R]")
+    rates_at: list[Real] = Field(default_factory=list, description="values at which the leading full-space "
+                                  "eigenvalue of the symmetric open branch is reported")
+    stability: bool = Field(True, description="label every point by its leading eigenvalues")
+
+
+    @model_validator(mode="after")
+    def _steps(self) -> FullSpacePanel:
+        _n_points(self.start, self.stop, self.step, "full_space")
+        if self.back_to is not None:
+            _n_points(self.stop, self.back_to, -self.step, "full_space back")
+        return self
+
+
 PANELS: tuple[type[PanelBase], ...] = (RadiusPanel, ProfilesPanel, SweepPanel, FixedXPanel, CriticalPanel,
-                                       MoviePanel, ContinuationPanel, BranchPointPanel, FoldCurvePanel)
+                                        MoviePanel, ContinuationPanel, BranchPointPanel, FoldCurvePanel,
+                                        FullSpacePanel)
 """Every panel schema; ``kinds.KINDS`` pairs each with its study and drawing (a test checks they match)."""
 Panel = Annotated[typing.Union[PANELS], Field(discriminator="kind")]  # noqa: UP007
 

@@ -382,6 +382,9 @@ def label(problem: Problem, r: np.ndarray, *, full_space: bool = False, symmetri
     runs where a sign changed, at least every ``REFRESH`` points, and whenever ``symmetric`` is given.
     A complex pair crossing the imaginary axis keeps the signs: it is caught at the next refresh.
     """
+    # Only where the sectors are fully decomposed: a sector pair that is degenerate (the twist's) crosses
+    # zero together, and in unknowns that combine them the two sign flips cancel.
+    track = track and problem.constraints.symmetry == problem.model.finest_symmetry
     if track and warm is not None and symmetric is None and warm.dets and warm.decided and warm.inferred < REFRESH:
         if bool(warm.stable_full is not None) == full_space:
             dets = _dets(problem, r, full_space)

@@ -21,7 +21,7 @@ from .errors import SolverError
 from .options import SolverOptions
 from .polish import NewtonPolisher
 from .relax import relax
-from .stability import Stability, stability
+from .stability import Stability, rigid_modes, stability
 
 
 @dataclass
@@ -40,8 +40,8 @@ class SteadyState:
 
     @property
     def held(self) -> bool:
-        """True if the contact sites are on the hold."""
-        return self.problem.constraints.hold
+        """True if anything is on the hold (the paper's pair, or any other contact)."""
+        return self.problem.constraints.held
 
     @property
     def y(self) -> np.ndarray:
@@ -97,7 +97,7 @@ class SteadySolver:
 
     def _polisher(self, problem: Problem) -> NewtonPolisher:
         c = problem.constraints
-        key = (problem.model.structure_key(), c.symmetry, c.hold, c.fixed_X is not None)
+        key = (problem.model.structure_key(), c.symmetry, c.hold_key(), c.fixed_X is not None)
         p = self._polishers.get(key)
         if p is None or not p.retarget(problem):
             p = NewtonPolisher(problem, ftol=self.options.tol)
@@ -109,7 +109,7 @@ class SteadySolver:
         t0 = time.perf_counter()
         problem = Problem(model, constraints)
         pr = self._polisher(problem).solve(problem.free(r0))
-        return SteadyState(problem.full(pr.y), problem, pr.residual,
+        return SteadyState(_recentred(problem, problem.full(pr.y), r0), problem, pr.residual,
                            [{"stage": "polish", **pr.stats}], time.perf_counter() - t0)
 
     def solve(self, model: Model, r0: np.ndarray, constraints: Constraints | None = None) -> SteadyState:
@@ -134,8 +134,8 @@ class SteadySolver:
                 if rr.status == "t_max":
                     raise SolverError("relax (CVODE)", None,
                                       f"not steady by t = {rr.t:.3g} (residual {rr.residual:.2e})")
-                if rr.status in (contacts.CONTACT, contacts.RELEASE):
-                    stages.append({"stage": rr.status, "t": rr.t})
+                if isinstance(rr.status, contacts.Switch):
+                    stages.append({"stage": rr.status.kind, "t": rr.t})
                     return rr.status, r
                 if not o.polish:
                     residual[0] = rr.residual
@@ -147,13 +147,17 @@ class SteadySolver:
                 if tol[0] > self.FLOOR:
                     tol[0] = max(tol[0] * 1e-2, self.FLOOR)  # relax further from the relaxed (unpolished) state
                     continue
-                if verdict in (contacts.CONTACT, contacts.RELEASE):  # at the floor: follow the rule from here
-                    stages.append({"stage": verdict, "t": None})
-                    return verdict, cand
+                if verdict in contacts.SWITCHES:  # at the floor: follow the rule from here
+                    sw = contacts.Tracker(problem, r).switch(problem.free(cand))
+                    if sw is not None:
+                        stages.append({"stage": sw.kind, "t": None})
+                        return sw, cand
                 raise SolverError("steady state", None, f"relaxation stalls at a {verdict} state "
                                                         f"(residual {rr.residual:.1e} x force scale)")
 
         _, problem, r = contacts.follow(model, r0, constraints or Constraints(), run, max_switches=o.max_switches)
+        if problem.constraints.contacts:  # the holds' memory (the side each came from) at the final state
+            problem = Problem(model, contacts.Tracker(problem, r).reanchored(problem.free(r)))
         return SteadyState(r, problem, residual[0], stages, time.perf_counter() - t0)
 
     def _polish_and_check(self, problem: Problem, y: np.ndarray, stages: list[dict]) -> tuple[str, np.ndarray]:
@@ -164,8 +168,8 @@ class SteadySolver:
             stages.append({"stage": "polish", "failed": str(exc)})
             return "failed", problem.full(y)
         stages.append({"stage": "polish", **pr.stats})
-        r = problem.full(pr.y)
-        broken = contacts.violation(problem, r)
+        r = _recentred(problem, problem.full(pr.y), problem.full(y))
+        broken = contacts.violation(problem, r, ref=problem.full(y))
         if broken is not None:
             return broken, r
         if self.options.verify:
@@ -177,6 +181,49 @@ class SteadySolver:
                 stages.append({"stage": "unstable"})
                 return "unstable", r
         return "ok", r
+
+
+def _recentred(problem: Problem, r: np.ndarray, ref: np.ndarray) -> np.ndarray:
+    """Newton's result r without the rigid translation it made from ``ref`` along an exact zero mode.
+
+    In the full planar space a translation is an exact symmetry (K'' = 0: x and y; else y), so the
+    Jacobian is singular along it and Newton's step may carry the state far along it; the
+    translated state is an equally good steady state, so the translation is undone.  Where the
+    unknowns allow no translation (the mirror-symmetric states, the clamped twist) r is returned as is.
+    """
+    modes = _translation_modes(problem, ref)
+    if not modes:
+        return r
+    out = np.array(r, float)
+    for c in modes:
+        out[:, c] -= float(np.mean(out[:, c] - ref[:, c]))
+    return problem.full(problem.free(out))
+
+
+_REPRESENTABLE: dict[int, bool] = {}
+
+
+def _translation_modes(problem: Problem, r: np.ndarray) -> list[int]:
+    """The coordinates c whose rigid translation the unknowns represent and the Jacobian maps to ~0."""
+    cache = getattr(problem, "_translations", None)
+    if cache is not None:
+        return cache
+    key = id(problem.dofs.A)  # the A of a cached DofMap structure: which translations it can represent
+    if _REPRESENTABLE.get(key) is False:
+        problem._translations = []  # type: ignore[attr-defined]
+        return []
+    cand = {name: v for name, v in rigid_modes(problem, r).items() if name.startswith("translation")}
+    if len(_REPRESENTABLE) > 256:
+        _REPRESENTABLE.clear()
+    _REPRESENTABLE[key] = bool(cand) or (_REPRESENTABLE.get(key) or False)
+    out = []
+    if cand:
+        J = problem.jac_matrix_at(r)
+        jnorm = float(abs(J).sum(axis=0).max())
+        out = ["xyz".index(name[-1]) for name, v in cand.items()
+               if np.linalg.norm(J @ v) <= 1e-9 * jnorm * np.linalg.norm(v)]
+    problem._translations = out  # type: ignore[attr-defined]
+    return out
 
 
 def steady_state(model: Model, initial: np.ndarray | None = None, constraints: Constraints | None = None,
