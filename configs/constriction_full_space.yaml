@@ -1,6 +1,7 @@
 name: constriction_full_space
 title: "Ring constriction without imposed symmetry: the loops of Figs. 2b (K'' = 0) and 4c (K' = K) beside the same loops in the full space, and the escape"
 model: {N: 1000, K: 64, P: 0.01}
+units: absolute   # F in force units and K' in its own units, as in the paper (the values below are at N = 1000, P = 0.01)
 panels:
   - id: sphere
     kind: full_space

@@ -42,7 +42,8 @@ PROFILES = {  # a short sweep (to know when it is done), then a profiles panel r
     "model": {"N": 400},
     "panels": [
         {"id": "s", "kind": "sweep", "parameter": "F", "start": 0.0, "stop": 0.3, "step": 0.01},
-        {"id": "p", "kind": "profiles", "parameter": "F", "values": [0.0, 1.6, 0.0, 1.6, 0.0]},
+        # fine ramp steps: the compiled kernels made the 0.05 ramp end before the signal lands in it
+        {"id": "p", "kind": "profiles", "parameter": "F", "values": [0.0, 1.6, 0.0, 1.6, 0.0], "step": 0.001},
     ],
 }
 

@@ -142,7 +142,7 @@ def test_base_is_valid_and_every_float_field_is_covered():
         "panels[5].t_max",
         "panels[6].compare_at[0]",
     } <= names
-    assert len(FLOATS) == 30  # a new float field is covered automatically; this counts them
+    assert len(FLOATS) == 32  # a new float field is covered automatically; this counts them
 
 
 @pytest.mark.parametrize(
@@ -421,12 +421,16 @@ def test_set_model_key_that_reaches_no_panel_is_an_error():
     assert "phi0 plays no role there" in str(info.value)
 
 
-def test_set_model_key_that_some_panels_override_warns():
+def test_set_model_key_that_some_panels_override_warns(tmp_path):
+    # natural units: P values and overrides are multiples of the config's P, so --set model.P reaches them all
     c = load_config(FIG2, ["model.P=0.02"])
-    assert c.model.P == 0.02 and c.panels[0].model == {"P": 0.6}  # the panel keeps its own value (in model P)
-    (w,) = override_warnings(c, ["model.P=0.02"])
-    assert "a_profiles sets P itself" in w and "c_critical (critical_vs) varies P" in w
-    assert "panels.a_profiles.model.P=0.02" in w
+    assert c.model.P == 0.02 and c.panels[0].model == {"P": 0.6} and override_warnings(c, ["model.P=0.02"]) == []
+    cfg = write(tmp_path, {"name": "w", "model": {"N": 64},
+                           "panels": [PANELS["sweep"] | {"id": "a", "model": {"K_prime": 1.0}},
+                                      PANELS["sweep"] | {"id": "b"}]})
+    c = load_config(cfg, ["model.K_prime=2"])
+    (w,) = override_warnings(c, ["model.K_prime=2"])
+    assert "a sets K_prime itself" in w and "panels.a.model.K_prime=2" in w
     assert override_warnings(c, ["model.K=32"]) == []
 
 

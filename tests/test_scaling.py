@@ -53,7 +53,7 @@ UNITS = {"force": (1, 0), "length": (1, -1), "area": (2, -2), "angle": (0, 0), "
 
 SKIP = re.compile(r"(^|\.)(nulls|newton_accepted|points|steps|frames|extended|refined|fold_stationarity_residual|"
                   r"max_relative_error|\w*scaling_spread|residual_end|status|located|segment|kind|leg|method|"
-                  r"parameter|spacing|sector|sectors|iters)(\.|$)")
+                  r"parameter|spacing|sector|sectors|iters|holds_after|holds|hold|element)(\.|$)")
 """Counts and solver diagnostics: not physics (they need not be invariant), or numerical noise ~1e-15."""
 
 
@@ -64,7 +64,8 @@ def unit_of(path: str, driven: str) -> str:
     par = "force" if driven == "F" else "angle"
     if last in ("X", "r", "X0", "fold_X", "half_distance", "X_from", "X_to", "X_before", "X_after",
                 "r_before", "r_after", "X_start", "X_end", "r_start", "r_end", "cell_radius", "cell_radius_theory",
-                "X_range", "radius", "radius_theory", "radius_continuum", "branch_unconverged_X") \
+                "X_range", "radius", "radius_theory", "radius_continuum", "branch_unconverged_X", "necks_after",
+                "necks", "necks_end") \
             or re.fullmatch(r"X_(up|down|aborted|before_split|after_merge|at|unstable_at)|r_(before_split|after_merge)",
                             last) or last == "zeros" or (keys[-2:-1] == ["fold_bracket"] and last == "X"):
         return "length"
