@@ -9,8 +9,12 @@ branches are p*(X), the parameter value at which v(X, p) = 0, traced in X.
   Brent minimisation to ``xtol`` in X (the parameter converges quadratically).
 * The release threshold (lower critical value) is p with v(0, p) = 0: the held
   state is the fixed-X state at X = 0, and it is released when v turns outward.
-* For p = F the fixed-X states do not depend on F (F acts on the pinned pair
-  only), so v(X, F) = v(X, 0) - F exactly and p*(X) = v(X, 0).
+* Where the forces are affine in p and dG/dp (``Model.dG_dp``) is non-zero only on
+  coordinates the fixed-X condition pins (F of the single chain: it acts on the pinned
+  pair only), the fixed-X states do not depend on p, so v(X, p) = v(X, 0) + p dv/dp
+  exactly, dv/dp read from dG/dp at the pair coordinate, and p*(X) = -v(X, 0) / (dv/dp)
+  (``shortcut``).  Otherwise (phi0; F of the bilayer, whose F acts on the outer pair
+  while the inner pair is pinned) p*(X) is a root in p per X.
 """
 
 from __future__ import annotations
@@ -39,6 +43,23 @@ class FixedXScanner:
     _cache: list[tuple[float, float, np.ndarray, SteadyState]] = field(default_factory=list)
     evaluations: int = 0
     _last_label: Label | None = None
+    _slope: float | None = None  # dv/dp when ``shortcut``
+
+    def __post_init__(self) -> None:
+        d = self.model.dG_dp(self.parameter, self.seed)
+        if d is None:
+            return
+        mask, _ = self.model.pins(self.base.with_(fixed_X=self.model.neck_radius(self.seed), hold=False))
+        if np.any(d[~mask]):
+            return  # p moves unpinned coordinates: the fixed-X states depend on p
+        # v is affine in p with the states fixed: dv/dp = the derivative at the pair coordinate
+        m0, m1 = self.model.with_(**{self.parameter: 0.0}), self.model.with_(**{self.parameter: 1.0})
+        self._slope = m1.pair_force(self.seed) - m0.pair_force(self.seed)
+
+    @property
+    def shortcut(self) -> bool:
+        """True if the fixed-X states do not depend on the parameter (dG/dp on pinned coordinates only)."""
+        return self._slope is not None
 
     def _guess(self, X: float, p: float) -> np.ndarray:
         if not self._cache:
@@ -48,8 +69,8 @@ class FixedXScanner:
 
     def state(self, X: float, p: float) -> SteadyState:
         """The fixed-X steady state at neck radius X and parameter value p."""
-        if self.parameter == "F":
-            p = 0.0  # F acts on the pinned pair only: the state does not depend on it
+        if self.shortcut:
+            p = 0.0  # p acts on the pinned coordinates only: the state does not depend on it
         for X_, p_, _, st_ in reversed(self._cache):
             if X_ == X and p_ == p:  # solved already (e.g. a root, then labelled)
                 return st_
@@ -69,7 +90,7 @@ class FixedXScanner:
     def v(self, X: float, p: float) -> float:
         """v = dx_1/dt at (X, p) (Eq. 4, including -F for the constriction)."""
         st = self.state(X, p)
-        return st.pair_force - (p if self.parameter == "F" else 0.0)
+        return st.pair_force + (p * self._slope if self.shortcut else 0.0)
 
     def p_star(self, X: float, bracket: tuple[float, float], guess: float | None = None) -> float:
         """The parameter value at which X is stationary (v(X, p) = 0), NaN if none in ``bracket``.
@@ -78,8 +99,8 @@ class FixedXScanner:
         stepping outward from the guess, so the branch is followed continuously even where
         v(X, p) has further roots far away in p (states twisted past another turn).
         """
-        if self.parameter == "F":
-            return self.v(X, 0.0)
+        if self.shortcut:
+            return -self.v(X, 0.0) / self._slope
         lo, hi = bracket
         f = lambda p: self.v(X, p)  # noqa: E731
         if guess is not None and lo <= guess <= hi:

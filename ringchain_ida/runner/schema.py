@@ -65,9 +65,18 @@ ModelUnion = Annotated[typing.Union[tuple(MODEL_SECTIONS.values())], Field(discr
 MODEL_KEYS = sorted({k for sec in MODEL_SECTIONS.values() for k in sec.model_fields} | {"twist"})
 
 
-def legacy_kind_override(v: dict[str, Any]) -> dict[str, Any]:
-    """A panel's overrides with ``twist`` turned into ``kind`` (no default kind: the config's stays)."""
-    if "twist" not in v:
+def _twist_is_parameter(kind: Any) -> bool:
+    """True if the model kind has its own ``twist`` parameter (the bilayer): then it is no legacy key."""
+    sec = MODEL_SECTIONS.get(kind) if isinstance(kind, str) else None
+    return sec is not None and "twist" in sec.model_fields
+
+
+def legacy_kind_override(v: dict[str, Any], kind: str | None = None) -> dict[str, Any]:
+    """A panel's overrides with ``twist`` turned into ``kind`` (no default kind: the config's stays).
+
+    ``kind``: the config's model kind; if it has a ``twist`` parameter, ``twist`` stays that parameter.
+    """
+    if "twist" not in v or _twist_is_parameter(v.get("kind", kind)):
         return dict(v)
     v = dict(v)
     twist = v.pop("twist")
@@ -80,7 +89,7 @@ def legacy_kind(v: Any) -> Any:
     if not isinstance(v, dict):
         return v
     v = dict(v)
-    if "twist" in v:
+    if "twist" in v and not _twist_is_parameter(v.get("kind")):
         twist = v.pop("twist")
         kind = "twist" if twist else "planar"
         if v.setdefault("kind", kind) != kind:
@@ -343,7 +352,7 @@ class Config(Strict):
 
     def panel_model(self, panel: PanelBase) -> Model:
         """The panel's model: the config's ``model`` with the panel's overrides (validated here)."""
-        merged = legacy_kind({**self.model.model_dump(), **legacy_kind_override(panel.model)})
+        merged = legacy_kind({**self.model.model_dump(), **legacy_kind_override(panel.model, self.model.kind)})
         sec = MODEL_SECTIONS.get(merged["kind"])
         if sec is None:
             raise ValueError(f"panel {panel.id}: model.kind must be one of {sorted(MODEL_SECTIONS)}")
