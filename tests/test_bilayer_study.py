@@ -65,3 +65,71 @@ def test_bilayer_config_keeps_its_twist_parameter():
     assert cfg.panel_model(cfg.panels[1]).kind == "bilayer" and cfg.panel_model(cfg.panels[1]).twist
     legacy = Config(name="c", model=dict(N=64, twist=True), panels=[panel])
     assert legacy.model.kind == "twist"
+
+
+# --- the single chain's bending term ---------------------------------------------------------
+
+
+def _fd(model, r: np.ndarray, h: float) -> np.ndarray:
+    cols = []
+    for j in range(r.size):
+        e = np.zeros(r.size)
+        e[j] = h
+        e = e.reshape(r.shape)
+        cols.append(((model.forces(r + e) - model.forces(r - e)) / (2 * h)).ravel())
+    return np.stack(cols, axis=1)
+
+
+@pytest.mark.parametrize("twist", [False, True])
+def test_chain_bending_jacobian_matches_fd(twist, rng):
+    """All terms with bending (5-slot stencil): the FD error of an exact Jacobian (~1e-9 at h = 1e-6) and
+    the h^2 truncation of the nonlinear pressure term (e(1e-2)/e(1e-3) ~ 100)."""
+    from ringchain_ida.model.dofs import full_jacobian
+
+    N = 64
+    model = ring_chain(N=N, K=1.0, P=0.5, K_prime=3.0, F=0.3, kappa=0.02, twist=twist)
+    r = model.initial_state() + 0.05 * rng.standard_normal((N, 3))
+    r[:, 2] += 0.5
+    J = full_jacobian(model, r).toarray()
+    err = {h: np.abs(_fd(model, r, h) - J).max() / np.abs(J).max() for h in (1e-6, 1e-2, 1e-3)}
+    assert err[1e-6] < 1e-7
+    assert 70.0 < err[1e-2] / err[1e-3] < 130.0
+    assert model.neighbours().shape == (5, N) and model.jacobian_blocks(r).shape == (5, N, 3, 3)
+    rows = np.array([0, 3, N // 2, N - 1])
+    assert np.array_equal(model.forces(r, rows), model.forces(r)[rows])
+    assert np.array_equal(model.jacobian_blocks(r, rows), model.jacobian_blocks(r)[:, rows])
+
+
+def test_chain_without_bending_is_unchanged(rng):
+    """kappa = 0: the 3-slot stencil, the structure key of before, and forces without a bending term."""
+    N = 64
+    plain, bent = ring_chain(N=N, K=1.0, P=0.5), ring_chain(N=N, K=1.0, P=0.5, kappa=0.01)
+    assert plain.neighbours().shape == (3, N) and plain.bending_modulus is None
+    assert plain.structure_key() != bent.structure_key()
+    assert plain.circle_radius == 0.5 / (4 * np.sin(np.pi / N) ** 2)
+    r = plain.initial_state() + 0.05 * rng.standard_normal((N, 3))
+    from ringchain_ida.model.bending import bending_forces
+
+    assert np.abs(bent.forces(r) - plain.forces(r) - bending_forces(r, 0.01, bent.bond_ref)).max() < 1e-15
+
+
+def test_chain_bending_circle_band_and_modes():
+    """The circle of radius P / (4 K s^2 + 16 kappa s^4 / a0^3) is an exact equilibrium; the 3N x 3N Jacobian
+    has band 14 in the interleaved order (m +/- 2 are up to 4 positions away: 3 x 4 + 2); the spectrum at the
+    circle equals the exact 2 x 2 mode matrix of ``bending.ring_mode_matrix``."""
+    from ringchain_ida.model.dofs import full_jacobian
+    from ringchain_ida.model.modes import static_mode_stiffness
+
+    N = 128
+    model = ring_chain(N=N, K=2.0, P=1.0, kappa=0.0)
+    model = model.with_(kappa=0.01 * model.bending_scale)
+    r = model.initial_state()
+    assert np.abs(model.forces(r)).max() / model.force_scale < 1e-12
+    assert model.bond_ref == pytest.approx(2 * (1.0 / (8 * np.sin(np.pi / N) ** 2)) * np.sin(np.pi / N))
+    J = full_jacobian(model, r).tocoo()
+    pos = model.band_position()
+    unknown = (3 * pos[:, None] + np.arange(3)[None, :]).ravel()
+    assert np.abs(unknown[J.row] - unknown[J.col]).max() == 14
+    q = np.arange(2, 21)
+    th = model.circle_mode_theory(q, model.bending_modulus)
+    assert np.abs(static_mode_stiffness(model.circle_modes(r, q)) / th["static"] - 1).max() < 1e-10

@@ -181,6 +181,25 @@ class Model(ABC):
         """
         return {}
 
+    # --- optional: bending and the circle's shape modes (``experiments.spectra``) ----------------
+    @property
+    def bending_modulus(self) -> float | None:
+        """The model's continuum bending modulus kappa (theory), None if it has no bending."""
+        return None
+
+    def circle_modes(self, r: np.ndarray, q: np.ndarray) -> np.ndarray | None:
+        """J(q) (len(q), 2C, 2C): the in-plane Jacobian at the rotationally symmetric state r split by angular
+        mode number q, in the local frames (e_r, e_theta) of the model's C rings (``modes.fourier_blocks``);
+        None if the model's sites are not rings."""
+        return None
+
+    def circle_mode_theory(self, q: np.ndarray, kappa: float) -> dict[str, np.ndarray] | None:
+        """The lattice theory of the circle's shape modes q at bending modulus ``kappa``: 'static' (force per
+        particle holding the mean radial mode, the rest relaxed: ``modes.static_mode_stiffness``),
+        'static_tension' (the same without bending), 'static_continuum' (the continuum ring with tension
+        and bending) and 'rate_tension' (the slowest in-plane rate without bending, < 0); None if none."""
+        return None
+
     def structure_key(self) -> tuple:
         """Hashable: equal for two models with the same sites, stencil and symmetry group.
 

@@ -54,6 +54,7 @@ import scipy.sparse as sp
 from .base import Model, ParameterError, register
 from .chain import SECTORS, RingChain, interleaved_position, mirror_group
 from .geometry import clamp_mask
+from .modes import fourier_blocks  # noqa: F401  (re-exported: the bilayer's spectra)
 from .twist import pressure_sign
 
 _EPS_RHO = 1e-300
@@ -322,31 +323,6 @@ def ring_factor(N: int, q: int | np.ndarray) -> np.ndarray:
     """
     q = np.asarray(q, float)
     return 1.0 - math.sin(math.pi / N) ** 2 / np.sin(q * np.pi / N) ** 2
-
-
-def fourier_blocks(nbr: np.ndarray, B: np.ndarray, N: int, q: np.ndarray, comps: tuple[int, ...] = (0, 1)):
-    """The Jacobian at a rotationally symmetric state split by angular mode number: (len(q), C n, C n) complex.
-
-    Sites c N + m (C chains) sit at theta_m = 2 pi m / N; in the local frames (e_r, e_theta, e_z) the blocks
-    depend on m' - m only, so J acts on v e^{i q m} as J(q) = sum_k Q_0^T J_{c 0, c' k} Q_k e^{i q k 2 pi/N}
-    (components ``comps``: (0, 1) in-plane, (2,) out-of-plane).  The eigenvalues of J(q) over q = 0..N-1
-    are the full spectrum.  ``nbr``, ``B``: a model's stencil and its blocks at all sites.
-    """
-    q = np.atleast_1d(np.asarray(q, float))
-    C = nbr.shape[1] // N
-    th = 2.0 * np.pi * np.arange(N) / N
-    Q = np.zeros((N, 3, 3))
-    Q[:, 0, 0], Q[:, 1, 0], Q[:, 0, 1], Q[:, 1, 1], Q[:, 2, 2] = np.cos(th), np.sin(th), -np.sin(th), np.cos(th), 1.0
-    cs = list(comps)
-    nc = len(cs)
-    out = np.zeros((q.size, C * nc, C * nc), complex)
-    for c in range(C):
-        c2, k = np.divmod(nbr[:, c * N], N)
-        local = np.einsum("ij,sjk,skl->sil", Q[0].T, B[:, c * N], Q[k])[:, cs][:, :, cs]  # (S, nc, nc)
-        phase = np.exp(1j * np.outer(q, k) * 2.0 * np.pi / N)  # (nq, S)
-        for s in range(nbr.shape[0]):
-            out[:, c * nc : (c + 1) * nc, c2[s] * nc : (c2[s] + 1) * nc] += phase[:, s, None, None] * local[s]
-    return out
 
 
 def static_radial_stiffness(Jq: np.ndarray) -> np.ndarray:
@@ -638,6 +614,40 @@ class BilayerChain(Model):
     @property
     def profile_xlabel(self) -> str:  # type: ignore[override]
         return "$r_i$ (signed by side)" if self.twist else "$x_i$"
+
+    @property
+    def bending_modulus(self) -> float:
+        """kappa_eff = K a h^2 / 2 (``kappa_rigid``; the k -> 0 limit of the slip-softened kappa(k))."""
+        return self.kappa_eff
+
+    def circle_modes(self, r: np.ndarray, q: np.ndarray) -> np.ndarray:
+        """J(q) (len(q), 4, 4) at the two reference circles (``fourier_blocks``; order w_o, u_o, w_i, u_i)."""
+        return fourier_blocks(self.neighbours(), self.jacobian_blocks(r), self.N, q)
+
+    def circle_mode_theory(self, q: np.ndarray, kappa: float) -> dict[str, np.ndarray]:
+        """Static: the single leaflet's 4 K (sin^2(q phi/2) - sin^2(phi/2)) plus kappa x the flat-ladder shape
+        (8 / a^3) sin^4(k/2) / (cos^2(k/2) + mu sin^2(k/2)) x ``ring_factor`` (k = q phi, mu = K d0^2 / (K_h a^2));
+        continuum: K a^2 (q^2 - 1) / R^2 + kappa(q/R) a q^2 (q^2 - 1) / (2 R^4) per particle (tension 2 K a, two
+        particles per site, kappa(p) slip-softened as ``kappa_effective``); rate: the slowest in-plane rate of
+        the same bilayer at h = 0 (no bending: the leaflets on top of each other, the exact lattice J(q))."""
+        from .bending import ring_static_stiffness
+
+        q = np.asarray(q, float)
+        N, K, a, R = self.N, self.K, self.bond, self.mid_radius
+        k = 2.0 * np.pi * q / N
+        s2, c2 = np.sin(k / 2) ** 2, np.cos(k / 2) ** 2
+        mu = np.inf if self.K_h <= 0 else K * self.diagonal_rest**2 / (self.K_h * a * a)
+        tension = ring_static_stiffness(N, K, q)
+        ratio = 0.0 if kappa == 0 else kappa_effective(K, self.K_h, a, self.h, q / R) / max(self.kappa_eff, 1e-300)
+        continuum = K * a * a * (q * q - 1) / R**2 + kappa * ratio * a * q * q * (q * q - 1) / (2 * R**4)
+        return {"static": tension + kappa * 8.0 / a**3 * s2 * s2 / (c2 + mu * s2) * ring_factor(N, q),
+                "static_tension": tension,
+                "static_continuum": continuum,
+                "rate_tension": self._thin_rates(q)}
+
+    def _thin_rates(self, q: np.ndarray) -> np.ndarray:
+        thin = self.with_(h=0.0, F=0.0, K_prime=0.0, twist=False)
+        return np.linalg.eigvals(thin.circle_modes(thin.initial_state(), q)).real.max(axis=-1)
 
     def chains(self, r: np.ndarray) -> list[np.ndarray]:
         """The two leaflets, outer first (each a closed ring of N sites)."""

@@ -8,6 +8,12 @@ is row N/2.  Particle m sits at angle theta_m = 2 pi m / N on the initial circle
 The stencil is m, m + 1, m - 1 (mod N): the Jacobian is cyclic block-tridiagonal and
 banded in the interleaved order 1, N, 2, N-1, ...  A subclass supplies the vector e
 of the pressure term (``normal_field``) and its own pins (``_model_pins``).
+
+Optional bending (``kappa`` > 0, not in the paper; docs/bilayer.md section 2): the discrete
+curvature energy (kappa/2) sum |r_{m+1} - 2 r_m + r_{m-1}|^2 / a0^3 of ``bending``, with a0 the
+bond 2 R0 sin(pi/N) of the circle of Eq. (3) (R0 = P / (4 K sin^2(pi/N)), independent of kappa).
+Its force is linear and reaches m +/- 2: the stencil becomes m, m+1, m-1, m+2, m-2 (band 14 in
+the interleaved order instead of 8).  With kappa = 0 nothing changes.
 """
 
 from __future__ import annotations
@@ -20,7 +26,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from . import geometry, theory
+from . import bending, geometry, theory
 from .base import Model, ParameterError
 
 SYMMETRIES = ("quarter", "half", "s2", "s12", "none")
@@ -93,6 +99,7 @@ class RingChain(Model):
     F        ring-constriction force on i = 1 and i = N/2 + 1, Eq. (4)
     phi0     twist angle of the clamped end regions, Eq. (7) (twist model only)
     clamp_rule  how Eq. (7)'s index bounds are read (see ``geometry.clamp_mask``)
+    kappa    bending modulus of the discrete curvature energy (``bending``; 0: the paper's chain)
     """
 
     FIELD_DOCS: ClassVar[dict[str, str]] = {
@@ -104,6 +111,8 @@ class RingChain(Model):
         "phi0": "twist angle phi0 of the clamped end regions, Eq. (7) (twist model) [rad]",
         "clamp_rule": "Eq. (7)'s clamp bounds: on i-1, centred (symmetric); or on i in integer arithmetic "
                       "(integer: off-centre by one particle, needs solver.symmetry: none)",
+        "kappa": "bending modulus: (kappa/2) sum |r_{i+1} - 2 r_i + r_{i-1}|^2 / a0^3, a0 = 2 R0 sin(pi/N) the bond "
+                 "of the circle of Eq. (3); not in the paper (>= 0; 0: no bending) [force length^2]",
     }
 
     N: int
@@ -113,6 +122,7 @@ class RingChain(Model):
     F: float = 0.0
     phi0: float = 0.0
     clamp_rule: str = "symmetric"
+    kappa: float = 0.0
 
     def __post_init__(self) -> None:
         if not isinstance(self.N, int) or isinstance(self.N, bool):
@@ -121,7 +131,7 @@ class RingChain(Model):
             raise ParameterError(f"N must be at least 16, got {self.N}")
         if self.N % 2:
             raise ParameterError(f"N must be even (forced pair i=1, N/2+1), got {self.N}")
-        self._check_finite(K=self.K, P=self.P, K_prime=self.K_prime, F=self.F, phi0=self.phi0)
+        self._check_finite(K=self.K, P=self.P, K_prime=self.K_prime, F=self.F, phi0=self.phi0, kappa=self.kappa)
         if self.K <= 0:
             raise ParameterError(f"K must be positive, got {self.K}")
         if self.P < 0:
@@ -130,6 +140,10 @@ class RingChain(Model):
             raise ParameterError(f"K_prime must be non-negative, got {self.K_prime}")
         if self.F < 0:
             raise ParameterError(f"F must be non-negative, got {self.F}")
+        if self.kappa < 0:
+            raise ParameterError(f"kappa must be non-negative, got {self.kappa}")
+        if self.kappa > 0 and self.P <= 0:
+            raise ParameterError("kappa > 0 needs P > 0 (the bond a0 of the circle of Eq. (3) sets its scale)")
         if self.clamp_rule not in geometry.CLAMP_RULES:
             raise ParameterError(f"clamp_rule must be one of {geometry.CLAMP_RULES}, got {self.clamp_rule!r}")
 
@@ -141,8 +155,26 @@ class RingChain(Model):
 
     @property
     def circle_radius(self) -> float:
-        """R = P / (4 K sin^2(pi/N)), Eq. (3) (exact on the lattice, K'' = 0)."""
+        """R = P / (4 K sin^2(pi/N)), Eq. (3) (exact on the lattice, K'' = 0).
+
+        With bending: P / (4 K s^2 + 16 kappa s^4 / a0^3), s = sin(pi/N) (``bending.circle_radius``).
+        """
+        if self.kappa:
+            return bending.circle_radius(self.N, self.K, self.P, self.kappa, self.bond_ref)
         return self.P / (4.0 * self.K * math.sin(math.pi / self.N) ** 2)
+
+    @property
+    def bond_ref(self) -> float:
+        """a0 = 2 R0 sin(pi/N): the bond of the circle of Eq. (3), R0 = P / (4 K sin^2(pi/N)) (no bending)."""
+        s = math.sin(math.pi / self.N)
+        return 2.0 * self.P / (4.0 * self.K * s * s) * s
+
+    @property
+    def bending_modulus(self) -> float | None:
+        """kappa_c = kappa (a/a0)^3, the continuum modulus at the circle's bond a (None without bending)."""
+        if not self.kappa:
+            return None
+        return bending.kappa_continuum(self.kappa, self.bond_ref, 2.0 * self.circle_radius * math.sin(math.pi / self.N))
 
     # --- scales -----------------------------------------------------------------------
     @property
@@ -167,8 +199,14 @@ class RingChain(Model):
         return self.N
 
     def neighbours(self) -> np.ndarray:
+        if self.kappa:
+            return bending.bending_neighbours(self.N)  # m, m+1, m-1, m+2, m-2
         m = np.arange(self.N)
         return np.stack([m, (m + 1) % self.N, (m - 1) % self.N])
+
+    def structure_key(self) -> tuple:
+        """The bending term widens the stencil to 5 slots."""
+        return (type(self), self.n_sites, self.kappa > 0)
 
     def band_position(self) -> np.ndarray:
         return interleaved_position(self.N)
@@ -246,6 +284,8 @@ class RingChain(Model):
         if self.F:
             f[m == 0, 0] -= self.F
             f[m == N // 2, 0] += self.F
+        if self.kappa:
+            f += bending.bending_forces(r, self.kappa, self.bond_ref, m)
         return f
 
     def jacobian_blocks(self, r: np.ndarray, rows: np.ndarray | None = None) -> np.ndarray:
@@ -276,6 +316,9 @@ class RingChain(Model):
         if self.K2:
             B[0, :, 0, 0] -= self.K2
             B[0, :, 2, 2] -= self.K2
+        if self.kappa:  # slots m, m+1, m-1 as above, then m+2, m-2
+            B = np.concatenate([B, np.zeros((2,) + B.shape[1:])]) + bending.bending_blocks(r, self.kappa,
+                                                                                          self.bond_ref, m)
         return B
 
     def dG_dp(self, name: str, r: np.ndarray) -> np.ndarray | None:
@@ -287,12 +330,17 @@ class RingChain(Model):
         return d
 
     UNITS: ClassVar[dict[str, str]] = {"F": "force", "phi0": "rad", "P": "force", "K_prime": "force/length",
-                                       "K": "force/length", "N": "1"}
+                                       "K": "force/length", "N": "1", "kappa": "force length^2"}
 
     def parameter_scale(self, name: str) -> float:
         """The natural unit of a parameter: F in the force scale, phi0 in rad, P in itself, K' in K."""
         return {"F": self.force_scale, "phi0": 1.0, "P": max(self.P, 1e-12), "K_prime": self.K,
-                "K": self.K, "N": float(self.N)}[name]
+                "K": self.K, "N": float(self.N), "kappa": self.bending_scale}[name]
+
+    @property
+    def bending_scale(self) -> float:
+        """T R0^2 with T = K a0 the tension of the circle of Eq. (3): kappa / (T R0^2) = (bending length / R0)^2."""
+        return self.K * self.bond_ref * (self.bond_ref / (2.0 * math.sin(math.pi / self.N))) ** 2
 
     def parameter_range(self, name: str) -> tuple[float, float]:
         """The default range of a study: F in [0, 4 force scale], phi0 in [-pi, pi], P and K' up to 10x."""
@@ -304,6 +352,8 @@ class RingChain(Model):
             return 0.0, 10.0 * self.P
         if name == "K_prime":
             return 0.0, 10.0 * max(self.K_prime, self.K)
+        if name == "kappa":
+            return 0.0, 0.1 * self.bending_scale
         raise ParameterError(f"no default range for parameter {name!r}")
 
     def parameter_unit(self, name: str) -> str:
@@ -318,7 +368,8 @@ class RingChain(Model):
         """The planar, unforced chain whose steady state (the spheroid) every experiment starts from."""
         from .planar import PlanarChain
 
-        return PlanarChain(N=self.N, K=self.K, P=self.P, K_prime=self.K_prime, clamp_rule=self.clamp_rule)
+        return PlanarChain(N=self.N, K=self.K, P=self.P, K_prime=self.K_prime, clamp_rule=self.clamp_rule,
+                           kappa=self.kappa)
 
     def neck_radius(self, r: np.ndarray) -> float:
         """X = sqrt(x_1^2 + z_1^2), the distance of particle i = 1 from the y axis."""
@@ -350,7 +401,7 @@ class RingChain(Model):
         """
         if parameter == "F":
             out = {"theory_NP_2pi": theory.remerging_force_continuum(self.N, self.P)}
-            if self.K2 == 0.0:
+            if self.K2 == 0.0 and self.kappa == 0.0:
                 out.update(release_theory=theory.release_force_estimate(self.N, self.P),
                            remerging_eq5=theory.remerging_force_eq5(self.N, self.P),
                            remerging_continuum=theory.remerging_force_continuum(self.N, self.P))
@@ -359,6 +410,31 @@ class RingChain(Model):
             x2, y2 = float(held[1, 0]), float(held[1, 1])
             return {"release_theory": theory.twist_release_angle(self.K, self.P, x2, y2)}
         return {}
+
+    def circle_modes(self, r: np.ndarray, q: np.ndarray) -> np.ndarray:
+        """J(q) (len(q), 2, 2) at the circle r (``modes.fourier_blocks``, local frames e_r, e_theta)."""
+        from .modes import fourier_blocks
+
+        return fourier_blocks(self.neighbours(), self.jacobian_blocks(r), self.N, q)
+
+    def circle_mode_theory(self, q: np.ndarray, kappa: float) -> dict[str, np.ndarray]:
+        """The exact 2 x 2 mode matrix (``bending.ring_mode_matrix``) with continuum modulus ``kappa`` at the
+        circle's bond a: static stiffness -(J_AA - J_AB J_BA / J_BB); continuum K a^2 (q^2 - 1) / R^2 +
+        kappa a (q^2 - 1)(q^2 - 3) / R^4 per particle: the N -> infinity limit of the exact matrix (measured to
+        0.1 % at N = 4000; the bilayer has q^2 (q^2 - 1) instead: here the bending also pulls the circle in,
+        which the fixed-a0 energy does and the bilayer's leaflets do not, a tension-like -3 kappa / R^2)."""
+        q = np.asarray(q, float)
+        R = self.circle_radius
+        a = 2.0 * R * math.sin(math.pi / self.N)
+
+        def static(J: np.ndarray) -> np.ndarray:
+            return -(J[..., 0, 0] - J[..., 0, 1] * J[..., 1, 0] / J[..., 1, 1])
+
+        J0 = bending.ring_mode_matrix(self.N, self.K, q)
+        return {"static": static(bending.ring_mode_matrix(self.N, self.K, q, kappa, a)),
+                "static_tension": static(J0),
+                "static_continuum": self.K * a * a * (q * q - 1) / R**2 + kappa * a * (q * q - 1) * (q * q - 3) / R**4,
+                "rate_tension": np.linalg.eigvals(J0).real.max(axis=-1)}
 
     def profile_2d(self, r: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The closed curve drawn for a state: (x_i, y_i) (planar) or (+/- r_i, y_i) (twist)."""

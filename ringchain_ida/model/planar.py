@@ -27,7 +27,7 @@ class PlanarChain(RingChain):
     def split_checks(self, r: np.ndarray) -> dict[str, float]:
         """A held (split) state at K'' = 0: the mean radius of the upper cell against two lattice
         circles of N/2 particles, P / (4 K sin^2(2 pi / N)) (Eq. 5's geometry)."""
-        if self.K2 != 0.0:
+        if self.K2 != 0.0 or self.kappa != 0.0:
             return {}
         cell = r[: self.N // 2, :2]
         return {"cell_radius": float(np.linalg.norm(cell - cell.mean(axis=0), axis=1).mean()),
