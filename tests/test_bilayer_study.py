@@ -133,3 +133,39 @@ def test_chain_bending_circle_band_and_modes():
     q = np.arange(2, 21)
     th = model.circle_mode_theory(q, model.bending_modulus)
     assert np.abs(static_mode_stiffness(model.circle_modes(r, q)) / th["static"] - 1).max() < 1e-10
+
+
+# --- the shape-mode spectrum (kappa_eff) ------------------------------------------------------
+
+
+@pytest.mark.parametrize("K_h", [1.0, 100.0])
+def test_mode_spectrum_kappa_eff_matches_the_formula(K_h):
+    """``spectra.mode_spectrum`` (N = 128, h = 2 a): kappa fitted to the static stiffness of q = 8..20 within 2 %
+    of K a h^2 / 2 (measured -1.0 % and +0.5 %; the ring's O(1/q^2) correction, 1/8^2 = 1.6 %), while the
+    slowest rate at q = 20 moves < 1 % (K_h = 100 K) from the thin bilayer's where the static stiffness
+    doubles; the single chain with kappa = kappa_eff: exact, and its rates do show the bending."""
+    from ringchain_ida.experiments.spectra import mode_spectrum
+
+    N, K, P = 128, 1.0, 1.0
+    s = np.sin(np.pi / N)
+    a = 2 * (P / (8 * K * s * s)) * s
+    model = make_model("bilayer", N=N, K=K, P=P, K_h=K_h, h=2 * a)
+    res = mode_spectrum(model).results
+    assert res["kappa_eff_theory"] == pytest.approx(0.5 * K * a * (2 * a) ** 2)
+    assert abs(res["kappa_eff_relative_error"]) < 0.02
+    if K_h == 100.0:
+        assert res["rate_shift_at_q_max"] < 0.01 and res["static_shift_at_q_max"] > 1.0
+    chain = ring_chain(N=N, K=2 * K, P=P, kappa=model.kappa_eff)
+    rc = mode_spectrum(chain).results
+    assert abs(rc["kappa_eff_relative_error"]) < 1e-9
+    assert rc["rate_shift_at_q_max"] > 0.5 * rc["static_shift_at_q_max"]
+
+
+def test_panel_may_switch_the_model_kind():
+    """A panel's ``model: {kind: planar, ...}`` in a bilayer config: the shared parameters carry over."""
+    from ringchain_ida.runner.schema import Config
+
+    cfg = Config(name="b", model=dict(kind="bilayer", N=64, K=32.0, h=0.005),
+                 panels=[dict(id="p", kind="mode_spectrum", model=dict(kind="planar", K=64.0, kappa=1e-4))])
+    m = cfg.panel_model(cfg.panels[0])
+    assert m.kind == "planar" and m.N == 64 and m.K == 64.0 and m.kappa == 1e-4

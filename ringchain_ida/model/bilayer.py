@@ -629,7 +629,7 @@ class BilayerChain(Model):
         (8 / a^3) sin^4(k/2) / (cos^2(k/2) + mu sin^2(k/2)) x ``ring_factor`` (k = q phi, mu = K d0^2 / (K_h a^2));
         continuum: K a^2 (q^2 - 1) / R^2 + kappa(q/R) a q^2 (q^2 - 1) / (2 R^4) per particle (tension 2 K a, two
         particles per site, kappa(p) slip-softened as ``kappa_effective``); rate: the slowest in-plane rate of
-        the same bilayer at h = 0 (no bending: the leaflets on top of each other, the exact lattice J(q))."""
+        the same bilayer at h -> 0 (no bending: the leaflets on top of each other, the exact lattice J(q))."""
         from .bending import ring_static_stiffness
 
         q = np.asarray(q, float)
@@ -646,7 +646,9 @@ class BilayerChain(Model):
                 "rate_tension": self._thin_rates(q)}
 
     def _thin_rates(self, q: np.ndarray) -> np.ndarray:
-        thin = self.with_(h=0.0, F=0.0, K_prime=0.0, twist=False)
+        # h -> 0+, not h = 0: a rung of zero rest length is isotropic (K_h I) and resists the slip, one of
+        # rest length h > 0 only along itself (K_h u u^T), whatever h
+        thin = self.with_(h=1e-6 * self.mid_radius, F=0.0, K_prime=0.0, twist=False)
         return np.linalg.eigvals(thin.circle_modes(thin.initial_state(), q)).real.max(axis=-1)
 
     def chains(self, r: np.ndarray) -> list[np.ndarray]:

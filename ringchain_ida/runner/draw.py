@@ -185,3 +185,37 @@ def draw_critical(axes, v: View) -> None:
     ax.set_ylabel("critical value")
     ax.legend(fontsize=7)
     ax.set_title(f"{v.panel.id}: critical values{v.tag}", fontsize=9)
+
+
+def draw_mode_spectrum(axes, v: View) -> None:
+    """Left: the bending part of the static stiffness of mode q (measured, lattice theory, continuum).
+    Right: static stiffness and slowest rate, each relative to the same without bending."""
+    ax, ax2 = axes
+    t = v.table("mode_spectrum")
+    if t is None:
+        return
+    q = t.column("q")
+    tension = t.column("static_tension")
+    ax.loglog(q, t.column("bending_measured"), "D", ms=3, mfc="none", label="measured (static)")
+    ax.loglog(q, t.column("bending_theory"), "k-", lw=0.8,
+              label=f"lattice theory, $\\kappa$ = {v.results.get('kappa_eff_theory', float('nan')):.4g}")
+    ax.loglog(q, t.column("static_continuum") - tension, "k--", lw=0.8, label="continuum ring")
+    fq = v.results.get("fit_q")
+    if fq:
+        ax.axvspan(fq[0], fq[1], color="0.92", zorder=0)
+    from matplotlib.ticker import NullFormatter, ScalarFormatter
+
+    ax.xaxis.set_major_formatter(ScalarFormatter())
+    ax.xaxis.set_minor_formatter(NullFormatter())
+    ax.set_xticks([t for t in (2, 5, 10, 20, 50, 100, 200) if q.min() <= t <= q.max()])
+    ax.set_xlabel("mode number $q$")
+    ax.set_ylabel("bending part of the static stiffness")
+    ax.legend(fontsize=7)
+    ax.set_title(f"{v.panel.id}: static stiffness{v.tag}", fontsize=9)
+    ax2.plot(q, t.column("static") / tension, "D-", ms=3, mfc="none", label="static stiffness / no bending")
+    ax2.plot(q, t.column("rate_slowest") / t.column("rate_tension"), "+-", ms=5, label="slowest rate / no bending")
+    ax2.axhline(1.0, color="k", lw=0.6)
+    ax2.set_xlabel("mode number $q$")
+    ax2.set_ylabel("ratio")
+    ax2.legend(fontsize=7)
+    ax2.set_title(f"{v.panel.id}: does bending show?{v.tag}", fontsize=9)

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from ..experiments import dynamics, studies
+from ..experiments import dynamics, spectra, studies
 from ..experiments.base import ExperimentResult
 from ..model.base import Model
 from ..solvers.steady import SteadySolver
@@ -111,4 +111,8 @@ KINDS: dict[str, PanelKind] = {
         lambda p, c: studies.continuation_study(c.model, p.parameter, c.solver, c.symmetry, p_max=p.p_max,
                                                 ds_max=p.ds_max, full_space=p.full_space, compare_at=p.compare_at),
         lambda p: 1, _simple(draw.draw_continuation)),
+    "mode_spectrum": PanelKind(
+        schema.ModeSpectrumPanel,
+        lambda p, c: spectra.mode_spectrum(c.model, p.q_min, p.q_max, p.fit_q_min, p.fit_q_max),
+        lambda p: 2, _simple(draw.draw_mode_spectrum)),
 }

@@ -303,8 +303,30 @@ class ContinuationPanel(PanelBase):
                                     "branch is reported (cross-checks against sweeps)")
 
 
+class ModeSpectrumPanel(PanelBase):
+    """The circle's shape modes q: relaxation rates and quasi-static stiffness against bending theory.
+
+    At the model's F = 0 circle (K' = 0) the Jacobian splits by mode number q; per q the slowest in-plane
+    rate and the force per particle that holds the mean radial mode with everything else relaxed.  The
+    bending modulus is fitted to the static stiffness on fit_q_min..fit_q_max (``experiments.spectra``).
+    """
+
+    kind: Literal["mode_spectrum"]
+    q_min: int = Field(2, ge=2, description="lowest mode number (q = 0, 1 are the rotation and translation)")
+    q_max: int = Field(20, ge=3, le=10_000, description="highest mode number (below N/2)")
+    fit_q_min: int = Field(8, ge=2, description="lowest q of the bending fit (the ring's corrections are O(1/q^2))")
+    fit_q_max: int | None = Field(None, ge=2, description="highest q of the bending fit (default q_max)")
+
+    @model_validator(mode="after")
+    def _qs(self) -> ModeSpectrumPanel:
+        hi = self.q_max if self.fit_q_max is None else self.fit_q_max
+        if not (self.q_min < self.q_max and self.q_min <= self.fit_q_min < hi <= self.q_max):
+            raise ValueError("need q_min < q_max and q_min <= fit_q_min < fit_q_max <= q_max")
+        return self
+
+
 PANELS: tuple[type[PanelBase], ...] = (RadiusPanel, ProfilesPanel, SweepPanel, FixedXPanel, CriticalPanel,
-                                       MoviePanel, ContinuationPanel)
+                                       MoviePanel, ContinuationPanel, ModeSpectrumPanel)
 """Every panel schema; ``kinds.KINDS`` pairs each with its study and drawing (a test checks they match)."""
 Panel = Annotated[typing.Union[PANELS], Field(discriminator="kind")]  # noqa: UP007
 
@@ -352,7 +374,12 @@ class Config(Strict):
 
     def panel_model(self, panel: PanelBase) -> Model:
         """The panel's model: the config's ``model`` with the panel's overrides (validated here)."""
-        merged = legacy_kind({**self.model.model_dump(), **legacy_kind_override(panel.model, self.model.kind)})
+        override = legacy_kind_override(panel.model, self.model.kind)
+        base = self.model.model_dump()
+        kind = override.get("kind", base["kind"])
+        if kind != base["kind"] and kind in MODEL_SECTIONS:  # another model: the parameters it shares carry over
+            base = {k: v for k, v in base.items() if k in MODEL_SECTIONS[kind].model_fields}
+        merged = legacy_kind({**base, **override})
         sec = MODEL_SECTIONS.get(merged["kind"])
         if sec is None:
             raise ValueError(f"panel {panel.id}: model.kind must be one of {sorted(MODEL_SECTIONS)}")
