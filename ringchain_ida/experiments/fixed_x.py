@@ -83,7 +83,7 @@ class FixedXScanner:
         except SolverError:
             st = self.solver.solve(m, guess, c)
         self._cache.append((X, p, st.r, st))
-        if len(self._cache) > 64:
+        if len(self._cache) > 256:  # keeps the branch while release and contact slope are solved (warm starts)
             self._cache.pop(0)
         return st
 

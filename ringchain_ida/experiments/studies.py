@@ -198,6 +198,7 @@ def fixed_x_study(model: Model, parameter: str, curves: list[float], X_min: floa
         res[f"fold_{parameter}"], res["fold_X"], res["subcritical"] = fp, fX, fp is not None
         if fp is not None and release:
             res["hysteresis_width"] = fp - rp
+    res.update(_bending(model))
     out.results = res
     out.tables += [vt, bt]
     out.stats["fixed_x_solves"] = sc.evaluations
@@ -215,7 +216,18 @@ def critical_point(model: Model, parameter: str, v: float, driven: str, solver: 
             "width": (up - lo) if (up is not None and lo is not None) else 0.0,
             "contact_slope": r.get("contact_slope"),
             "theory_NP_2pi": m.closed_forms(driven).get("theory_NP_2pi"),
-            "release_theory": r.get("release_theory")}
+            "release_theory": r.get("release_theory"), **_bending(m)}
+
+
+# Parameters that change a model's bending modulus: critical_study locates the closing in them and
+# reports the critical values keyed by kappa_eff (``critical_vs_kappa``) and the cusp's kappa_eff.
+BENDING_PARAMETERS = ("h", "K_h", "kappa")
+
+
+def _bending(m: Model) -> dict:
+    """kappa_eff (``Model.bending_modulus``) and kappa_eff / (T R^2) (``parameter_scale("kappa")``), if any."""
+    kb = m.bending_modulus
+    return {} if kb is None else {"kappa_eff": kb, "kappa_eff_over_TR2": kb / m.parameter_scale("kappa")}
 
 
 def critical_study(model: Model, parameter: str, values: list[float], driven: str,
@@ -229,17 +241,15 @@ def critical_study(model: Model, parameter: str, values: list[float], driven: st
     parameter K_prime:  the hysteresis width fold - release; where it closes (subcritical
                         turns supercritical) is ``closing_K_prime`` (cusp scaling w ~ d^(3/2)
                         between the last two open grid points, or bisection if ``refine_closing``).
+    parameter h, K_h, kappa (bending, ``BENDING_PARAMETERS``): the closing likewise (``closing_<parameter>``),
+                        the cusp's bending modulus ``cusp_kappa`` (null with ``cusp_kappa_reason``), and
+                        the rows keyed by kappa_eff (``critical_vs_kappa``).
     parameter N:        convergence in N: a fit a + b/N + c/N^2 of the critical values (of
                         F_c / (N P / 2 pi) for F) gives their N -> infinity limit.
     ``executor``: any ``concurrent.futures.Executor`` (a process pool, a dask client's
     executor) runs the values in parallel; the rows are the same as in the serial run.
     """
     out = ExperimentResult()
-    t = Table(f"critical_vs_{parameter}", [parameter, f"upper_{driven}", f"lower_{driven}", "fold_X", "width",
-                                           "contact_slope", "theory_NP_2pi", "release_theory"],
-              [model.parameter_unit(parameter), *[model.parameter_unit(driven)] * 2, "length",
-               model.parameter_unit(driven), f"{model.parameter_unit(driven)}/length",
-               *[model.parameter_unit(driven)] * 2])
 
     def one(v: float) -> dict:
         return critical_point(model, parameter, v, driven, solver, symmetry, X_points, p_max)
@@ -251,8 +261,15 @@ def critical_study(model: Model, parameter: str, values: list[float], driven: st
         futures = [executor.submit(critical_point, model, parameter, float(v), driven,
                                    SteadySolver(solver.options), symmetry, X_points, p_max) for v in values]
         rows = [f.result() for f in progress(futures, total=len(futures), desc=f"critical vs {parameter}")]
+    extra = [k for k in ("kappa_eff", "kappa_eff_over_TR2") if any(k in row for row in rows)]
+    t = Table(f"critical_vs_{parameter}", [parameter, f"upper_{driven}", f"lower_{driven}", "fold_X", "width",
+                                           "contact_slope", "theory_NP_2pi", "release_theory", *extra],
+              [model.parameter_unit(parameter), *[model.parameter_unit(driven)] * 2, "length",
+               model.parameter_unit(driven), f"{model.parameter_unit(driven)}/length",
+               *[model.parameter_unit(driven)] * 2, *["force length^2", "1"][: len(extra)]])
+    keys = [parameter, "upper", "lower", "fold_X", "width", "contact_slope", "theory_NP_2pi", "release_theory", *extra]
     for row in rows:
-        t.add(*[np.nan if x is None else x for x in row.values()])
+        t.add(*[np.nan if row.get(k) is None else row[k] for k in keys])
     res: dict = {f"critical_vs_{parameter}": rows}
     if parameter == "P":
         for k in ("upper", "lower"):
@@ -261,6 +278,9 @@ def critical_study(model: Model, parameter: str, values: list[float], driven: st
             res[f"{k}_scaling_spread"] = float(np.ptp(q) / np.mean(q)) if q.size else None
     if parameter == "K_prime":
         res.update(_closing(rows, one if refine_closing else None, model.K))
+    if parameter in BENDING_PARAMETERS:
+        res.update(_closing(rows, one if refine_closing else None, model.parameter_scale(parameter), parameter))
+        res.update(_cusp(model, parameter, res, rows))
     if parameter == "N":
         res.update(_n_limit(rows, driven))
     out.results = res
@@ -269,12 +289,17 @@ def critical_study(model: Model, parameter: str, values: list[float], driven: st
     return out
 
 
-def _closing(rows: list[dict], evaluate, K: float) -> dict:
-    """Where the hysteresis closes along K': the zero of dp*/dX at X = 0 (``contact_slope``).
+def _closing(rows: list[dict], evaluate, K: float, parameter: str = "K_prime") -> dict:
+    """Where the hysteresis closes along ``parameter``: the zero of dp*/dX at X = 0 (``contact_slope``).
 
     Bracketed on the grid, then located by Brent on the slope (``evaluate`` given) or by
-    linear interpolation of the slope between the bracketing grid points.
+    linear interpolation of the slope between the bracketing grid points.  ``K``: the
+    parameter's scale (Brent's xtol is 1e-6 K); for K' also reported as K'/K.
     """
+    if parameter != "K_prime":
+        out = _closing([{**r, "K_prime": r[parameter]} for r in rows], evaluate, K)
+        return {f"closing_{parameter}": out["closing_K_prime"],
+                **({"closing_bracket": out["closing_bracket"]} if "closing_bracket" in out else {})}
     s = [(r["K_prime"], r["contact_slope"]) for r in rows if r.get("contact_slope") is not None]
     s.sort()
     for (ka, sa), (kb, sb) in zip(s[:-1], s[1:], strict=False):
@@ -286,6 +311,27 @@ def _closing(rows: list[dict], evaluate, K: float) -> dict:
             return {"closing_K_prime": float(kc), "closing_K_prime_over_K": float(kc) / K,
                     "closing_bracket": [ka, kb]}
     return {"closing_K_prime": None, "closing_K_prime_over_K": None}
+
+
+def _cusp(model: Model, parameter: str, res: dict, rows: list[dict]) -> dict:
+    """The cusp (where the hysteresis closes) as a bending modulus, and the rows keyed by kappa_eff."""
+    out: dict = {}
+    if parameter != "kappa" and any("kappa_eff" in r for r in rows):  # (in kappa the rows are that table)
+        out["critical_vs_kappa"] = {f"{r.get('kappa_eff', 0.0):.6g}": {
+            parameter: r[parameter], "upper": r["upper"], "lower": r["lower"], "width": r["width"],
+            "kappa_eff_over_TR2": r.get("kappa_eff_over_TR2", 0.0)} for r in rows}
+    c = res.get(f"closing_{parameter}")
+    if c is None:
+        slopes = [r["contact_slope"] for r in rows if r.get("contact_slope") is not None]
+        state = ("subcritical (contact slope > 0) throughout" if slopes and min(slopes) > 0 else
+                 "supercritical (contact slope <= 0) throughout" if slopes and max(slopes) <= 0 else
+                 "no sign change from > 0 to <= 0 of the contact slope")
+        vals = [r[parameter] for r in rows]
+        return {**out, "cusp_kappa": None, "cusp_kappa_over_TR2": None,
+                "cusp_kappa_reason": f"the hysteresis does not close for {parameter} in "
+                                     f"[{min(vals):g}, {max(vals):g}]: {state}"}
+    b = _bending(model.with_(**{parameter: c}))
+    return {**out, "cusp_kappa": b.get("kappa_eff"), "cusp_kappa_over_TR2": b.get("kappa_eff_over_TR2")}
 
 
 def _n_limit(rows: list[dict], driven: str) -> dict:

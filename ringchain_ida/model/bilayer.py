@@ -588,9 +588,15 @@ class BilayerChain(Model):
     }
 
     def parameter_scale(self, name: str) -> float:
-        """F in the force scale, phi0 in rad, P in itself, K' and K_h in K, h in the length scale."""
+        """F in the force scale, phi0 in rad, P in itself, K' and K_h in K, h in the length scale, a bending
+        modulus (kappa) in T R_m^2."""
         return {"F": self.force_scale, "phi0": 1.0, "P": self.P, "K_prime": self.K, "K": self.K, "K_h": self.K,
-                "h": self.length_scale, "N": float(self.N)}[name]
+                "h": self.length_scale, "N": float(self.N), "kappa": self.bending_scale}[name]
+
+    @property
+    def bending_scale(self) -> float:
+        """T R_m^2, T = 2 K a the membrane's tension on the reference circle: kappa_eff / (T R_m^2) = (h / 2 R_m)^2."""
+        return 2.0 * self.K * self.bond * self.mid_radius**2
 
     def parameter_range(self, name: str) -> tuple[float, float]:
         if name == "F":

@@ -239,12 +239,13 @@ class CriticalPanel(PanelBase):
     """Exact upper (fold) and lower (release) critical values versus a second parameter."""
 
     kind: Literal["critical_vs"]
-    parameter: Literal["P", "K_prime", "N"]
+    parameter: Literal["P", "K_prime", "N", "h", "K_h", "kappa"]
     values: list[float] = Field(..., min_length=1)
     driven: Literal["F", "phi0"] = Field("F", description="the parameter whose critical values are found")
     X_points: int = Field(40, ge=5, le=2000, description="points of each fixed-X branch scan")
     p_max: float | None = Field(None, gt=0, description="largest value of the driven parameter searched")
-    refine_closing: bool = Field(False, description="locate where the hysteresis closes by bisection in K'")
+    refine_closing: bool = Field(False, description="locate where the hysteresis closes by bisection in K' "
+                                 "(or h, K_h, kappa: the bending parameters; then also its kappa_eff, cusp_kappa)")
 
     @model_validator(mode="after")
     def _values(self) -> CriticalPanel:
