@@ -266,6 +266,7 @@ def _fixed_x(out: ExperimentResult, model: Model, parameter: str, curves: list[f
     unconverged = [float(X) for X, p in zip(found.X, found.p, strict=True) if not np.isfinite(p)]
     if unconverged:
         res["branch_unconverged_X"] = unconverged
+    res.update(_bending(model))
     out.tables.append(bt)
     out.stats["fixed_x_solves"] = sc.evaluations
     return out
@@ -343,7 +344,7 @@ def critical_point(model: Model, parameter: str, v: float, driven: str, solver: 
     row = {parameter: float(v), "upper": up, "lower": lo, "fold_X": r.get("fold_X"), "width": width,
            "contact_slope": r.get("contact_slope"),
            "theory_NP_2pi": m.closed_forms(driven).get("theory_NP_2pi"),
-           "release_theory": r.get("release_theory")}
+           "release_theory": r.get("release_theory"), **_bending(m)}
     nulls = {}
     for k, src in (("upper", f"fold_{driven}"), ("lower", f"release_{driven}"), ("fold_X", "fold_X"),
                    ("width", "hysteresis_width"), ("contact_slope", "contact_slope")):
@@ -361,6 +362,17 @@ def _row_keys(parameter: str) -> list[str]:
     return [parameter, "upper", "lower", "fold_X", "width", "contact_slope", "theory_NP_2pi", "release_theory"]
 
 
+# Parameters that change a model's bending modulus: critical_study locates the closing in them and
+# reports the critical values keyed by kappa_eff (``critical_vs_kappa``) and the cusp's kappa_eff.
+BENDING_PARAMETERS = ("h", "K_h", "kappa")
+
+
+def _bending(m: Model) -> dict:
+    """kappa_eff (``Model.bending_modulus``) and kappa_eff / (T R^2) (``parameter_scale("kappa")``), if any."""
+    kb = m.bending_modulus
+    return {} if kb is None else {"kappa_eff": kb, "kappa_eff_over_TR2": kb / m.parameter_scale("kappa")}
+
+
 def critical_study(model: Model, parameter: str, values: list[float], driven: str,
                    solver: SteadySolver, symmetry: str, progress=no_progress, *, X_points: int = 40,
                    p_max: float | None = None, p_max_natural: bool = False, refine_closing: bool = False,
@@ -372,6 +384,9 @@ def critical_study(model: Model, parameter: str, values: list[float], driven: st
     parameter K_prime:  the hysteresis width fold - release; where it closes (subcritical
                         turns supercritical) is ``closing_K_prime`` (cusp scaling w ~ d^(3/2)
                         between the last two open grid points, or bisection if ``refine_closing``).
+    parameter h, K_h, kappa (bending, ``BENDING_PARAMETERS``): the closing likewise (``closing_<parameter>``),
+                        the cusp's bending modulus ``cusp_kappa`` (null with ``cusp_kappa_reason``), and
+                        the rows keyed by kappa_eff (``critical_vs_kappa``).
     parameter N:        convergence in N: a fit a + b/N + c/N^2 of the critical values (of
                         F_c / (N P / 2 pi) for F) gives their N -> infinity limit.
     ``executor``: any ``concurrent.futures.Executor`` (a process pool, a dask client's
@@ -405,11 +420,14 @@ def critical_study(model: Model, parameter: str, values: list[float], driven: st
         at = values[len(rows)] if len(rows) < len(values) else values[-1]
         out.results = {f"critical_vs_{parameter}": [{k: v for k, v in r.items() if k != "nulls"} for r in rows]}
         raise ExperimentAborted(f"{parameter} = {at:g}: {exc}", out) from exc
+    extra = [k for k in ("kappa_eff", "kappa_eff_over_TR2") if any(k in row for row in rows)]
+    t.columns += extra
+    t.units += ["force length^2", "1"][: len(extra)]
     res: dict = {}
     for i, row in enumerate(rows):
         for k, why in row.pop("nulls").items():
             set_null(res, f"critical_vs_{parameter}.{i}.{k}", why)
-        t.add(*[np.nan if row.get(k) is None else row[k] for k in _row_keys(parameter)])
+        t.add(*[np.nan if row.get(k) is None else row[k] for k in _row_keys(parameter) + extra])
     res[f"critical_vs_{parameter}"] = rows
     if parameter == "P":
         for k in ("upper", "lower"):
@@ -424,6 +442,9 @@ def critical_study(model: Model, parameter: str, values: list[float], driven: st
                 res[f"{k}_scaling_spread"] = float(np.ptp(q) / np.mean(q))
     if parameter == "K_prime":
         _absorb(res, _closing(rows, one if refine_closing else None, model.K))
+    if parameter in BENDING_PARAMETERS:
+        _absorb(res, _closing(rows, one if refine_closing else None, model.parameter_scale(parameter), parameter))
+        res.update(_cusp(model, parameter, res, rows))
     if parameter == "N":
         _absorb(res, _n_limit(rows, driven))
     out.results = res
@@ -440,12 +461,17 @@ def _absorb(res: dict, part: dict) -> None:
         res["nulls"] = nulls
 
 
-def _closing(rows: list[dict], evaluate, K: float) -> dict:
-    """Where the hysteresis closes along K': the zero of dp*/dX at X = 0 (``contact_slope``).
+def _closing(rows: list[dict], evaluate, K: float, parameter: str = "K_prime") -> dict:
+    """Where the hysteresis closes along ``parameter``: the zero of dp*/dX at X = 0 (``contact_slope``).
 
     Bracketed on the grid, then located by Brent on the slope (``evaluate`` given) or by
-    linear interpolation of the slope between the bracketing grid points.
+    linear interpolation of the slope between the bracketing grid points.  ``K``: the
+    parameter's scale (Brent's xtol is 1e-6 K); for K' also reported as K'/K.
     """
+    if parameter != "K_prime":
+        out = _closing([{**r, "K_prime": r[parameter]} for r in rows], evaluate, K)
+        return {f"closing_{parameter}": out["closing_K_prime"],
+                **({"closing_bracket": out["closing_bracket"]} if "closing_bracket" in out else {})}
     s = [(r["K_prime"], r["contact_slope"]) for r in rows if r.get("contact_slope") is not None]
     s.sort()
     for (ka, sa), (kb, sb) in zip(s[:-1], s[1:], strict=False):
@@ -460,6 +486,27 @@ def _closing(rows: list[dict], evaluate, K: float) -> dict:
            f"[{s[0][0]:g}, {s[-1][0]:g}]" if s else "no contact slope computed")
     return {"closing_K_prime": None, "closing_K_prime_over_K": None,
             "nulls": {"closing_K_prime": why, "closing_K_prime_over_K": why}}
+
+
+def _cusp(model: Model, parameter: str, res: dict, rows: list[dict]) -> dict:
+    """The cusp (where the hysteresis closes) as a bending modulus, and the rows keyed by kappa_eff."""
+    out: dict = {}
+    if parameter != "kappa" and any("kappa_eff" in r for r in rows):  # (in kappa the rows are that table)
+        out["critical_vs_kappa"] = {f"{r.get('kappa_eff', 0.0):.6g}": {
+            parameter: r[parameter], "upper": r["upper"], "lower": r["lower"], "width": r["width"],
+            "kappa_eff_over_TR2": r.get("kappa_eff_over_TR2", 0.0)} for r in rows}
+    c = res.get(f"closing_{parameter}")
+    if c is None:
+        slopes = [r["contact_slope"] for r in rows if r.get("contact_slope") is not None]
+        state = ("subcritical (contact slope > 0) throughout" if slopes and min(slopes) > 0 else
+                 "supercritical (contact slope <= 0) throughout" if slopes and max(slopes) <= 0 else
+                 "no sign change from > 0 to <= 0 of the contact slope")
+        vals = [r[parameter] for r in rows]
+        return {**out, "cusp_kappa": None, "cusp_kappa_over_TR2": None,
+                "cusp_kappa_reason": f"the hysteresis does not close for {parameter} in "
+                                     f"[{min(vals):g}, {max(vals):g}]: {state}"}
+    b = _bending(model.with_(**{parameter: c}))
+    return {**out, "cusp_kappa": b.get("kappa_eff"), "cusp_kappa_over_TR2": b.get("kappa_eff_over_TR2")}
 
 
 def _n_limit(rows: list[dict], driven: str) -> dict:

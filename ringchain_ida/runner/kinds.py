@@ -13,7 +13,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from ..experiments import bifurcations, dynamics, full_space, studies
+from ..experiments import bifurcations, dynamics, full_space, spectra, studies
 from ..experiments.base import ExperimentResult
 from ..experiments.sweep import Perturbation
 from ..model.base import Model
@@ -195,4 +195,8 @@ KINDS: dict[str, PanelKind] = {
             ds=p.ds, ds_max=p.ds_max, max_steps=p.max_steps, X_points=p.X_points, branch_point=p.branch_point,
             branch_point_check=p.branch_point_check, progress=c.progress),
         lambda p: 1, _simple(draw.draw_fold_curve)),
+    "mode_spectrum": PanelKind(
+        schema.ModeSpectrumPanel,
+        lambda p, c: spectra.mode_spectrum(c.model, p.q_min, p.q_max, p.fit_q_min, p.fit_q_max),
+        lambda p: 2, _simple(draw.draw_mode_spectrum)),
 }

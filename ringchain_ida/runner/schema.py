@@ -119,9 +119,18 @@ ModelUnion = Annotated[typing.Union[tuple(MODEL_SECTIONS.values())], Field(discr
 MODEL_KEYS = sorted({k for sec in MODEL_SECTIONS.values() for k in sec.model_fields} | {"twist"})
 
 
-def legacy_kind_override(v: dict[str, Any]) -> dict[str, Any]:
-    """A panel's overrides with ``twist`` turned into ``kind`` (no default kind: the config's stays)."""
-    if "twist" not in v:
+def _twist_is_parameter(kind: Any) -> bool:
+    """True if the model kind has its own ``twist`` parameter (the bilayer): then it is no legacy key."""
+    sec = MODEL_SECTIONS.get(kind) if isinstance(kind, str) else None
+    return sec is not None and "twist" in sec.model_fields
+
+
+def legacy_kind_override(v: dict[str, Any], kind: str | None = None) -> dict[str, Any]:
+    """A panel's overrides with ``twist`` turned into ``kind`` (no default kind: the config's stays).
+
+    ``kind``: the config's model kind; if it has a ``twist`` parameter, ``twist`` stays that parameter.
+    """
+    if "twist" not in v or _twist_is_parameter(v.get("kind", kind)):
         return dict(v)
     v = dict(v)
     twist = v.pop("twist")
@@ -134,7 +143,7 @@ def legacy_kind(v: Any) -> Any:
     if not isinstance(v, dict):
         return v
     v = dict(v)
-    if "twist" in v:
+    if "twist" in v and not _twist_is_parameter(v.get("kind")):
         twist = v.pop("twist")
         kind = "twist" if twist else "planar"
         if v.setdefault("kind", kind) != kind:
@@ -359,7 +368,7 @@ class CriticalPanel(PanelBase):
     """Exact upper (fold) and lower (release) critical values versus a second parameter."""
 
     kind: Literal["critical_vs"]
-    parameter: Literal["P", "K_prime", "N"]
+    parameter: Literal["P", "K_prime", "N", "h", "K_h", "kappa"]
     values: list[Real] = Field(..., min_length=1, description="values of the parameter (natural units: P in the "
                                 "model's P, K' in K; N always a count)")
     driven: Literal["F", "phi0"] = Field("F", description="the parameter whose critical values are found")
@@ -368,7 +377,8 @@ class CriticalPanel(PanelBase):
     p_max: Real | None = Field(None, gt=0, description="largest value of the driven parameter searched "
                                 "(in the panel's units, of each row's model)")
     SCALED: ClassVar[dict[str, str]] = {"values": "parameter", "p_max": "driven"}
-    refine_closing: bool = Field(False, description="locate where the hysteresis closes by bisection in K'")
+    refine_closing: bool = Field(False, description="locate where the hysteresis closes by bisection in K' "
+                                 "(or h, K_h, kappa: the bending parameters; then also its kappa_eff, cusp_kappa)")
 
 
     def varied_parameters(self) -> set[str]:
@@ -554,9 +564,31 @@ class FullSpacePanel(PanelBase):
         return self
 
 
+class ModeSpectrumPanel(PanelBase):
+    """The circle's shape modes q: relaxation rates and quasi-static stiffness against bending theory.
+
+    At the model's F = 0 circle (K' = 0) the Jacobian splits by mode number q; per q the slowest in-plane
+    rate and the force per particle that holds the mean radial mode with everything else relaxed.  The
+    bending modulus is fitted to the static stiffness on fit_q_min..fit_q_max (``experiments.spectra``).
+    """
+
+    kind: Literal["mode_spectrum"]
+    q_min: int = Field(2, ge=2, description="lowest mode number (q = 0, 1 are the rotation and translation)")
+    q_max: int = Field(20, ge=3, le=10_000, description="highest mode number (below N/2)")
+    fit_q_min: int = Field(8, ge=2, description="lowest q of the bending fit (the ring's corrections are O(1/q^2))")
+    fit_q_max: int | None = Field(None, ge=2, description="highest q of the bending fit (default q_max)")
+
+    @model_validator(mode="after")
+    def _qs(self) -> ModeSpectrumPanel:
+        hi = self.q_max if self.fit_q_max is None else self.fit_q_max
+        if not (self.q_min < self.q_max and self.q_min <= self.fit_q_min < hi <= self.q_max):
+            raise ValueError("need q_min < q_max and q_min <= fit_q_min < fit_q_max <= q_max")
+        return self
+
+
 PANELS: tuple[type[PanelBase], ...] = (RadiusPanel, ProfilesPanel, SweepPanel, FixedXPanel, CriticalPanel,
                                         MoviePanel, ContinuationPanel, BranchPointPanel, FoldCurvePanel,
-                                        FullSpacePanel)
+                                        FullSpacePanel, ModeSpectrumPanel)
 """Every panel schema; ``kinds.KINDS`` pairs each with its study and drawing (a test checks they match)."""
 Panel = Annotated[typing.Union[PANELS], Field(discriminator="kind")]  # noqa: UP007
 
@@ -629,15 +661,19 @@ class Config(Strict):
         """The panel's model: the config's ``model`` with the panel's overrides (validated here).
 
         In natural (or fold) units the overrides of P and K' are multiples of the config model's
-        P and K (``NATURAL_OVERRIDES``), so that a panel's model scales with the config's.
+        P and K (``NATURAL_OVERRIDES``), so that a panel's model scales with the config's.  A panel
+        may switch the model kind: the parameters the two kinds share carry over.
         """
         base = self.model.model_dump()
-        over = legacy_kind_override(panel.model)
+        over = legacy_kind_override(panel.model, self.model.kind)
         units = panel.units or self.units
         if units != "absolute":
             for k, ref in NATURAL_OVERRIDES.items():
                 if k in over and isinstance(over[k], (int, float)) and isinstance(base.get(ref), (int, float)):
                     over[k] = over[k] * base[ref]
+        kind = over.get("kind", base["kind"])
+        if kind != base["kind"] and kind in MODEL_SECTIONS:  # another model: the parameters it shares carry over
+            base = {k: v for k, v in base.items() if k in MODEL_SECTIONS[kind].model_fields}
         merged = legacy_kind({**base, **over})
         sec = MODEL_SECTIONS.get(merged["kind"])
         if sec is None:
