@@ -17,6 +17,11 @@ import numpy as np
 # otherwise runs on both cores.  This must happen before SUNDIALS is loaded, so every benchmark
 # imports this module before ringchain_ida, sksundae or sundials4py (which it imports lazily).
 os.environ.setdefault("OMP_NUM_THREADS", "1")
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # multi-threaded BLAS under load makes ARPACK ~10x slower
+
+# The calibration workload's time on this machine when quiet (the minimum of 200 runs, see
+# ``calibrate``); calibration now / this = how loaded the machine is (1 = quiet, 2 = half a core).
+CALIBRATION_QUIET = 0.0145
 
 
 def machine() -> dict[str, str]:
@@ -125,6 +130,28 @@ def nearby_states(N: int, P: float, K: float = 64.0, F0: float = 0.98, F1: float
     except Exception:  # noqa: BLE001 - fall back to the full pipeline
         r0 = SteadySolver().solve(m0, r_circle).r
     return m1, m0, r0, r_circle
+
+
+def _calibration_work() -> float:
+    """A fixed CPU workload independent of the package: numpy sorts and a Python loop (~20 ms)."""
+    rng = np.random.default_rng(1)
+    x = rng.standard_normal(100_000)
+    acc = 0.0
+    for _ in range(5):
+        acc += float(np.sort(x)[50_000])
+    for i in range(100_000):
+        acc += i * 1e-9
+    return acc
+
+
+def calibrate(repeats: int = 5) -> float:
+    """Median wall time of the calibration workload (s): a yardstick for the machine's load right now."""
+    ts = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        _calibration_work()
+        ts.append(time.perf_counter() - t0)
+    return statistics.median(ts)
 
 
 class Clock:
