@@ -6,8 +6,9 @@
 Target (issue "Performance II"): all shipped configs in one process <= 20 s.  The machine is
 shared, so besides wall time each config's CPU time (``time.process_time``, this process only)
 is printed, and a fixed calibration workload (``_common.calibrate``: numpy sorts and a Python loop,
-independent of the package) is timed after every config; the ratio total / calibration is a load-independent size of the work,
-and ``calibration now / calibration quiet`` says how loaded the machine was while this ran.
+independent of the package) is timed after every config; the ratio total / calibration is a
+load-independent size of the work, and ``calibration now / calibration quiet`` says how loaded
+the machine was while this ran.
 The configs run in the order of their file names, all in this one interpreter (the first one
 pays the imports and the numba cache loads, which is part of the target).
 """
@@ -67,8 +68,10 @@ def report(res: dict, target: float = 20.0) -> str:
     load = res["calibration"] / CALIBRATION_QUIET
     return (table(["config", "wall [s]", "cpu [s]", "share", "/ calibration"], rows)
             + f"\ncalibration {res['calibration'] * 1e3:.1f} ms (quiet machine: {CALIBRATION_QUIET * 1e3:.1f} ms, "
-              f"load factor {load:.2f}); total {tot:.1f} s wall, {res['total_cpu']:.1f} s cpu: target <= {target:g} s "
-              f"{'met' if tot <= target else 'NOT met'} (wall), {'met' if res['total_cpu'] <= target else 'NOT met'} (cpu)")
+              f"load factor {load:.2f}); total {tot:.1f} s wall, {res['total_cpu']:.1f} s cpu: "
+              f"target <= {target:g} s "
+              f"{'met' if tot <= target else 'NOT met'} (wall), "
+              f"{'met' if res['total_cpu'] <= target else 'NOT met'} (cpu)")
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -30,7 +30,6 @@ import tracemalloc
 
 import numpy as np
 from _common import Clock, fmt_time, interleaved, machine_line, med, nearby_states, table
-from profile_kernels import FastProblem, LeanPolisher
 
 from ringchain_ida import Constraints, Problem, SteadySolver
 from ringchain_ida.solvers.polish import NewtonPolisher
@@ -56,7 +55,18 @@ def fit_exponent(Ns: list[int], ts: list[float]) -> tuple[float, float]:
 def memory_child(N: int, case: str, fixed_P: bool) -> dict:
     """Run one case at N and report the tracemalloc peaks and ru_maxrss (MB)."""
     out: dict = {"N": N, "case": case}
-    if case != "imports":
+    if case == "circle":  # the N = 10^6 target: one steady state from the circle, whole pipeline
+        from ringchain_ida import ring_chain
+
+        m = ring_chain(N=N, K=64.0, P=p_of(N, fixed_P), F=1.0)
+        r0 = m.initial_state()
+        w0, c0 = time.perf_counter(), time.process_time()
+        st = SteadySolver().solve(m, r0)
+        wall, cpu = time.perf_counter() - w0, time.process_time() - c0
+        out.update(st.stats())
+        out.update(wall=wall, cpu=cpu, n=st.problem.dofs.n, residual=st.residual,
+                   X_over_R=m.neck_radius(st.r) / m.circle_radius)
+    elif case != "imports":
         tracemalloc.start()
         m1, _, r098, _ = nearby_states(N, p_of(N, fixed_P))
         sym = "none" if case == "cvode-full" else "quarter"
@@ -84,6 +94,40 @@ def memory_child(N: int, case: str, fixed_P: bool) -> dict:
     return out
 
 
+def circle_target(Ns: list[int], rounds: int, fixed_P: bool = False) -> dict[int, dict]:
+    """``SteadySolver().solve(m, m.initial_state())`` at each N, one subprocess per solve, N interleaved.
+
+    Medians of wall and CPU time of the solve (imports and the model's setup excluded) and the
+    largest peak RSS of the whole process (imports included) over the rounds.
+    """
+    runs: dict[int, list[dict]] = {N: [] for N in Ns}
+    for r in range(rounds):
+        for N in Ns[r % len(Ns):] + Ns[: r % len(Ns)]:
+            runs[N].append(run_child(N, "circle", fixed_P))
+            print(f"  circle N = {N}: {runs[N][-1]['wall']:.2f} s, {runs[N][-1]['VmHWM_MB']:.0f} MB",
+                  file=sys.stderr, flush=True)
+    return {N: {"wall": med([x["wall"] for x in v]), "cpu": med([x["cpu"] for x in v]),
+                "rss_MB": max(x["VmHWM_MB"] for x in v), "n": v[0]["n"], "steps": v[0]["relax_steps"],
+                "iters": v[0]["newton_iters"], "residual": v[0]["residual"], "X_over_R": v[0]["X_over_R"]}
+            for N, v in runs.items()}
+
+
+def circle_report(res: dict[int, dict], wall_max: float = 10.0, rss_max_MB: float = 2048.0) -> str:
+    Ns = sorted(res)
+    rows = []
+    for N in Ns:
+        d = res[N]
+        rows.append([N, d["n"], f"{d['X_over_R']:.4f}", f"{d['steps']} + {d['iters']}", fmt_time(d["wall"]),
+                     fmt_time(d["cpu"]), f"{d['rss_MB']:.0f}", f"{d['wall'] / res[Ns[0]]['wall']:.2f}",
+                     f"{N / Ns[0]:.0f}"])
+    big = res[Ns[-1]]
+    ok_t, ok_m = big["wall"] <= wall_max, big["rss_MB"] <= rss_max_MB
+    return (table(["N", "n", "X/R", "CVODE steps + Newton it.", "solve wall", "solve cpu", "peak RSS [MB]",
+                   f"time / N={Ns[0]}", f"N / {Ns[0]}"], rows)
+            + f"\nN = {Ns[-1]}: {big['wall']:.2f} s (target <= {wall_max:g} s: {'met' if ok_t else 'NOT met'}), "
+              f"peak RSS {big['rss_MB']:.0f} MB (target <= {rss_max_MB:.0f} MB: {'met' if ok_m else 'NOT met'})")
+
+
 def run_child(N: int, case: str, fixed_P: bool) -> dict:
     """``memory_child`` in a fresh interpreter, started through /bin/sh.
 
@@ -106,13 +150,16 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--fixed-P", action="store_true", help="P = 0.01 at every N")
     ap.add_argument("--no-memory", action="store_true", help="skip the memory subprocesses")
     ap.add_argument("--quick", action="store_true", help="tiny sizes for the test suite")
+    ap.add_argument("--circle-N", type=int, nargs="*", default=[100000, 1000000],
+                    help="N of the from-the-circle target (one subprocess per solve); none to skip")
+    ap.add_argument("--circle-rounds", type=int, default=2)
     ap.add_argument("--child", nargs=2, metavar=("N", "CASE"), help=argparse.SUPPRESS)
     a = ap.parse_args(argv)
     if a.child:
         print(json.dumps(memory_child(int(a.child[0]), a.child[1], a.fixed_P)))
         return 0
     if a.quick:
-        a.N, a.rounds, a.full_ring_max = [64, 128, 256], 2, 256
+        a.N, a.rounds, a.full_ring_max, a.circle_N, a.circle_rounds = [64, 128], 1, 128, [512], 1
     clock = Clock()
     print(machine_line())
     print(f"K = 64, F: 0.98 -> 1.0, P = {'0.01' if a.fixed_P else '10/N'}; quarter symmetry unless "
@@ -122,16 +169,14 @@ def main(argv: list[str] | None = None) -> int:
     for N in a.N:
         P = p_of(N, a.fixed_P)
         m1, _, r098, _ = nearby_states(N, P)
-        pq, fq = Problem(m1), FastProblem(m1)
+        pq = Problem(m1)
         yq = pq.free(r098)
-        pol, fpol = NewtonPolisher(pq), LeanPolisher(fq)
+        pol = NewtonPolisher(pq)
         nr = pol.solve(yq)
-        fpol.solve(yq)
         st = SteadySolver().solve(m1, r098).stats()
         d: dict = {"n": pq.dofs.n, "iters": nr.stats["newton_iters"], "pipeline steps": st["relax_steps"],
                    "pipe_iters": st["newton_iters"], "X/R": r098[0, 0] / m1.circle_radius}
         cases = {"newton": lambda pol=pol, yq=yq: pol.solve(yq),
-                 "newton local+lean": lambda fpol=fpol, yq=yq: fpol.solve(yq),
                  "pipeline": lambda m1=m1, r=r098: SteadySolver().solve(m1, r)}
         problems = {"": (pq, yq)}
         if N <= a.full_ring_max:
@@ -145,8 +190,7 @@ def main(argv: list[str] | None = None) -> int:
                 cases[key] = lambda p=p, y=y, ls=ls: relax(p, y, tol=STEADY_TOL, t_max=1e9, linsolver=ls)
         rounds = a.rounds if N <= 20000 else min(a.rounds, 3)
         t0 = time.perf_counter()
-        times = interleaved(cases, rounds, {"newton": 5 if N <= 20000 else 1,
-                                            "newton local+lean": 5 if N <= 20000 else 1})
+        times = interleaved(cases, rounds, {"newton": 5 if N <= 20000 else 1})
         d.update({k: med(v) for k, v in times.items()})
         res[N] = d
         print(f"  N = {N}: done in {time.perf_counter() - t0:.1f} s", flush=True)
@@ -161,17 +205,16 @@ def main(argv: list[str] | None = None) -> int:
     for N, d in res.items():
         rows.append([N, d["n"], f"{d['X/R']:.4f}", f"{fmt_time(d['newton'])} ({d['iters']})",
                      f"{d['newton'] / d['n'] / max(d['iters'], 1) * 1e9:.0f}",
-                     fmt_time(d["newton local+lean"]),
                      f"{fmt_time(d['pipeline'])} ({d['pipeline steps']} + {d['pipe_iters']})",
                      cell(d, "cvode sparse"), cell(d, "cvode band"),
                      cell(d, "cvode full sparse"), cell(d, "cvode full band")])
     print("\n" + table(["N", "n", "X/R (F=.98)", "Newton (it.)", "ns/(unknown it.)",
-                        "Newton local+lean [proposal]", "pipeline (steps + it.)", "CVODE sparse (steps)",
+                        "pipeline (steps + it.)", "CVODE sparse (steps)",
                         "CVODE band DQ", "full ring CVODE sparse", "full ring CVODE band DQ"], rows))
 
     Ns = list(res)
     fits = []
-    for key, name in (("newton", "KINSOL Newton"), ("newton local+lean", "Newton, local kernels + lean [proposal]"),
+    for key, name in (("newton", "KINSOL Newton"),
                       ("pipeline", "pipeline (CVODE + KINSOL)"), ("cvode sparse", "CVODE sparse (quarter)"),
                       ("cvode band", "CVODE band DQ (quarter)"), ("cvode full sparse", "CVODE sparse (full ring)"),
                       ("cvode full band", "CVODE band DQ (full ring)")):
@@ -198,7 +241,7 @@ def main(argv: list[str] | None = None) -> int:
         mem_rows.append(["(imports only)", "", "", "", "", f"{base['ru_maxrss_MB']:.0f}",
                          f"{base['VmHWM_MB']:.0f}"])
         ratios = []
-        for case in ("newton", "pipeline", "cvode-full"):
+        for case in ("newton",) if a.quick else ("newton", "pipeline", "cvode-full"):
             if case == "cvode-full" and big > a.full_ring_max:
                 continue
             pair = []
@@ -219,6 +262,11 @@ def main(argv: list[str] | None = None) -> int:
         print(table(["case", "N", "n", "tracemalloc setup [MB]", "tracemalloc case [MB]",
                      "ru_maxrss [MB]", "VmHWM [MB]"], mem_rows))
         print(f"peak(N = {big}) / peak(N = {half}) (2.00 = linear): " + "; ".join(ratios))
+    if a.circle_N:
+        print(f"\nOne steady state from the circle, F = 1, P = 10/N (``SteadySolver().solve(m, m.initial_state())``, "
+              f"one subprocess per solve, {a.circle_rounds} interleaved rounds, medians; peak RSS of the whole "
+              "process):")
+        print(circle_report(circle_target(a.circle_N, a.circle_rounds, a.fixed_P)))
     print(f"\ntotal wall {time.perf_counter() - clock.wall0:.1f} s")
     return 0
 

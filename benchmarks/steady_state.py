@@ -1,4 +1,4 @@
-"""Benchmark 1 (issue 6): one steady state from a nearby state, against the floor and the baselines.
+"""Benchmark 1 (issues 6, Performance II): one steady state from a nearby state, against the floor and the baselines.
 
 The F = 1.0 steady state at N = 1000, K = 64, P = 0.01 (planar) is computed from the
 F = 0.98 steady state and from the circle, on the symmetric unknowns (quarter) and,
@@ -7,6 +7,8 @@ because of the zero modes).  Every relaxation stops at the same criterion,
 max|dy/dt| <= 1e-7 x force_scale.  All cases are timed interleaved in one process;
 the table shows medians.  The floor is one SUNDIALS band LU + solve of the n x n
 Jacobian (SUNLinSol_Band, SUNLinSolSetup + SUNLinSolSolve) times Newton's iterations.
+Targets (Performance II): Newton <= 3 x the floor; CVODE relaxation >= 10 x scipy's BDF at the
+same stopping criterion.
 
     python benchmarks/steady_state.py            # N = 1000, about 1.5 minutes
     python benchmarks/steady_state.py --quick    # tiny, for the test suite
@@ -24,7 +26,6 @@ from collections.abc import Callable
 import numpy as np
 import scipy.sparse.linalg as spla
 from _common import Clock, fmt_time, interleaved, machine_line, med, nearby_states, table
-from profile_kernels import FastProblem, LeanPolisher
 from scipy.integrate import solve_ivp
 from sundials4py import core, kinsol
 
@@ -33,6 +34,7 @@ from ringchain_ida.solvers.polish import NewtonPolisher
 from ringchain_ida.solvers.relax import relax
 
 STEADY_TOL = 1e-7  # max|dy/dt| / force_scale, the relaxation criterion of every method
+TARGETS: dict[str, tuple[float, float, float, bool]] = {}  # name -> (measured, baseline, ratio, met), for targets.py
 
 
 # --- the floor: one band LU + solve ------------------------------------------------
@@ -205,10 +207,14 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--euler-block", type=int, default=2000, help="Euler steps per timed block")
     ap.add_argument("--no-euler-full", action="store_true",
                     help="do not run the headline Euler baseline to the end (extrapolate only)")
+    ap.add_argument("--no-euler", action="store_true", help="Euler: 50-step blocks, extrapolated only")
+    ap.add_argument("--no-split", action="store_true", help="skip Newton's time split")
     ap.add_argument("--quick", action="store_true", help="tiny size for the test suite")
     a = ap.parse_args(argv)
     if a.quick:
         a.N, a.rounds, a.euler_block = 64, 2, 200
+    if a.no_euler:
+        a.euler_block, a.no_euler_full = 50, True
     N = a.N
     P = a.P if a.P is not None else 10.0 / N
     clock = Clock()
@@ -220,8 +226,6 @@ def main(argv: list[str] | None = None) -> int:
     problems = {"quarter": Problem(m1), "none": Problem(m1, Constraints(symmetry="none"))}
     starts = {"F=0.98": r098, "circle": rcirc}
     polisher = NewtonPolisher(problems["quarter"])
-    fq = FastProblem(m1)
-    fast = (fq, LeanPolisher(fq))
     cases: dict[str, Callable[[], object]] = {}
     info: dict[str, dict] = {}
     lus: dict[str, BandLU] = {}
@@ -238,26 +242,8 @@ def main(argv: list[str] | None = None) -> int:
                 cases[key + "|newton"] = lambda y0=y0: polisher.solve(y0)
                 cases[key + "|newton+setup"] = lambda p=p, y0=y0: NewtonPolisher(p).solve(y0)
                 cases[key + "|pipeline"] = lambda r=starts[s]: SteadySolver().solve(m1, r)
-                cases[key + "|pipeline relax_tol=1e-3"] = (
-                    lambda r=starts[s]: SteadySolver(relax_tol=1e-3).solve(m1, r))
                 st = SteadySolver().solve(m1, starts[s]).stats()
                 info[key + "|pipeline"] = {"steps": st["relax_steps"], "iters": st["newton_iters"]}
-                st = SteadySolver(relax_tol=1e-3).solve(m1, starts[s]).stats()
-                info[key + "|pipeline relax_tol=1e-3"] = {"steps": st["relax_steps"],
-                                                          "iters": st["newton_iters"]}
-                # Proposals (benchmarks/profile_kernels.py): local kernels + lean polisher, and
-                # the pipeline emulated as relax(tol=1e-3) + Newton on those kernels.
-                fp, lean = fast[0], fast[1]
-                cases[key + "|newton local+lean"] = lambda y0=y0, lean=lean: lean.solve(y0)
-                info[key + "|newton local+lean"] = {"iters": lean.solve(y0).stats["newton_iters"]}
-
-                def proposed(y0=y0, fp=fp, lean=lean):
-                    return lean.solve(relax(fp, y0, tol=1e-3, t_max=1e9).y)
-
-                cases[key + "|proposed pipeline"] = proposed
-                info[key + "|proposed pipeline"] = {
-                    "steps": relax(fp, y0, tol=1e-3, t_max=1e9).stats["steps"],
-                    "iters": proposed().stats["newton_iters"]}
                 lus[key] = BandLU(p, y0)
                 cases[key + "|floor"] = lus[key].lu_solve
             for ls in ("sparse", "band"):
@@ -275,7 +261,7 @@ def main(argv: list[str] | None = None) -> int:
             info[f"{key}|euler"] = {"steps_est": est}
             cases[f"{key}|euler block"] = euler_block(p, y0, dts[sym], min(a.euler_block, est))
     number = {k: 200 for k in cases if k.endswith("|floor")}
-    number.update({k: 5 for k in cases if k.rsplit("|", 1)[1] in ("newton", "newton+setup", "newton local+lean")})
+    number.update({k: 5 for k in cases if k.rsplit("|", 1)[1] in ("newton", "newton+setup")})
     times = interleaved(cases, a.rounds, number)
     T = {k: med(v) for k, v in times.items()}
     for k, lu in lus.items():
@@ -303,8 +289,7 @@ def main(argv: list[str] | None = None) -> int:
         for s in starts:
             key = f"{sym}|{s}"
             ref_new = T.get(f"quarter|{s}|newton")
-            methods = (["newton", "newton+setup", "pipeline", "newton local+lean", "pipeline relax_tol=1e-3",
-                        "proposed pipeline"] if sym == "quarter"
+            methods = (["newton", "newton+setup", "pipeline"] if sym == "quarter"
                        else []) + ["cvode sparse", "cvode band", "scipy BDF", "euler"]
             for m in methods:
                 k = f"{key}|{m}"
@@ -315,9 +300,6 @@ def main(argv: list[str] | None = None) -> int:
                 label = {"newton": "KINSOL Newton (reused polisher)",
                          "newton+setup": "KINSOL Newton incl. NewtonPolisher()",
                          "pipeline": "SteadySolver().solve (CVODE + KINSOL)",
-                         "pipeline relax_tol=1e-3": "SteadySolver(relax_tol=1e-3) [proposal]",
-                         "newton local+lean": "Newton, local kernels + lean polisher [proposal]",
-                         "proposed pipeline": "relax(tol=1e-3) + Newton, local kernels [proposal]",
                          "cvode sparse": "CVODE relax, sparse (analytic J)",
                          "cvode band": "CVODE relax, band (DQ J)",
                          "scipy BDF": "scipy solve_ivp BDF, sparse J, event",
@@ -350,19 +332,20 @@ def main(argv: list[str] | None = None) -> int:
         fl = T[q + "|floor"] * it
         e_key = q + "|euler"
         e_time = euler_once[q][0] if q in euler_once else T[e_key]
-        for ours, name in ((q + "|newton", "Newton"), (q + "|newton local+lean", "Newton local+lean [prop.]")):
-            r = T[ours] / fl
-            tr.append([s, f"{name} / floor", f"{r:.1f}", "<= 2", "met" if r <= 2 else "NOT met"])
-        for ours, name in ((q + "|newton", "Newton"), (q + "|pipeline", "pipeline"),
-                           (q + "|cvode sparse", "CVODE sparse"),
-                           (q + "|newton local+lean", "Newton local+lean [prop.]"),
-                           (q + "|proposed pipeline", "proposed pipeline")):
+        r = T[q + "|newton"] / fl
+        TARGETS[f"newton/floor {s}"] = (T[q + "|newton"], fl, r, r <= 3)
+        tr.append([s, "Newton / floor", f"{r:.1f}", "<= 3", "met" if r <= 3 else "NOT met"])
+        for ls in ("sparse", "band"):
+            r = T[q + "|scipy BDF"] / T[q + f"|cvode {ls}"]
+            if ls == "sparse":
+                TARGETS[f"BDF/CVODE {s}"] = (T[q + "|cvode sparse"], T[q + "|scipy BDF"], r, r >= 10)
+            tr.append([s, f"scipy BDF / CVODE relax ({ls})", f"{r:.3g}", ">= 10", "met" if r >= 10 else "NOT met"])
+        for ours, name in ((q + "|newton", "Newton"), (q + "|pipeline", "pipeline")):
             r = T[q + "|scipy BDF"] / T[ours]
-            tr.append([s, f"scipy BDF / {name}", f"{r:.3g}", ">= 50", "met" if r >= 50 else "NOT met"])
-        for ours, name in ((q + "|newton", "Newton"), (q + "|pipeline", "pipeline"),
-                           (q + "|proposed pipeline", "proposed pipeline")):
+            tr.append([s, f"scipy BDF / {name}", f"{r:.3g}", "", ""])
+        for ours, name in ((q + "|newton", "Newton"), (q + "|pipeline", "pipeline")):
             r = e_time / T[ours]
-            tr.append([s, f"Euler / {name}", f"{r:.3g}", ">= 10000", "met" if r >= 1e4 else "NOT met"])
+            tr.append([s, f"Euler / {name}", f"{r:.3g}", "", ""])
         f_ = f"none|{s}"
         tr.append([s, "full ring: scipy BDF / CVODE sparse",
                    f"{T[f_ + '|scipy BDF'] / T[f_ + '|cvode sparse']:.3g}", "", ""])
@@ -371,7 +354,7 @@ def main(argv: list[str] | None = None) -> int:
     print(table(["start", "ratio", "value", "target", ""], tr))
 
     print("\nNewton time split (quarter, medians; Python callbacks timed inside KINSOL):")
-    for s in starts:
+    for s in ([] if a.no_split else starts):
         y0 = problems["quarter"].free(starts[s])
         sp_ = newton_split(problems["quarter"], y0, max(a.rounds, 5) * 3)
         tot = sp_["total"]
