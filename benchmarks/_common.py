@@ -11,13 +11,15 @@ import time
 from collections.abc import Callable
 from importlib.metadata import version
 
-import numpy as np
-
 # Single thread, as in the issue: SUNDIALS' SuperLU_MT (CVODE 'sparse') is built with OpenMP and
-# otherwise runs on both cores.  This must happen before SUNDIALS is loaded, so every benchmark
-# imports this module before ringchain_ida, sksundae or sundials4py (which it imports lazily).
+# otherwise runs on both cores, and multi-threaded OpenBLAS on a loaded machine makes the eigen-solves'
+# small QR/eig calls 10-50x slower (measured: numpy qr of 750 x 14 blocks 0.4 ms -> 21 ms).  Both are
+# read when the libraries load, so every benchmark imports this module before numpy, scipy,
+# ringchain_ida, sksundae or sundials4py (``import _common`` sorts first among the third-party imports).
 os.environ.setdefault("OMP_NUM_THREADS", "1")
-os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # multi-threaded BLAS under load makes ARPACK ~10x slower
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+import numpy as np  # noqa: E402
 
 # The calibration workload's time on this machine when quiet (the minimum of 200 runs, see
 # ``calibrate``); calibration now / this = how loaded the machine is (1 = quiet, 2 = half a core).

@@ -20,6 +20,7 @@ from __future__ import annotations
 import argparse
 import sys
 
+import _common  # noqa: F401 - first: single-thread BLAS and OpenMP before numpy loads
 import numpy as np
 from _common import Clock, fmt_time, interleaved, machine_line, med, table
 

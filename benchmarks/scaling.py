@@ -28,6 +28,7 @@ import sys
 import time
 import tracemalloc
 
+import _common  # noqa: F401 - first: single-thread BLAS and OpenMP before numpy loads
 import numpy as np
 from _common import Clock, fmt_time, interleaved, machine_line, med, nearby_states, table
 

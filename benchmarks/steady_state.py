@@ -23,6 +23,7 @@ import time
 from collections import defaultdict
 from collections.abc import Callable
 
+import _common  # noqa: F401 - first: single-thread BLAS and OpenMP before numpy loads
 import numpy as np
 import scipy.sparse.linalg as spla
 from _common import Clock, fmt_time, interleaved, machine_line, med, nearby_states, table

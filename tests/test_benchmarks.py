@@ -32,6 +32,7 @@ def run_quick(name: str) -> str:
     ("continuation", ["natural / continuation", "continue_model"]),
     ("labels", ["label warm / Newton", "label cold"]),
     ("dask_speedup", ["speed-up on 2 dask workers", "dask rows equal serial rows: True"]),
+    ("profile_misses", ["phase of fig6 end to end", "function (largest cumulative)", "warm labels"]),
     ("targets", ["| target", "Newton within 3x the band-LU floor", "label(warm=previous) <= 1 Newton solve"]),
 ])
 def test_benchmark_runs_quick(name: str, expect: list[str]) -> None:
