@@ -45,21 +45,28 @@ def measure(config: str = "twist_phase", rounds: int = 3, workers: int = 2, over
         res = run_config(cfg, executor=ex)
         first_dask = time.perf_counter() - t0
         same &= _rows(res) == _rows(serial0)
+        client = getattr(ex, "_client", None)  # the dask client behind the executor: the workers' CPU clocks
+        worker_cpu: list[float] = []
         for r in range(rounds):
             order = ("serial", "dask") if r % 2 == 0 else ("dask", "serial")
             for name in order:
                 cal.append(calibrate(3))
+                w0 = client.run(time.process_time) if client is not None and name == "dask" else None
                 c0, t0 = time.process_time(), time.perf_counter()
                 res = run_config(cfg, executor=ex if name == "dask" else None)
                 times[name].append(time.perf_counter() - t0)
                 if name == "serial":
                     cpu.append(time.process_time() - c0)
+                elif w0 is not None:
+                    w1 = client.run(time.process_time)
+                    worker_cpu.append(max(w1[k] - w0[k] for k in w1))  # the busiest worker
                 same &= _rows(res) == _rows(serial0)
     T = {k: med(v) for k, v in times.items()}
     return {"config": config, "workers": workers, "rounds": rounds, "T": T, "startup": startup,
             "first_dask": first_dask, "first_serial": first_serial, "serial_cpu": med(cpu),
             "speedup": T["serial"] / T["dask"], "speedup_with_startup": T["serial"] / (T["dask"] + startup),
-            "same": same, "load": med(cal) / CALIBRATION_QUIET, "n_values": len(cfg.panels[0].values)}
+            "same": same, "load": med(cal) / CALIBRATION_QUIET, "n_values": len(cfg.panels[0].values),
+            "busiest_worker_cpu": med(worker_cpu) if worker_cpu else float("nan")}
 
 
 def _rows(res) -> str:
@@ -78,7 +85,9 @@ def report(r: dict) -> str:
             f"{r['load']:.2f}; serial cpu {r['serial_cpu']:.2f} s\n"
             + table(["run", "median", "speed-up vs serial"], rows)
             + f"\nspeed-up on {r['workers']} dask workers: {r['speedup']:.2f} (start-up excluded), "
-              f"{r['speedup_with_startup']:.2f} (included); dask rows equal serial rows: {r['same']}")
+              f"{r['speedup_with_startup']:.2f} (included); dask rows equal serial rows: {r['same']}"
+            + f"\nCPU: serial {r['serial_cpu']:.2f} s, busiest worker {r['busiest_worker_cpu']:.2f} s per dask run: "
+              f"with a free core per worker the speed-up would be ~{r['serial_cpu'] / r['busiest_worker_cpu']:.2f}")
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -133,8 +133,8 @@ def part_dask(quick: bool, rounds: int) -> list[list]:
     print(dask_speedup.report(r), file=sys.stderr)
     return [_row(f"{r['config']} on 2 dask workers (speed-up; ideal 2)", fmt_time(r["T"]["dask"]),
                  f"serial {fmt_time(r['T']['serial'])}", r["speedup"], None,
-                 f"with cluster start-up {r['speedup_with_startup']:.2f}; same rows {r['same']}; "
-                 f"load {r['load']:.2f}")]
+                 f"with cluster start-up {r['speedup_with_startup']:.2f}; cpu serial / busiest worker "
+                 f"{r['serial_cpu'] / r['busiest_worker_cpu']:.2f}; same rows {r['same']}; load {r['load']:.2f}")]
 
 
 def main(argv: list[str] | None = None) -> int:
