@@ -202,8 +202,9 @@ def _leading(problem: Problem, r: np.ndarray, k: int = 6) -> float:
     return float(np.max(vals.real))
 
 
-def label(problem: Problem, r: np.ndarray, full_space: bool = False) -> Lab:
-    lead = _leading(problem, r)
+def label(problem: Problem, r: np.ndarray, full_space: bool = False, sym: Lab | None = None) -> Lab:
+    """ARPACK in the problem's unknowns (``sym``: already computed there) and, with ``full_space``, per sector."""
+    lead = sym.leading if sym is not None else _leading(problem, r)
     full = None
     if full_space:
         c = problem.constraints
@@ -222,6 +223,9 @@ class FixedX:
         self.solves = 0
 
     def state(self, X: float, p: float) -> tuple[np.ndarray, Problem]:
+        for X_, p_, r_, pr_ in reversed(self.cache):
+            if X_ == X and p_ == p:  # solved already (a root, then labelled)
+                return r_, pr_
         m = self.model.with_(phi0=p)
         pr = Problem(m, self.base.with_(fixed_X=float(X), hold=False))
         guess = min(self.cache, key=lambda e: abs(e[0] - X) + abs(e[1] - p))[2] if self.cache else self.seed
@@ -231,7 +235,7 @@ class FixedX:
             r = pr.full(y)
         except NoConvergence:
             r, pr = steady(m, guess, pr.constraints)
-        self.cache.append((X, p, r))
+        self.cache.append((X, p, r, pr))
         if len(self.cache) > 64:
             self.cache.pop(0)
         return r, pr
@@ -333,7 +337,7 @@ def sweep_leg(model, values, r, c, with_stability: bool, counts: dict) -> list[d
         c = pr.constraints
         pt = {"phi0": float(v), "X": m.neck_radius(r), "held": c.hold}
         if with_stability:
-            full = label(pr, r, full_space=not c.hold)
+            full = label(pr, r, full_space=not c.hold, sym=lab)
             pt.update(leading=full.leading, leading_full=full.leading_full)
         pts.append(pt)
     counts["sweep_points"] = counts.get("sweep_points", 0) + len(values)
