@@ -7,7 +7,9 @@ forces, Jacobian blocks, pins, observables), ``Problem(model, Constraints(...))`
 reduced unknowns (``rhs``, ``jac_matrix``, ``full``/``free``).  Every solver is scipy's:
 
 * Newton: ``scipy.sparse.linalg.spsolve`` on the analytic sparse Jacobian, backtracking
-  (Armijo) line search, stop at max|G| <= 1e-10 x force scale (the package's tolerance);
+  (Armijo) line search, stop at max|G| <= 1e-10 x force scale (the package's tolerance) plus one
+  more step (as the package's polisher: states converged to round-off keep Brent's root finding
+  on v(X, phi0) from seeing noise);
 * relaxation where Newton is not enough (the first state, jumps): ``solve_ivp(method="BDF")``
   with the sparse Jacobian and terminal events for the contact rule (gap = 0 on an open state,
   outward force = 0 on a held one) and for max|dy/dt| <= 1e-4 x force scale, then Newton;
@@ -65,6 +67,11 @@ def newton(problem: Problem, y0: np.ndarray, maxit: int = 25) -> tuple[np.ndarra
     ng = float(np.max(np.abs(g)))
     for it in range(maxit + 1):
         if ng <= tol:
+            if it > 0:  # one more step: converged to round-off, so that Brent on v(X, p) sees a smooth function
+                y1 = y + spla.spsolve(problem.jac_matrix(y), -g)
+                g1 = problem.rhs(y1)
+                if np.all(np.isfinite(g1)) and np.max(np.abs(g1)) <= ng:
+                    return y1, it + 1
             return y, it
         if it == maxit or not np.isfinite(ng):
             break
@@ -86,8 +93,12 @@ def newton(problem: Problem, y0: np.ndarray, maxit: int = 25) -> tuple[np.ndarra
     raise NoConvergence(f"Newton: max|G| = {ng:.3g} after {it} iterations")
 
 
-def gap_event(problem: Problem):
-    """The contact rule's event on this problem: gap (open) or outward force (held); None at fixed X."""
+def gap_event(problem: Problem, y0: np.ndarray):
+    """The contact rule's event on this problem: gap (open) or outward force (held); None at fixed X.
+
+    Started on the axis (just released) the gap is 0: only a crossing below -1e-9 length scales is
+    a new contact (round-off in the first steps is not).
+    """
     c, m = problem.constraints, problem.model
     if c.fixed_X is not None:
         return None
@@ -96,8 +107,10 @@ def gap_event(problem: Problem):
             return m.release_force(problem.full(y))
         ev.direction = 1.0
     else:
+        shift = 1e-9 * m.length_scale if m.contact_gap(problem.full(y0)) <= 0.0 else 0.0
+
         def ev(t, y):
-            return m.contact_gap(problem.full(y))
+            return m.contact_gap(problem.full(y)) + shift
         ev.direction = -1.0
     ev.terminal = True
     return ev
@@ -114,7 +127,7 @@ def relax_bdf(problem: Problem, y0: np.ndarray, tol: float) -> tuple[str, np.nda
     if steady(0.0, y0) <= 0:
         return "steady", np.array(y0, float)
     events = [steady]
-    ev = gap_event(problem)
+    ev = gap_event(problem, y0)
     if ev is not None:
         events.append(ev)
     sol = solve_ivp(lambda t, y: problem.rhs(y), (0.0, 1e9), y0, method="BDF",
@@ -151,10 +164,11 @@ def onto_hold(model, c: Constraints, r: np.ndarray) -> np.ndarray:
 def steady(model, r0: np.ndarray, c: Constraints) -> tuple[np.ndarray, Problem]:
     """The steady state the dynamics reach from r0: BDF through contacts and releases, then Newton."""
     r = np.asarray(r0, float)
+    released = False  # just released by the event: the outward force crossed 0 there, no contact is due
     for _ in range(20):
         problem = Problem(model, c)
-        if violation(problem, r) == "release" or (
-                not c.hold and c.fixed_X is None and model.contact_gap(r) <= 0 and model.release_force(r) <= 0):
+        if violation(problem, r) == "release" or (not released and not c.hold and c.fixed_X is None
+                                                  and model.contact_gap(r) <= 0 and model.release_force(r) <= 0):
             c = c.with_(hold=not c.hold)
             if c.hold:
                 r = onto_hold(model, c, r)
@@ -177,6 +191,7 @@ def steady(model, r0: np.ndarray, c: Constraints) -> tuple[np.ndarray, Problem]:
                 raise NoConvergence("relaxation stalls")
             tol *= 1e-2
         c = c.with_(hold=(status == "contact"))
+        released = status == "release"
         if c.hold:
             r = onto_hold(model, c, r)
     raise NoConvergence("too many contact switches")
