@@ -1,7 +1,7 @@
 """Benchmark 2 (issue 6): time per steady state vs N, the fitted exponent, and peak memory.
 
 One steady state from a nearby state (the F = 0.98 state -> F = 1.0) for N = 1000 ...
-100 000, K = 64.  P is scaled as P = 10 / N (P = 0.01 at N = 1000): the circle's
+10^6, K = 64.  P is scaled as P = 10 / N (P = 0.01 at N = 1000): the circle's
 tension K a = P / (2 sin(pi/N)) ~ P N / (2 pi) and the spacing a = 2 pi R / N then
 stay fixed, so F / tension, the shape (X / R) and the conditioning per particle are
 the same at every N and only the size grows.  With P fixed (``--fixed-P``) the radius
@@ -12,7 +12,7 @@ KINSOL), CVODE relaxation alone on the symmetric unknowns and on the full ring. 
 peak memory is measured in subprocesses that run one case each (tracemalloc peak of
 Python/numpy allocations, and ru_maxrss of the whole process), at N/2 and N.
 
-    python benchmarks/scaling.py                 # about 3 minutes
+    python benchmarks/scaling.py                 # about 10 minutes (N = 1000 ... 10^6)
     python benchmarks/scaling.py --quick         # tiny, for the test suite
 """
 
@@ -145,7 +145,9 @@ def run_child(N: int, case: str, fixed_P: bool) -> dict:
 # --- main --------------------------------------------------------------------------------
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--N", type=int, nargs="+", default=[1000, 4000, 16000, 64000, 100000])
+    ap.add_argument("--N", type=int, nargs="+", default=[1000, 4000, 16000, 64000, 100000, 1000000])
+    ap.add_argument("--sparse-max", type=int, default=200000,
+                    help="largest N for CVODE 'sparse' (SuperLU; 'auto' uses band above 20 000 unknowns)")
     ap.add_argument("--rounds", type=int, default=5, help="interleaved repeats (3 above N = 20000)")
     ap.add_argument("--full-ring-max", type=int, default=100000, help="largest N for full-ring CVODE")
     ap.add_argument("--fixed-P", action="store_true", help="P = 0.01 at every N")
@@ -185,11 +187,11 @@ def main(argv: list[str] | None = None) -> int:
             problems[" full"] = (pf, pf.free(r098))
             d["n_full"] = pf.dofs.n
         for tag, (p, y) in problems.items():
-            for ls in ("sparse", "band"):
+            for ls in ("sparse", "band") if N <= a.sparse_max else ("band",):
                 key = f"cvode{tag} {ls}"
                 d[key + " steps"] = relax(p, y, tol=STEADY_TOL, t_max=1e9, linsolver=ls).stats["steps"]
                 cases[key] = lambda p=p, y=y, ls=ls: relax(p, y, tol=STEADY_TOL, t_max=1e9, linsolver=ls)
-        rounds = a.rounds if N <= 20000 else min(a.rounds, 3)
+        rounds = a.rounds if N <= 20000 else min(a.rounds, 3) if N <= 200000 else min(a.rounds, 2)
         t0 = time.perf_counter()
         times = interleaved(cases, rounds, {"newton": 5 if N <= 20000 else 1})
         d.update({k: med(v) for k, v in times.items()})
