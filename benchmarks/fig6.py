@@ -52,7 +52,8 @@ def _timed(cmd: list[str]) -> tuple[float, float, str]:
 def package_cmd(out: Path, quick: bool) -> list[str]:
     cmd = [sys.executable, "-m", "ringchain_ida", "run", str(ROOT / "configs/fig6.yaml"), "--quiet", "--out", str(out)]
     if quick:  # a tiny fig6 as scipy_baseline.py --quick: N = 64, P = 10/N, X from 0.97 R to 0.01 R, few points
-        cmd += ["--set", "model.N=64", "--set", "model.P=0.15625", "--set", "panels.ab_fixed_x.X_points=5",
+        cmd += ["--set", "units=absolute",  # the X range below is in lengths, as scipy_baseline.py's
+                "--set", "model.N=64", "--set", "model.P=0.15625", "--set", "panels.ab_fixed_x.X_points=5",
                 "--set", "panels.ab_fixed_x.X_max=0.2459013124786038",
                 "--set", "panels.ab_fixed_x.X_min=0.0025350650770990086",
                 "--set", "panels.ab_fixed_x.curves=[1.51]", "--set", "panels.c_loop.step=0.1",
