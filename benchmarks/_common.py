@@ -52,10 +52,16 @@ def package_state() -> str:
     """The git commit of the package measured, and its uncommitted changed files (if any)."""
     root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
     try:
-        head = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=root, capture_output=True,
-                              text=True, timeout=10).stdout.strip()
-        dirty = subprocess.run(["git", "status", "--porcelain", "--", "ringchain_ida"], cwd=root,
-                               capture_output=True, text=True, timeout=10).stdout.split("\n")
+        head = subprocess.run(
+            ["git", "rev-parse", "--short", "HEAD"], cwd=root, capture_output=True, text=True, timeout=10
+        ).stdout.strip()
+        dirty = subprocess.run(
+            ["git", "status", "--porcelain", "--", "ringchain_ida"],
+            cwd=root,
+            capture_output=True,
+            text=True,
+            timeout=10,
+        ).stdout.split("\n")
     except (OSError, subprocess.SubprocessError):
         return "unknown"
     changed = [line[3:] for line in dirty if line.strip()]
@@ -65,13 +71,16 @@ def package_state() -> str:
 def machine_line() -> str:
     """The machine and the package state as two lines (printed above every table)."""
     m = machine()
-    return (f"machine: nproc={m['nproc']}, {m['cpu']}, Python {m['python']}, numpy {m['numpy']}, "
-            f"scipy {m['scipy']}, scikit-sundae {m['scikit-sundae']}, sundials4py {m['sundials4py']}\n"
-            f"package: ringchain_ida at git {package_state()}")
+    return (
+        f"machine: nproc={m['nproc']}, {m['cpu']}, Python {m['python']}, numpy {m['numpy']}, "
+        f"scipy {m['scipy']}, scikit-sundae {m['scikit-sundae']}, sundials4py {m['sundials4py']}\n"
+        f"package: ringchain_ida at git {package_state()}"
+    )
 
 
-def interleaved(cases: dict[str, Callable[[], object]], rounds: int,
-                number: dict[str, int] | None = None) -> dict[str, list[float]]:
+def interleaved(
+    cases: dict[str, Callable[[], object]], rounds: int, number: dict[str, int] | None = None
+) -> dict[str, list[float]]:
     """Time every case once per round, cases interleaved (order rotated each round).
 
     ``number[name]`` calls are made per timing for very fast cases; the time per call
@@ -82,7 +91,7 @@ def interleaved(cases: dict[str, Callable[[], object]], rounds: int,
     times: dict[str, list[float]] = {k: [] for k in names}
     for r in range(rounds):
         gc.collect()
-        for k in names[r % len(names):] + names[: r % len(names)]:
+        for k in names[r % len(names) :] + names[: r % len(names)]:
             fn, m = cases[k], number.get(k, 1)
             t0 = time.perf_counter()
             for _ in range(m):

@@ -58,14 +58,20 @@ def env_for(tree: Path) -> dict[str, str]:
 
 def fig6(tree: Path, out: Path) -> float:
     t = time.perf_counter()
-    subprocess.run([sys.executable, "-m", "ringchain_ida", "run", str(tree / "configs/fig6.yaml"), "--quiet",
-                    "--out", str(out)], cwd=tree, env=env_for(tree), check=True, capture_output=True)
+    subprocess.run(
+        [sys.executable, "-m", "ringchain_ida", "run", str(tree / "configs/fig6.yaml"), "--quiet", "--out", str(out)],
+        cwd=tree,
+        env=env_for(tree),
+        check=True,
+        capture_output=True,
+    )
     return time.perf_counter() - t
 
 
 def newton(tree: Path) -> float:
-    res = subprocess.run([sys.executable, "-c", NEWTON], cwd=tree, env=env_for(tree), check=True,
-                         capture_output=True, text=True)
+    res = subprocess.run(
+        [sys.executable, "-c", NEWTON], cwd=tree, env=env_for(tree), check=True, capture_output=True, text=True
+    )
     return float(res.stdout.strip().splitlines()[-1])
 
 
@@ -76,8 +82,9 @@ def main() -> int:
     a = ap.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
         old = Path(tmp) / "old"
-        subprocess.run(["git", "-C", str(HERE), "worktree", "add", "--detach", str(old), a.ref], check=True,
-                       capture_output=True)
+        subprocess.run(
+            ["git", "-C", str(HERE), "worktree", "add", "--detach", str(old), a.ref], check=True, capture_output=True
+        )
         try:
             times: dict[tuple[str, str], list[float]] = {}
             for k in range(a.rounds):

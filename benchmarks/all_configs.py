@@ -39,7 +39,7 @@ def run_all(names: list[str], overrides: list[str], rounds: int = 1) -> dict:
     totals_cpu: list[float] = []
     t_first = time.perf_counter()
     for r in range(rounds):
-        order = names[r % len(names):] + names[: r % len(names)] if r else names
+        order = names[r % len(names) :] + names[: r % len(names)] if r else names
         tw = tc = 0.0
         for n in order:
             w0, c0 = time.perf_counter(), time.process_time()
@@ -54,24 +54,34 @@ def run_all(names: list[str], overrides: list[str], rounds: int = 1) -> dict:
         totals.append(tw)
         totals_cpu.append(tc)
     first = time.perf_counter() - t_first if rounds == 1 else totals[0]
-    return {"wall": {n: med(v) for n, v in wall.items()}, "cpu": {n: med(v) for n, v in cpu.items()},
-            "total": med(totals), "total_cpu": med(totals_cpu), "calibration": med(cal), "first_round": first}
+    return {
+        "wall": {n: med(v) for n, v in wall.items()},
+        "cpu": {n: med(v) for n, v in cpu.items()},
+        "total": med(totals),
+        "total_cpu": med(totals_cpu),
+        "calibration": med(cal),
+        "first_round": first,
+    }
 
 
 def report(res: dict, target: float = 20.0) -> str:
     from _common import CALIBRATION_QUIET
 
     tot = res["total"]
-    rows = [[n, f"{w:.2f}", f"{res['cpu'][n]:.2f}", f"{100 * w / tot:.0f}%", f"{w / res['calibration']:.1f}"]
-            for n, w in sorted(res["wall"].items(), key=lambda kv: -kv[1])]
+    rows = [
+        [n, f"{w:.2f}", f"{res['cpu'][n]:.2f}", f"{100 * w / tot:.0f}%", f"{w / res['calibration']:.1f}"]
+        for n, w in sorted(res["wall"].items(), key=lambda kv: -kv[1])
+    ]
     rows.append(["TOTAL", f"{tot:.2f}", f"{res['total_cpu']:.2f}", "100%", f"{tot / res['calibration']:.1f}"])
     load = res["calibration"] / CALIBRATION_QUIET
-    return (table(["config", "wall [s]", "cpu [s]", "share", "/ calibration"], rows)
-            + f"\ncalibration {res['calibration'] * 1e3:.1f} ms (quiet machine: {CALIBRATION_QUIET * 1e3:.1f} ms, "
-              f"load factor {load:.2f}); total {tot:.1f} s wall, {res['total_cpu']:.1f} s cpu: "
-              f"target <= {target:g} s "
-              f"{'met' if tot <= target else 'NOT met'} (wall), "
-              f"{'met' if res['total_cpu'] <= target else 'NOT met'} (cpu)")
+    return (
+        table(["config", "wall [s]", "cpu [s]", "share", "/ calibration"], rows)
+        + f"\ncalibration {res['calibration'] * 1e3:.1f} ms (quiet machine: {CALIBRATION_QUIET * 1e3:.1f} ms, "
+        f"load factor {load:.2f}); total {tot:.1f} s wall, {res['total_cpu']:.1f} s cpu: "
+        f"target <= {target:g} s "
+        f"{'met' if tot <= target else 'NOT met'} (wall), "
+        f"{'met' if res['total_cpu'] <= target else 'NOT met'} (cpu)"
+    )
 
 
 def main(argv: list[str] | None = None) -> int:

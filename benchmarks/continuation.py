@@ -76,25 +76,40 @@ def measure(N: int = 1000, rounds: int = 3, dF: float = 0.005) -> dict:
     times = interleaved({"continuation": cont, "natural": nat}, rounds)
     T = {k: med(v) for k, v in times.items()}
     summ = c.summary()
-    return {"T": T, "ratio": T["natural"] / T["continuation"], "natural_points": n_pts, "natural_F_last": F_last,
-            "segments": [(s["kind"], s["points"], s["p_first"], s["p_last"]) for s in summ["segments"]],
-            "folds": [f.get("F") for f in c.folds], "contacts": [x.get("F") for x in c.contacts],
-            "releases": [x.get("F") for x in c.releases], "N": N, "rounds": rounds}
+    return {
+        "T": T,
+        "ratio": T["natural"] / T["continuation"],
+        "natural_points": n_pts,
+        "natural_F_last": F_last,
+        "segments": [(s["kind"], s["points"], s["p_first"], s["p_last"]) for s in summ["segments"]],
+        "folds": [f.get("F") for f in c.folds],
+        "contacts": [x.get("F") for x in c.contacts],
+        "releases": [x.get("F") for x in c.releases],
+        "N": N,
+        "rounds": rounds,
+    }
 
 
 def report(res: dict) -> str:
     T = res["T"]
     pts = sum(s[1] for s in res["segments"])
     segs = "; ".join(f"{k} {n} pts F {a:.4g}..{b:.4g}" for k, n, a, b in res["segments"])
-    rows = [["continue_model (labels on)", fmt_time(T["continuation"]), f"{pts} points: {segs}", "1"],
-            ["natural stepping dF = 0.005, polish_only + label(warm)", fmt_time(T["natural"]),
-             f"{res['natural_points']} points, F 0..{res['natural_F_last']:.4g} (stops at the fold)",
-             f"{res['ratio']:.2f}"]]
-    return (f"N = {res['N']}, {res['rounds']} interleaved rounds (medians); fold F = {res['folds']}, "
-            f"contact F = {res['contacts']}, release F = {res['releases']}\n"
-            + table(["case", "median", "work", "/ continuation"], rows)
-            + f"\nnatural / continuation = {res['ratio']:.2f} (target >= 10: "
-              f"{'met' if res['ratio'] >= 10 else 'NOT met'})")
+    rows = [
+        ["continue_model (labels on)", fmt_time(T["continuation"]), f"{pts} points: {segs}", "1"],
+        [
+            "natural stepping dF = 0.005, polish_only + label(warm)",
+            fmt_time(T["natural"]),
+            f"{res['natural_points']} points, F 0..{res['natural_F_last']:.4g} (stops at the fold)",
+            f"{res['ratio']:.2f}",
+        ],
+    ]
+    return (
+        f"N = {res['N']}, {res['rounds']} interleaved rounds (medians); fold F = {res['folds']}, "
+        f"contact F = {res['contacts']}, release F = {res['releases']}\n"
+        + table(["case", "median", "work", "/ continuation"], rows)
+        + f"\nnatural / continuation = {res['ratio']:.2f} (target >= 10: "
+        f"{'met' if res['ratio'] >= 10 else 'NOT met'})"
+    )
 
 
 def main(argv: list[str] | None = None) -> int:

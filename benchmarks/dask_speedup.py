@@ -62,32 +62,50 @@ def measure(config: str = "twist_phase", rounds: int = 3, workers: int = 2, over
                     worker_cpu.append(max(w1[k] - w0[k] for k in w1))  # the busiest worker
                 same &= _rows(res) == _rows(serial0)
     T = {k: med(v) for k, v in times.items()}
-    return {"config": config, "workers": workers, "rounds": rounds, "T": T, "startup": startup,
-            "first_dask": first_dask, "first_serial": first_serial, "serial_cpu": med(cpu),
-            "speedup": T["serial"] / T["dask"], "speedup_with_startup": T["serial"] / (T["dask"] + startup),
-            "same": same, "load": med(cal) / CALIBRATION_QUIET, "n_values": len(cfg.panels[0].values),
-            "busiest_worker_cpu": med(worker_cpu) if worker_cpu else float("nan")}
+    return {
+        "config": config,
+        "workers": workers,
+        "rounds": rounds,
+        "T": T,
+        "startup": startup,
+        "first_dask": first_dask,
+        "first_serial": first_serial,
+        "serial_cpu": med(cpu),
+        "speedup": T["serial"] / T["dask"],
+        "speedup_with_startup": T["serial"] / (T["dask"] + startup),
+        "same": same,
+        "load": med(cal) / CALIBRATION_QUIET,
+        "n_values": len(cfg.panels[0].values),
+        "busiest_worker_cpu": med(worker_cpu) if worker_cpu else float("nan"),
+    }
 
 
 def _rows(res) -> str:
-    return json.dumps({k: v for k, v in res.results.items() if k.startswith("critical_vs") or "critical" in k},
-                      sort_keys=True, default=str)
+    return json.dumps(
+        {k: v for k, v in res.results.items() if k.startswith("critical_vs") or "critical" in k},
+        sort_keys=True,
+        default=str,
+    )
 
 
 def report(r: dict) -> str:
     T = r["T"]
-    rows = [["serial (in this process, warm)", fmt_time(T["serial"]), "1"],
-            [f"dask LocalCluster, {r['workers']} workers (warm)", fmt_time(T["dask"]), f"{r['speedup']:.2f}"],
-            ["dask cluster start-up", fmt_time(r["startup"]), ""],
-            ["dask first run (cold workers)", fmt_time(r["first_dask"]), f"{T['serial'] / r['first_dask']:.2f}"],
-            ["dask start-up + one warm run", fmt_time(T["dask"] + r["startup"]), f"{r['speedup_with_startup']:.2f}"]]
-    return (f"{r['config']} ({r['n_values']} values), {r['rounds']} interleaved rounds (medians); machine load factor "
-            f"{r['load']:.2f}; serial cpu {r['serial_cpu']:.2f} s\n"
-            + table(["run", "median", "speed-up vs serial"], rows)
-            + f"\nspeed-up on {r['workers']} dask workers: {r['speedup']:.2f} (start-up excluded), "
-              f"{r['speedup_with_startup']:.2f} (included); dask rows equal serial rows: {r['same']}"
-            + f"\nCPU: serial {r['serial_cpu']:.2f} s, busiest worker {r['busiest_worker_cpu']:.2f} s per dask run: "
-              f"with a free core per worker the speed-up would be ~{r['serial_cpu'] / r['busiest_worker_cpu']:.2f}")
+    rows = [
+        ["serial (in this process, warm)", fmt_time(T["serial"]), "1"],
+        [f"dask LocalCluster, {r['workers']} workers (warm)", fmt_time(T["dask"]), f"{r['speedup']:.2f}"],
+        ["dask cluster start-up", fmt_time(r["startup"]), ""],
+        ["dask first run (cold workers)", fmt_time(r["first_dask"]), f"{T['serial'] / r['first_dask']:.2f}"],
+        ["dask start-up + one warm run", fmt_time(T["dask"] + r["startup"]), f"{r['speedup_with_startup']:.2f}"],
+    ]
+    return (
+        f"{r['config']} ({r['n_values']} values), {r['rounds']} interleaved rounds (medians); machine load factor "
+        f"{r['load']:.2f}; serial cpu {r['serial_cpu']:.2f} s\n"
+        + table(["run", "median", "speed-up vs serial"], rows)
+        + f"\nspeed-up on {r['workers']} dask workers: {r['speedup']:.2f} (start-up excluded), "
+        f"{r['speedup_with_startup']:.2f} (included); dask rows equal serial rows: {r['same']}"
+        + f"\nCPU: serial {r['serial_cpu']:.2f} s, busiest worker {r['busiest_worker_cpu']:.2f} s per dask run: "
+        f"with a free core per worker the speed-up would be ~{r['serial_cpu'] / r['busiest_worker_cpu']:.2f}"
+    )
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -52,13 +52,32 @@ def _timed(cmd: list[str]) -> tuple[float, float, str]:
 def package_cmd(out: Path, quick: bool) -> list[str]:
     cmd = [sys.executable, "-m", "ringchain_ida", "run", str(ROOT / "configs/fig6.yaml"), "--quiet", "--out", str(out)]
     if quick:  # a tiny fig6 as scipy_baseline.py --quick: N = 64, P = 10/N, X from 0.97 R to 0.01 R, few points
-        cmd += ["--set", "units=absolute",  # the X range below is in lengths, as scipy_baseline.py's
-                "--set", "model.N=64", "--set", "model.P=0.15625", "--set", "panels.ab_fixed_x.X_points=5",
-                "--set", "panels.ab_fixed_x.X_max=0.2459013124786038",
-                "--set", "panels.ab_fixed_x.X_min=0.0025350650770990086",
-                "--set", "panels.ab_fixed_x.curves=[1.51]", "--set", "panels.c_loop.step=0.1",
-                "--set", "panels.c_loop.stop=1.7", "--set", "panels.c_loop.back_to=1.5",
-                "--set", "panels.continuation.ds_max=0.5", "--set", "panels.continuation.compare_at=[]"]
+        cmd += [
+            "--set",
+            "units=absolute",  # the X range below is in lengths, as scipy_baseline.py's
+            "--set",
+            "model.N=64",
+            "--set",
+            "model.P=0.15625",
+            "--set",
+            "panels.ab_fixed_x.X_points=5",
+            "--set",
+            "panels.ab_fixed_x.X_max=0.2459013124786038",
+            "--set",
+            "panels.ab_fixed_x.X_min=0.0025350650770990086",
+            "--set",
+            "panels.ab_fixed_x.curves=[1.51]",
+            "--set",
+            "panels.c_loop.step=0.1",
+            "--set",
+            "panels.c_loop.stop=1.7",
+            "--set",
+            "panels.c_loop.back_to=1.5",
+            "--set",
+            "panels.continuation.ds_max=0.5",
+            "--set",
+            "panels.continuation.compare_at=[]",
+        ]
     return cmd
 
 
@@ -69,12 +88,14 @@ def measure(rounds: int = 3, quick: bool = False) -> dict:
     outs: dict[str, str] = {}
     with tempfile.TemporaryDirectory() as tmp:
         base_json = Path(tmp) / "baseline.json"
-        cmds = {"package": package_cmd(Path(tmp) / "out", quick),
-                "scipy": [sys.executable, str(ROOT / "benchmarks/scipy_baseline.py"), "--out", str(base_json)]
-                + (["--quick"] if quick else [])}
+        cmds = {
+            "package": package_cmd(Path(tmp) / "out", quick),
+            "scipy": [sys.executable, str(ROOT / "benchmarks/scipy_baseline.py"), "--out", str(base_json)]
+            + (["--quick"] if quick else []),
+        }
         names = list(cmds)
         for r in range(rounds):
-            for name in names[r % 2:] + names[: r % 2]:
+            for name in names[r % 2 :] + names[: r % 2]:
                 cal.append(calibrate(3))
                 w, c, so = _timed(cmds[name])
                 times[name].append((w, c))
@@ -84,9 +105,17 @@ def measure(rounds: int = 3, quick: bool = False) -> dict:
         baseline = json.loads(base_json.read_text())
     T = {k: med([w for w, _ in v]) for k, v in times.items()}
     C = {k: med([c for _, c in v]) for k, v in times.items()}
-    return {"wall": T, "cpu": C, "ratio": T["scipy"] / T["package"], "ratio_cpu": C["scipy"] / C["package"],
-            "load": med(cal) / CALIBRATION_QUIET, "summary": summary, "baseline": baseline, "rounds": rounds,
-            "quick": quick}
+    return {
+        "wall": T,
+        "cpu": C,
+        "ratio": T["scipy"] / T["package"],
+        "ratio_cpu": C["scipy"] / C["package"],
+        "load": med(cal) / CALIBRATION_QUIET,
+        "summary": summary,
+        "baseline": baseline,
+        "rounds": rounds,
+        "quick": quick,
+    }
 
 
 def _get(d: dict, path: str):
@@ -97,27 +126,43 @@ def _get(d: dict, path: str):
     return d
 
 
-AGREE = [("fold_phi0", "fold_phi0", "fold_phi0"), ("release_phi0", "release_phi0", "release_phi0"),
-         ("upper_critical_phi0", "upper_critical_phi0", "upper_critical_phi0"),
-         ("lower_critical_phi0", "lower_critical_phi0", "lower_critical_phi0"),
-         ("zeros 1.88", "zeros/1.88", "zeros/1.88"), ("zeros 1.51", "zeros/1.51", "zeros/1.51"),
-         ("continuation fold", "continuation/fold_phi0", "continuation_fold_phi0"),
-         ("continuation X at 1.88", "continuation/X_at/1.88", "continuation_X_at/1.88"),
-         ("continuation X at 1.98", "continuation/X_at/1.98", "continuation_X_at/1.98"),
-         ("continuation unstable X at 1.88", "continuation/X_unstable_at/1.88", "continuation_X_unstable_at/1.88")]
+AGREE = [
+    ("fold_phi0", "fold_phi0", "fold_phi0"),
+    ("release_phi0", "release_phi0", "release_phi0"),
+    ("upper_critical_phi0", "upper_critical_phi0", "upper_critical_phi0"),
+    ("lower_critical_phi0", "lower_critical_phi0", "lower_critical_phi0"),
+    ("zeros 1.88", "zeros/1.88", "zeros/1.88"),
+    ("zeros 1.51", "zeros/1.51", "zeros/1.51"),
+    ("continuation fold", "continuation/fold_phi0", "continuation_fold_phi0"),
+    ("continuation X at 1.88", "continuation/X_at/1.88", "continuation_X_at/1.88"),
+    ("continuation X at 1.98", "continuation/X_at/1.98", "continuation_X_at/1.98"),
+    ("continuation unstable X at 1.88", "continuation/X_unstable_at/1.88", "continuation_X_unstable_at/1.88"),
+]
 
 
 def report(res: dict) -> str:
     T, C = res["wall"], res["cpu"]
-    rows = [["package: python -m ringchain_ida run configs/fig6.yaml --quiet", fmt_time(T["package"]),
-             fmt_time(C["package"]), "1"],
-            ["scipy baseline (benchmarks/scipy_baseline.py)", fmt_time(T["scipy"]), fmt_time(C["scipy"]),
-             f"{res['ratio']:.2f}"]]
-    out = [f"{res['rounds']} interleaved rounds (medians), machine load factor {res['load']:.2f} "
-           f"(calibration / quiet){' [QUICK: N = 64, not the target size]' if res['quick'] else ''}",
-           table(["command (interpreter start included)", "wall", "cpu", "/ package"], rows),
-           f"scipy / package: wall {res['ratio']:.2f}, cpu {res['ratio_cpu']:.2f} (target >= 8); package wall "
-           f"{T['package']:.2f} s (target <= 2.5 s: {'met' if T['package'] <= 2.5 else 'NOT met'})"]
+    rows = [
+        [
+            "package: python -m ringchain_ida run configs/fig6.yaml --quiet",
+            fmt_time(T["package"]),
+            fmt_time(C["package"]),
+            "1",
+        ],
+        [
+            "scipy baseline (benchmarks/scipy_baseline.py)",
+            fmt_time(T["scipy"]),
+            fmt_time(C["scipy"]),
+            f"{res['ratio']:.2f}",
+        ],
+    ]
+    out = [
+        f"{res['rounds']} interleaved rounds (medians), machine load factor {res['load']:.2f} "
+        f"(calibration / quiet){' [QUICK: N = 64, not the target size]' if res['quick'] else ''}",
+        table(["command (interpreter start included)", "wall", "cpu", "/ package"], rows),
+        f"scipy / package: wall {res['ratio']:.2f}, cpu {res['ratio_cpu']:.2f} (target >= 8); package wall "
+        f"{T['package']:.2f} s (target <= 2.5 s: {'met' if T['package'] <= 2.5 else 'NOT met'})",
+    ]
     s, b = res["summary"].get("results", {}), res["baseline"]["results"]
     agree = []
     for name, ps, bs in AGREE:
@@ -136,12 +181,18 @@ def report(res: dict) -> str:
     out.append(table(["quantity", "package", "scipy baseline", "|difference|"], agree))
     cnt = res["baseline"]["counts"]
     st = res["summary"].get("stats", {})
-    out.append("points: baseline " + ", ".join(f"{k} {v}" for k, v in cnt.items())
-               + f"; package fixed_x_solves {st.get('fixed_x_solves')}, continuation_points "
-                 f"{st.get('continuation_points')}")
-    out.append("baseline panel walls (last round): " + ", ".join(f"{k} {v:.2f} s" for k, v in
-                                                                 res["baseline"]["walls"].items())
-               + "; package: " + ", ".join(f"{k[5:]} {v:.2f} s" for k, v in st.items() if k.startswith("wall_")))
+    out.append(
+        "points: baseline "
+        + ", ".join(f"{k} {v}" for k, v in cnt.items())
+        + f"; package fixed_x_solves {st.get('fixed_x_solves')}, continuation_points "
+        f"{st.get('continuation_points')}"
+    )
+    out.append(
+        "baseline panel walls (last round): "
+        + ", ".join(f"{k} {v:.2f} s" for k, v in res["baseline"]["walls"].items())
+        + "; package: "
+        + ", ".join(f"{k[5:]} {v:.2f} s" for k, v in st.items() if k.startswith("wall_"))
+    )
     return "\n".join(out)
 
 

@@ -62,25 +62,39 @@ def measure(N: int = 1000, rounds: int = 5) -> dict:
                 lab = label(probs[i], sts[i].r, full_space=full, warm=lab)
                 meth.append(lab.symmetric.method)
             methods["full" if full else "sym"] = meth
+
         return run
 
     def cold(full: bool):
         def run():
             for i in range(1, n + 1):
                 label(probs[i], sts[i].r, full_space=full)
+
         return run
 
-    cases = {"newton": newton, "label warm": warm(False), "label cold": cold(False),
-             "label warm, full space": warm(True), "label cold, full space": cold(True)}
+    cases = {
+        "newton": newton,
+        "label warm": warm(False),
+        "label cold": cold(False),
+        "label warm, full space": warm(True),
+        "label cold, full space": cold(True),
+    }
     for f in cases.values():
         f()  # warm-up
     times = interleaved(cases, rounds)
     T = {k: med(v) / n for k, v in times.items()}
     iters = [pols[i].solve(ys[i - 1]).stats["newton_iters"] for i in range(1, n + 1)]
-    return {"T": T, "n_states": n, "N": N, "n": probs[0].dofs.n, "rounds": rounds,
-            "newton_iters": float(np.mean(iters)),
-            "warm_accepted": {k: sum(m == "warm" for m in v) / max(len(v), 1) for k, v in methods.items()},
-            "ratio": T["label warm"] / T["newton"], "ratio_cold": T["label cold"] / T["newton"]}
+    return {
+        "T": T,
+        "n_states": n,
+        "N": N,
+        "n": probs[0].dofs.n,
+        "rounds": rounds,
+        "newton_iters": float(np.mean(iters)),
+        "warm_accepted": {k: sum(m == "warm" for m in v) / max(len(v), 1) for k, v in methods.items()},
+        "ratio": T["label warm"] / T["newton"],
+        "ratio_cold": T["label cold"] / T["newton"],
+    }
 
 
 def report(res: dict) -> str:
@@ -94,11 +108,13 @@ def report(res: dict) -> str:
             frac = res["warm_accepted"].get("full" if "full" in k else "sym", 0.0)
             extra = f"symmetric spectrum warm-accepted at {100 * frac:.0f}% of states"
         rows.append([k, fmt_time(T[k]), f"{T[k] / T['newton']:.2f}", extra])
-    return (f"N = {res['N']} (n = {res['n']} unknowns), {res['n_states']} sweep states, {res['rounds']} "
-            f"interleaved passes (medians, per state):\n"
-            + table(["per state", "median", "/ Newton", ""], rows)
-            + f"\nlabel warm / Newton = {res['ratio']:.2f} (target <= 1: {'met' if res['ratio'] <= 1 else 'NOT met'});"
-              f" cold / Newton = {res['ratio_cold']:.2f}")
+    return (
+        f"N = {res['N']} (n = {res['n']} unknowns), {res['n_states']} sweep states, {res['rounds']} "
+        f"interleaved passes (medians, per state):\n"
+        + table(["per state", "median", "/ Newton", ""], rows)
+        + f"\nlabel warm / Newton = {res['ratio']:.2f} (target <= 1: {'met' if res['ratio'] <= 1 else 'NOT met'});"
+        f" cold / Newton = {res['ratio_cold']:.2f}"
+    )
 
 
 def main(argv: list[str] | None = None) -> int:

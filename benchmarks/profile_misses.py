@@ -41,7 +41,7 @@ def _name(key: tuple) -> str:
     if f == "~":
         return fn
     p = Path(f)
-    short = "/".join(p.parts[p.parts.index("ringchain_ida"):]) if "ringchain_ida" in p.parts else p.name
+    short = "/".join(p.parts[p.parts.index("ringchain_ida") :]) if "ringchain_ida" in p.parts else p.name
     return f"{short}:{line}({fn})"
 
 
@@ -56,14 +56,18 @@ def profile(fn, top: int = 14) -> str:
     tot = st.total_tt
     items = [(k, v[3], v[2], v[1]) for k, v in st.stats.items()]  # key, cumulative, self, calls
     skip = ("<built-in method builtins.exec>", "profile_misses.py", "_common.py", "{method 'enable'")
-    cum = [x for x in sorted(items, key=lambda x: -x[1]) if not any(s in _name(x[0]) for s in skip)
-           and x[1] < 0.999 * tot][:top]
+    cum = [
+        x for x in sorted(items, key=lambda x: -x[1]) if not any(s in _name(x[0]) for s in skip) and x[1] < 0.999 * tot
+    ][:top]
     own = sorted(items, key=lambda x: -x[2])[: max(top // 2, 6)]
     rows = [[_name(k), n, f"{c:.3f}", f"{100 * c / tot:.0f}%", f"{s:.3f}"] for k, c, s, n in cum]
     rows2 = [[_name(k), n, f"{s:.3f}", f"{100 * s / tot:.0f}%"] for k, c, s, n in own]
-    return (f"profiled total {tot:.2f} s (wall {wall:.2f} s, cpu {cpu:.2f} s with the profiler)\n"
-            + table(["function (largest cumulative)", "calls", "cum [s]", "share", "self [s]"], rows) + "\n"
-            + table(["function (largest self time)", "calls", "self [s]", "share"], rows2))
+    return (
+        f"profiled total {tot:.2f} s (wall {wall:.2f} s, cpu {cpu:.2f} s with the profiler)\n"
+        + table(["function (largest cumulative)", "calls", "cum [s]", "share", "self [s]"], rows)
+        + "\n"
+        + table(["function (largest self time)", "calls", "self [s]", "share"], rows2)
+    )
 
 
 PHASES = r"""
@@ -107,13 +111,17 @@ def fig6_phases(quick: bool) -> str:
             raise RuntimeError(res.stderr[-3000:])
         d = eval(res.stdout.strip().splitlines()[-1])  # noqa: S307 - our own child's repr of a dict of floats
         g = d.get
-        phases = {"interpreter start + exit": total - d["imports"] - d["main"],
-                  "import ringchain_ida.runner.cli (numpy, pydantic, the package's model code)": d["imports"],
-                  "import of the compute stack (solvers, scipy, sundials, numba caches)": g("import_compute", 0),
-                  "computation (run_config: the three panels)": g("computation", 0),
-                  "import matplotlib + plots": g("import_figure", 0), "figure (draw + save)": g("figure", 0)}
+        phases = {
+            "interpreter start + exit": total - d["imports"] - d["main"],
+            "import ringchain_ida.runner.cli (numpy, pydantic, the package's model code)": d["imports"],
+            "import of the compute stack (solvers, scipy, sundials, numba caches)": g("import_compute", 0),
+            "computation (run_config: the three panels)": g("computation", 0),
+            "import matplotlib + plots": g("import_figure", 0),
+            "figure (draw + save)": g("figure", 0),
+        }
         phases["config, checks, writing files, summary"] = d["main"] - sum(
-            g(k, 0) for k in ("import_compute", "computation", "import_figure", "figure"))
+            g(k, 0) for k in ("import_compute", "computation", "import_figure", "figure")
+        )
         rows.append((total, phases, d["cpu"]))
     rows.sort(key=lambda x: x[0])
     t, phases, cpu = rows[len(rows) // 2]

@@ -65,8 +65,13 @@ def memory_child(N: int, case: str, fixed_P: bool) -> dict:
         st = SteadySolver().solve(m, r0)
         wall, cpu = time.perf_counter() - w0, time.process_time() - c0
         out.update(st.stats())
-        out.update(wall=wall, cpu=cpu, n=st.problem.dofs.n, residual=st.residual,
-                   X_over_R=m.neck_radius(st.r) / m.circle_radius)
+        out.update(
+            wall=wall,
+            cpu=cpu,
+            n=st.problem.dofs.n,
+            residual=st.residual,
+            X_over_R=m.neck_radius(st.r) / m.circle_radius,
+        )
     elif case != "imports":
         tracemalloc.start()
         m1, _, r098, _ = nearby_states(N, p_of(N, fixed_P))
@@ -103,14 +108,26 @@ def circle_target(Ns: list[int], rounds: int, fixed_P: bool = False) -> dict[int
     """
     runs: dict[int, list[dict]] = {N: [] for N in Ns}
     for r in range(rounds):
-        for N in Ns[r % len(Ns):] + Ns[: r % len(Ns)]:
+        for N in Ns[r % len(Ns) :] + Ns[: r % len(Ns)]:
             runs[N].append(run_child(N, "circle", fixed_P))
-            print(f"  circle N = {N}: {runs[N][-1]['wall']:.2f} s, {runs[N][-1]['VmHWM_MB']:.0f} MB",
-                  file=sys.stderr, flush=True)
-    return {N: {"wall": med([x["wall"] for x in v]), "cpu": med([x["cpu"] for x in v]),
-                "rss_MB": max(x["VmHWM_MB"] for x in v), "n": v[0]["n"], "steps": v[0]["relax_steps"],
-                "iters": v[0]["newton_iters"], "residual": v[0]["residual"], "X_over_R": v[0]["X_over_R"]}
-            for N, v in runs.items()}
+            print(
+                f"  circle N = {N}: {runs[N][-1]['wall']:.2f} s, {runs[N][-1]['VmHWM_MB']:.0f} MB",
+                file=sys.stderr,
+                flush=True,
+            )
+    return {
+        N: {
+            "wall": med([x["wall"] for x in v]),
+            "cpu": med([x["cpu"] for x in v]),
+            "rss_MB": max(x["VmHWM_MB"] for x in v),
+            "n": v[0]["n"],
+            "steps": v[0]["relax_steps"],
+            "iters": v[0]["newton_iters"],
+            "residual": v[0]["residual"],
+            "X_over_R": v[0]["X_over_R"],
+        }
+        for N, v in runs.items()
+    }
 
 
 def circle_report(res: dict[int, dict], wall_max: float = 10.0, rss_max_MB: float = 2048.0) -> str:
@@ -118,15 +135,39 @@ def circle_report(res: dict[int, dict], wall_max: float = 10.0, rss_max_MB: floa
     rows = []
     for N in Ns:
         d = res[N]
-        rows.append([N, d["n"], f"{d['X_over_R']:.4f}", f"{d['steps']} + {d['iters']}", fmt_time(d["wall"]),
-                     fmt_time(d["cpu"]), f"{d['rss_MB']:.0f}", f"{d['wall'] / res[Ns[0]]['wall']:.2f}",
-                     f"{N / Ns[0]:.0f}"])
+        rows.append(
+            [
+                N,
+                d["n"],
+                f"{d['X_over_R']:.4f}",
+                f"{d['steps']} + {d['iters']}",
+                fmt_time(d["wall"]),
+                fmt_time(d["cpu"]),
+                f"{d['rss_MB']:.0f}",
+                f"{d['wall'] / res[Ns[0]]['wall']:.2f}",
+                f"{N / Ns[0]:.0f}",
+            ]
+        )
     big = res[Ns[-1]]
     ok_t, ok_m = big["wall"] <= wall_max, big["rss_MB"] <= rss_max_MB
-    return (table(["N", "n", "X/R", "CVODE steps + Newton it.", "solve wall", "solve cpu", "peak RSS [MB]",
-                   f"time / N={Ns[0]}", f"N / {Ns[0]}"], rows)
-            + f"\nN = {Ns[-1]}: {big['wall']:.2f} s (target <= {wall_max:g} s: {'met' if ok_t else 'NOT met'}), "
-              f"peak RSS {big['rss_MB']:.0f} MB (target <= {rss_max_MB:.0f} MB: {'met' if ok_m else 'NOT met'})")
+    return (
+        table(
+            [
+                "N",
+                "n",
+                "X/R",
+                "CVODE steps + Newton it.",
+                "solve wall",
+                "solve cpu",
+                "peak RSS [MB]",
+                f"time / N={Ns[0]}",
+                f"N / {Ns[0]}",
+            ],
+            rows,
+        )
+        + f"\nN = {Ns[-1]}: {big['wall']:.2f} s (target <= {wall_max:g} s: {'met' if ok_t else 'NOT met'}), "
+        f"peak RSS {big['rss_MB']:.0f} MB (target <= {rss_max_MB:.0f} MB: {'met' if ok_m else 'NOT met'})"
+    )
 
 
 def run_child(N: int, case: str, fixed_P: bool) -> dict:
@@ -146,15 +187,24 @@ def run_child(N: int, case: str, fixed_P: bool) -> dict:
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--N", type=int, nargs="+", default=[1000, 4000, 16000, 64000, 100000, 1000000])
-    ap.add_argument("--sparse-max", type=int, default=200000,
-                    help="largest N for CVODE 'sparse' (SuperLU; 'auto' uses band above 20 000 unknowns)")
+    ap.add_argument(
+        "--sparse-max",
+        type=int,
+        default=200000,
+        help="largest N for CVODE 'sparse' (SuperLU; 'auto' uses band above 20 000 unknowns)",
+    )
     ap.add_argument("--rounds", type=int, default=5, help="interleaved repeats (3 above N = 20000)")
     ap.add_argument("--full-ring-max", type=int, default=100000, help="largest N for full-ring CVODE")
     ap.add_argument("--fixed-P", action="store_true", help="P = 0.01 at every N")
     ap.add_argument("--no-memory", action="store_true", help="skip the memory subprocesses")
     ap.add_argument("--quick", action="store_true", help="tiny sizes for the test suite")
-    ap.add_argument("--circle-N", type=int, nargs="*", default=[100000, 1000000],
-                    help="N of the from-the-circle target (one subprocess per solve); none to skip")
+    ap.add_argument(
+        "--circle-N",
+        type=int,
+        nargs="*",
+        default=[100000, 1000000],
+        help="N of the from-the-circle target (one subprocess per solve); none to skip",
+    )
     ap.add_argument("--circle-rounds", type=int, default=2)
     ap.add_argument("--child", nargs=2, metavar=("N", "CASE"), help=argparse.SUPPRESS)
     a = ap.parse_args(argv)
@@ -165,8 +215,10 @@ def main(argv: list[str] | None = None) -> int:
         a.N, a.rounds, a.full_ring_max, a.circle_N, a.circle_rounds = [64, 128], 1, 128, [512], 1
     clock = Clock()
     print(machine_line())
-    print(f"K = 64, F: 0.98 -> 1.0, P = {'0.01' if a.fixed_P else '10/N'}; quarter symmetry unless "
-          f"'full ring'; medians of interleaved rounds\n")
+    print(
+        f"K = 64, F: 0.98 -> 1.0, P = {'0.01' if a.fixed_P else '10/N'}; quarter symmetry unless "
+        f"'full ring'; medians of interleaved rounds\n"
+    )
 
     res: dict[int, dict] = {}
     for N in a.N:
@@ -177,10 +229,17 @@ def main(argv: list[str] | None = None) -> int:
         pol = NewtonPolisher(pq)
         nr = pol.solve(yq)
         st = SteadySolver().solve(m1, r098).stats()
-        d: dict = {"n": pq.dofs.n, "iters": nr.stats["newton_iters"], "pipeline steps": st["relax_steps"],
-                   "pipe_iters": st["newton_iters"], "X/R": r098[0, 0] / m1.circle_radius}
-        cases = {"newton": lambda pol=pol, yq=yq: pol.solve(yq),
-                 "pipeline": lambda m1=m1, r=r098: SteadySolver().solve(m1, r)}
+        d: dict = {
+            "n": pq.dofs.n,
+            "iters": nr.stats["newton_iters"],
+            "pipeline steps": st["relax_steps"],
+            "pipe_iters": st["newton_iters"],
+            "X/R": r098[0, 0] / m1.circle_radius,
+        }
+        cases = {
+            "newton": lambda pol=pol, yq=yq: pol.solve(yq),
+            "pipeline": lambda m1=m1, r=r098: SteadySolver().solve(m1, r),
+        }
         problems = {"": (pq, yq)}
         if N <= a.full_ring_max:
             pf = Problem(m1, Constraints(symmetry="none"))
@@ -206,32 +265,70 @@ def main(argv: list[str] | None = None) -> int:
 
     rows = []
     for N, d in res.items():
-        rows.append([N, d["n"], f"{d['X/R']:.4f}", f"{fmt_time(d['newton'])} ({d['iters']})",
-                     f"{d['newton'] / d['n'] / max(d['iters'], 1) * 1e9:.0f}",
-                     f"{fmt_time(d['pipeline'])} ({d['pipeline steps']} + {d['pipe_iters']})",
-                     cell(d, "cvode sparse"), cell(d, "cvode band"),
-                     cell(d, "cvode full sparse"), cell(d, "cvode full band")])
-    print("\n" + table(["N", "n", "X/R (F=.98)", "Newton (it.)", "ns/(unknown it.)",
-                        "pipeline (steps + it.)", "CVODE sparse (steps)",
-                        "CVODE band DQ", "full ring CVODE sparse", "full ring CVODE band DQ"], rows))
+        rows.append(
+            [
+                N,
+                d["n"],
+                f"{d['X/R']:.4f}",
+                f"{fmt_time(d['newton'])} ({d['iters']})",
+                f"{d['newton'] / d['n'] / max(d['iters'], 1) * 1e9:.0f}",
+                f"{fmt_time(d['pipeline'])} ({d['pipeline steps']} + {d['pipe_iters']})",
+                cell(d, "cvode sparse"),
+                cell(d, "cvode band"),
+                cell(d, "cvode full sparse"),
+                cell(d, "cvode full band"),
+            ]
+        )
+    print(
+        "\n"
+        + table(
+            [
+                "N",
+                "n",
+                "X/R (F=.98)",
+                "Newton (it.)",
+                "ns/(unknown it.)",
+                "pipeline (steps + it.)",
+                "CVODE sparse (steps)",
+                "CVODE band DQ",
+                "full ring CVODE sparse",
+                "full ring CVODE band DQ",
+            ],
+            rows,
+        )
+    )
 
     Ns = list(res)
     fits = []
-    for key, name in (("newton", "KINSOL Newton"),
-                      ("pipeline", "pipeline (CVODE + KINSOL)"), ("cvode sparse", "CVODE sparse (quarter)"),
-                      ("cvode band", "CVODE band DQ (quarter)"), ("cvode full sparse", "CVODE sparse (full ring)"),
-                      ("cvode full band", "CVODE band DQ (full ring)")):
+    for key, name in (
+        ("newton", "KINSOL Newton"),
+        ("pipeline", "pipeline (CVODE + KINSOL)"),
+        ("cvode sparse", "CVODE sparse (quarter)"),
+        ("cvode band", "CVODE band DQ (quarter)"),
+        ("cvode full sparse", "CVODE sparse (full ring)"),
+        ("cvode full band", "CVODE band DQ (full ring)"),
+    ):
         pts = [(N, res[N][key]) for N in Ns if key in res[N]]
         if len(pts) < 2:
             continue
         slope, ends = fit_exponent([p[0] for p in pts], [p[1] for p in pts])
         big = [p for p in pts if p[0] >= pts[-1][0] / 8] if len(pts) > 2 else pts
         tail = fit_exponent([p[0] for p in big], [p[1] for p in big])[0] if len(big) > 1 else math.nan
-        fits.append([name, f"{pts[0][0]}-{pts[-1][0]}", f"{slope:.3f}", f"{ends:.3f}",
-                     f"{tail:.3f} ({big[0][0]}-{big[-1][0]})", "<= 1.1",
-                     "met" if max(slope, ends) <= 1.1 else "NOT met"])
-    print("\nExponent of time vs N (LSQ fit of log t on log N; end to end = first to last N; "
-          "large N = the last N/8 .. N):")
+        fits.append(
+            [
+                name,
+                f"{pts[0][0]}-{pts[-1][0]}",
+                f"{slope:.3f}",
+                f"{ends:.3f}",
+                f"{tail:.3f} ({big[0][0]}-{big[-1][0]})",
+                "<= 1.1",
+                "met" if max(slope, ends) <= 1.1 else "NOT met",
+            ]
+        )
+    print(
+        "\nExponent of time vs N (LSQ fit of log t on log N; end to end = first to last N; "
+        "large N = the last N/8 .. N):"
+    )
     print(table(["method", "N range", "LSQ fit", "end to end", "large N", "target", ""], fits))
 
     print("\ntimings: " + clock.line())
@@ -241,8 +338,7 @@ def main(argv: list[str] | None = None) -> int:
         mem_rows: list[list[object]] = []
         n_big = 0
         base = run_child(big, "imports", a.fixed_P)
-        mem_rows.append(["(imports only)", "", "", "", "", f"{base['ru_maxrss_MB']:.0f}",
-                         f"{base['VmHWM_MB']:.0f}"])
+        mem_rows.append(["(imports only)", "", "", "", "", f"{base['ru_maxrss_MB']:.0f}", f"{base['VmHWM_MB']:.0f}"])
         ratios = []
         for case in ("newton",) if a.quick else ("newton", "pipeline", "cvode-full"):
             if case == "cvode-full" and big > a.full_ring_max:
@@ -252,23 +348,42 @@ def main(argv: list[str] | None = None) -> int:
                 m = run_child(N, case, a.fixed_P)
                 pair.append(m)
                 n_big = max(n_big, m["n"] if case != "cvode-full" else 0)
-                mem_rows.append([case, N, m["n"], f"{m['setup_peak_MB']:.1f}", f"{m['case_peak_MB']:.1f}",
-                                 f"{m['ru_maxrss_MB']:.0f}", f"{m['VmHWM_MB']:.0f}"])
+                mem_rows.append(
+                    [
+                        case,
+                        N,
+                        m["n"],
+                        f"{m['setup_peak_MB']:.1f}",
+                        f"{m['case_peak_MB']:.1f}",
+                        f"{m['ru_maxrss_MB']:.0f}",
+                        f"{m['VmHWM_MB']:.0f}",
+                    ]
+                )
             lo, hi = pair
-            ratios.append(f"{case}: tracemalloc {hi['case_peak_MB'] / max(lo['case_peak_MB'], 1e-9):.2f}, "
-                          f"RSS above imports {(hi['VmHWM_MB'] - base['VmHWM_MB'])
-                                               / max(lo['VmHWM_MB'] - base['VmHWM_MB'], 1e-9):.2f}")
-        print(f"\nPeak memory (one case per subprocess; tracemalloc = Python/numpy allocations, "
-              f"ru_maxrss = whole process incl. SUNDIALS; a dense n x n double matrix would be "
-              f"{n_big**2 * 8 / 2**30:.3g} GiB at N = {big} quarter (n = {n_big}), "
-              f"(3N)^2 {(3 * big) ** 2 * 8 / 2**30:.3g} GiB):")
-        print(table(["case", "N", "n", "tracemalloc setup [MB]", "tracemalloc case [MB]",
-                     "ru_maxrss [MB]", "VmHWM [MB]"], mem_rows))
+            ratios.append(
+                f"{case}: tracemalloc {hi['case_peak_MB'] / max(lo['case_peak_MB'], 1e-9):.2f}, "
+                f"RSS above imports {
+                    (hi['VmHWM_MB'] - base['VmHWM_MB']) / max(lo['VmHWM_MB'] - base['VmHWM_MB'], 1e-9):.2f}"
+            )
+        print(
+            f"\nPeak memory (one case per subprocess; tracemalloc = Python/numpy allocations, "
+            f"ru_maxrss = whole process incl. SUNDIALS; a dense n x n double matrix would be "
+            f"{n_big**2 * 8 / 2**30:.3g} GiB at N = {big} quarter (n = {n_big}), "
+            f"(3N)^2 {(3 * big) ** 2 * 8 / 2**30:.3g} GiB):"
+        )
+        print(
+            table(
+                ["case", "N", "n", "tracemalloc setup [MB]", "tracemalloc case [MB]", "ru_maxrss [MB]", "VmHWM [MB]"],
+                mem_rows,
+            )
+        )
         print(f"peak(N = {big}) / peak(N = {half}) (2.00 = linear): " + "; ".join(ratios))
     if a.circle_N:
-        print(f"\nOne steady state from the circle, F = 1, P = 10/N (``SteadySolver().solve(m, m.initial_state())``, "
-              f"one subprocess per solve, {a.circle_rounds} interleaved rounds, medians; peak RSS of the whole "
-              "process):")
+        print(
+            f"\nOne steady state from the circle, F = 1, P = 10/N (``SteadySolver().solve(m, m.initial_state())``, "
+            f"one subprocess per solve, {a.circle_rounds} interleaved rounds, medians; peak RSS of the whole "
+            "process):"
+        )
         print(circle_report(circle_target(a.circle_N, a.circle_rounds, a.fixed_P)))
     print(f"\ntotal wall {time.perf_counter() - clock.wall0:.1f} s")
     return 0

@@ -103,14 +103,17 @@ def gap_event(problem: Problem, y0: np.ndarray):
     if c.fixed_X is not None:
         return None
     if c.hold:
+
         def ev(t, y):
             return m.release_force(problem.full(y))
+
         ev.direction = 1.0
     else:
         shift = 1e-9 * m.length_scale if m.contact_gap(problem.full(y0)) <= 0.0 else 0.0
 
         def ev(t, y):
             return m.contact_gap(problem.full(y)) + shift
+
         ev.direction = -1.0
     ev.terminal = True
     return ev
@@ -130,9 +133,16 @@ def relax_bdf(problem: Problem, y0: np.ndarray, tol: float) -> tuple[str, np.nda
     ev = gap_event(problem, y0)
     if ev is not None:
         events.append(ev)
-    sol = solve_ivp(lambda t, y: problem.rhs(y), (0.0, 1e9), y0, method="BDF",
-                    jac=lambda t, y: problem.jac_matrix(y), rtol=1e-8, atol=1e-8 * problem.model.length_scale,
-                    events=events)
+    sol = solve_ivp(
+        lambda t, y: problem.rhs(y),
+        (0.0, 1e9),
+        y0,
+        method="BDF",
+        jac=lambda t, y: problem.jac_matrix(y),
+        rtol=1e-8,
+        atol=1e-8 * problem.model.length_scale,
+        events=events,
+    )
     if sol.status != 1:
         raise NoConvergence(f"BDF: {sol.message}")
     if ev is not None and sol.t_events[1].size:
@@ -167,8 +177,13 @@ def steady(model, r0: np.ndarray, c: Constraints) -> tuple[np.ndarray, Problem]:
     released = False  # just released by the event: the outward force crossed 0 there, no contact is due
     for _ in range(20):
         problem = Problem(model, c)
-        if violation(problem, r) == "release" or (not released and not c.hold and c.fixed_X is None
-                                                  and model.contact_gap(r) <= 0 and model.release_force(r) <= 0):
+        if violation(problem, r) == "release" or (
+            not released
+            and not c.hold
+            and c.fixed_X is None
+            and model.contact_gap(r) <= 0
+            and model.release_force(r) <= 0
+        ):
             c = c.with_(hold=not c.hold)
             if c.hold:
                 r = onto_hold(model, c, r)
@@ -210,8 +225,16 @@ def _leading(problem: Problem, r: np.ndarray, k: int = 6) -> float:
     n = J.shape[0]
     scale = problem.model.rate_scale
     v0 = np.random.default_rng(20261216).standard_normal(n)
-    vals = spla.eigs(J, k=min(k + 2, n - 2), sigma=0.0137 * scale, which="LM", tol=1e-10, maxiter=5000, v0=v0,
-                     return_eigenvectors=False)
+    vals = spla.eigs(
+        J,
+        k=min(k + 2, n - 2),
+        sigma=0.0137 * scale,
+        which="LM",
+        tol=1e-10,
+        maxiter=5000,
+        v0=v0,
+        return_eigenvectors=False,
+    )
     jnorm = float(abs(J).sum(axis=0).max())
     vals = vals[np.abs(vals) > 1e-9 * jnorm]  # exact zero modes (rigid motions the constraints allow)
     return float(np.max(vals.real))
@@ -223,8 +246,14 @@ def label(problem: Problem, r: np.ndarray, full_space: bool = False, sym: Lab | 
     full = None
     if full_space:
         c = problem.constraints
-        full = max([lead] + [_leading(Problem(problem.model, c.with_(sector=s)), r)
-                             for s in problem.model.sectors(c.symmetry) if s != (1, 1)])
+        full = max(
+            [lead]
+            + [
+                _leading(Problem(problem.model, c.with_(sector=s)), r)
+                for s in problem.model.sectors(c.symmetry)
+                if s != (1, 1)
+            ]
+        )
     return Lab(lead, full, problem.model.rate_scale)
 
 
@@ -278,8 +307,12 @@ class FixedX:
         Xs, ps = np.asarray(Xs)[ok], np.asarray(ps)[ok]
         i = int(np.argmax(ps))
         a, b = Xs[max(i - 1, 0)], Xs[min(i + 1, Xs.size - 1)]
-        res = minimize_scalar(lambda X: -self.p_star(X, lo, hi, float(ps[i])), bounds=(min(a, b), max(a, b)),
-                              method="bounded", options={"xatol": 1e-8})
+        res = minimize_scalar(
+            lambda X: -self.p_star(X, lo, hi, float(ps[i])),
+            bounds=(min(a, b), max(a, b)),
+            method="bounded",
+            options={"xatol": 1e-8},
+        )
         return float(res.x), float(-res.fun)
 
 
@@ -325,8 +358,12 @@ def fixed_x_panel(model, curves, X_min, X_max, X_points, out: dict, counts: dict
     s2 = (sc.p_star(2 * d, lo, hi, rp) - rp) / (2 * d)
     fX, fp = sc.fold(Xs, ps, lo, hi)
     out.update(zeros=zeros, release_phi0=rp, contact_slope=2 * s1 - s2, fold_phi0=fp, fold_X=fX)
-    counts.update(fixed_x_points=int(np.isfinite(ps).sum()), v_points=len(curves) * Xs.size,
-                  fixed_x_solves=sc.solves, fixed_x_stable_full=int(sum(bool(s) for s in stable)))
+    counts.update(
+        fixed_x_points=int(np.isfinite(ps).sum()),
+        v_points=len(curves) * Xs.size,
+        fixed_x_solves=sc.solves,
+        fixed_x_stable_full=int(sum(bool(s) for s in stable)),
+    )
 
 
 def sweep_leg(model, values, r, c, with_stability: bool, counts: dict) -> list[dict]:
@@ -372,12 +409,14 @@ def sweep_panel(model, start, stop, step, back_to, out: dict, counts: dict) -> N
     down, r, c = sweep_leg(model, grid(stop, back_to, -step), r, c, True, counts)
     j_up = next((a for a, b in zip(up[:-1], up[1:], strict=True) if b["held"] and not a["held"]), None)
     j_dn = next((b for a, b in zip(down[:-1], down[1:], strict=True) if a["held"] and not b["held"]), None)
-    out.update(upper_critical_phi0=j_up and j_up["phi0"], lower_critical_phi0=j_dn and j_dn["phi0"],
-               X_up={f"{p['phi0']:g}": p["X"] for p in up})
+    out.update(
+        upper_critical_phi0=j_up and j_up["phi0"],
+        lower_critical_phi0=j_dn and j_dn["phi0"],
+        X_up={f"{p['phi0']:g}": p["X"] for p in up},
+    )
 
 
-def continuation_panel(model, ds_max, compare_at, n_unstable, n_held, n_stable_max, out: dict,
-                       counts: dict) -> None:
+def continuation_panel(model, ds_max, compare_at, n_unstable, n_held, n_stable_max, out: dict, counts: dict) -> None:
     """Natural stepping up the stable branch, fold and unstable branch by fixed X, held branch to pi."""
     r0, c = reference(model)
     r, pr = steady(model.with_(phi0=0.0), r0, c)
@@ -434,8 +473,13 @@ def continuation_panel(model, ds_max, compare_at, n_unstable, n_held, n_stable_m
             q = Problem(model.with_(phi0=float(pc)), c)
             y, _ = newton(q, q.free(pts[i][1]))
             dest[f"{pc:g}"] = model.neck_radius(q.full(y))
-    out.update(continuation_fold_phi0=fp, continuation_fold_X=fX, continuation_release_phi0=release,
-               continuation_X_at=X_at, continuation_X_unstable_at=X_unstable_at)
+    out.update(
+        continuation_fold_phi0=fp,
+        continuation_fold_X=fX,
+        continuation_release_phi0=release,
+        continuation_X_at=X_at,
+        continuation_X_unstable_at=X_unstable_at,
+    )
     counts.update(continuation_points=len(stable_pts) + len(unst) + n_held, continuation_stable=len(stable_pts))
 
 
@@ -473,8 +517,13 @@ def main(argv: list[str] | None = None) -> int:
     a = ap.parse_args(argv)
     t0, c0 = time.perf_counter(), time.process_time()
     res, counts, walls = run(64 if a.quick else 1000, a.quick)
-    doc = {"results": res, "counts": counts, "walls": walls, "wall": time.perf_counter() - t0,
-           "cpu": time.process_time() - c0}
+    doc = {
+        "results": res,
+        "counts": counts,
+        "walls": walls,
+        "wall": time.perf_counter() - t0,
+        "cpu": time.process_time() - c0,
+    }
     text = json.dumps(doc, indent=1, default=float)
     if a.out:
         with open(a.out, "w") as fh:

@@ -138,7 +138,8 @@ def newton_split(problem: Problem, y0: np.ndarray, rounds: int) -> dict[str, flo
         parts["band fill + glue of jacfn"].append(fill)
         parts["residual checks (outside KINSOL)"].append(tp.t["residual"])
         parts["SUNDIALS (KINSOL, band LU) + other glue"].append(
-            total - tp.t["rhs"] - tp.t["jac_callback"] - tp.t["residual"])
+            total - tp.t["rhs"] - tp.t["jac_callback"] - tp.t["residual"]
+        )
     return {k: med(v) for k, v in parts.items()}
 
 
@@ -152,9 +153,16 @@ def scipy_bdf(problem: Problem, y0: np.ndarray, rtol: float = 1e-8):
 
     steady.terminal = True
     steady.direction = -1
-    return solve_ivp(lambda t, y: problem.rhs(y), (0.0, 1e12), y0, method="BDF",
-                     jac=lambda t, y: problem.jac_matrix(y), rtol=rtol,
-                     atol=rtol * problem.model.circle_radius, events=steady)
+    return solve_ivp(
+        lambda t, y: problem.rhs(y),
+        (0.0, 1e12),
+        y0,
+        method="BDF",
+        jac=lambda t, y: problem.jac_matrix(y),
+        rtol=rtol,
+        atol=rtol * problem.model.circle_radius,
+        events=steady,
+    )
 
 
 def lambda_max(problem: Problem, ys: list[np.ndarray]) -> float:
@@ -165,8 +173,7 @@ def lambda_max(problem: Problem, ys: list[np.ndarray]) -> float:
         if J.shape[0] <= 200:
             lam = np.linalg.eigvals(J.toarray())
         else:
-            lam = spla.eigs(J, k=1, which="LM", ncv=min(40, J.shape[0] - 1), tol=1e-8,
-                            return_eigenvectors=False)
+            lam = spla.eigs(J, k=1, which="LM", ncv=min(40, J.shape[0] - 1), tol=1e-8, return_eigenvectors=False)
         out = max(out, float(np.max(np.abs(lam))))
     return out
 
@@ -206,8 +213,11 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--P", type=float, default=None, help="default 10/N (= 0.01 at N = 1000)")
     ap.add_argument("--rounds", type=int, default=11, help="interleaved repeats")
     ap.add_argument("--euler-block", type=int, default=2000, help="Euler steps per timed block")
-    ap.add_argument("--no-euler-full", action="store_true",
-                    help="do not run the headline Euler baseline to the end (extrapolate only)")
+    ap.add_argument(
+        "--no-euler-full",
+        action="store_true",
+        help="do not run the headline Euler baseline to the end (extrapolate only)",
+    )
     ap.add_argument("--no-euler", action="store_true", help="Euler: 50-step blocks, extrapolated only")
     ap.add_argument("--no-split", action="store_true", help="skip Newton's time split")
     ap.add_argument("--quick", action="store_true", help="tiny size for the test suite")
@@ -221,8 +231,10 @@ def main(argv: list[str] | None = None) -> int:
     clock = Clock()
     print(machine_line())
     m1, _, r098, rcirc = nearby_states(N, P)
-    print(f"N = {N}, K = {m1.K}, P = {P:g}, F: 0.98 -> {m1.F}; criterion max|dy/dt| <= "
-          f"{STEADY_TOL:g} x force_scale ({m1.force_scale:.4g}); {a.rounds} interleaved rounds\n")
+    print(
+        f"N = {N}, K = {m1.K}, P = {P:g}, F: 0.98 -> {m1.F}; criterion max|dy/dt| <= "
+        f"{STEADY_TOL:g} x force_scale ({m1.force_scale:.4g}); {a.rounds} interleaved rounds\n"
+    )
 
     problems = {"quarter": Problem(m1), "none": Problem(m1, Constraints(symmetry="none"))}
     starts = {"F=0.98": r098, "circle": rcirc}
@@ -251,8 +263,9 @@ def main(argv: list[str] | None = None) -> int:
                 rr = relax(p, y0, tol=STEADY_TOL, linsolver=ls, t_max=1e9)
                 assert rr.status == "steady", rr.status
                 info[f"{key}|cvode {ls}"] = {"steps": rr.stats["steps"], "t": rr.t}
-                cases[f"{key}|cvode {ls}"] = (
-                    lambda p=p, y0=y0, ls=ls: relax(p, y0, tol=STEADY_TOL, linsolver=ls, t_max=1e9))
+                cases[f"{key}|cvode {ls}"] = lambda p=p, y0=y0, ls=ls: relax(
+                    p, y0, tol=STEADY_TOL, linsolver=ls, t_max=1e9
+                )
             sol = scipy_bdf(p, y0)
             assert sol.status == 1, sol.message
             t_ev = float(sol.t_events[0][0])
@@ -274,8 +287,9 @@ def main(argv: list[str] | None = None) -> int:
         if a.no_euler_full:
             break
         t0 = time.perf_counter()
-        steps, res = euler(problems["quarter"], problems["quarter"].free(r098), dts["quarter"],
-                           10 * info[key + "|euler"]["steps_est"])
+        steps, res = euler(
+            problems["quarter"], problems["quarter"].free(r098), dts["quarter"], 10 * info[key + "|euler"]["steps_est"]
+        )
         euler_once[key] = (time.perf_counter() - t0, steps, res)
     for key in [f"{s}|{t}" for s in problems for t in starts]:
         blk = min(a.euler_block, info[key + "|euler"]["steps_est"])
@@ -290,39 +304,60 @@ def main(argv: list[str] | None = None) -> int:
         for s in starts:
             key = f"{sym}|{s}"
             ref_new = T.get(f"quarter|{s}|newton")
-            methods = (["newton", "newton+setup", "pipeline"] if sym == "quarter"
-                       else []) + ["cvode sparse", "cvode band", "scipy BDF", "euler"]
+            methods = (["newton", "newton+setup", "pipeline"] if sym == "quarter" else []) + [
+                "cvode sparse",
+                "cvode band",
+                "scipy BDF",
+                "euler",
+            ]
             for m in methods:
                 k = f"{key}|{m}"
                 d = info.get(k, {})
-                work = (f"{d['iters']} Newton it." if "iters" in d and "steps" not in d else
-                        f"{d['steps']} steps + {d['iters']} Newton it." if "iters" in d else
-                        f"{d['steps']} steps" if "steps" in d else "")
-                label = {"newton": "KINSOL Newton (reused polisher)",
-                         "newton+setup": "KINSOL Newton incl. NewtonPolisher()",
-                         "pipeline": "SteadySolver().solve (CVODE + KINSOL)",
-                         "cvode sparse": "CVODE relax, sparse (analytic J)",
-                         "cvode band": "CVODE relax, band (DQ J)",
-                         "scipy BDF": "scipy solve_ivp BDF, sparse J, event",
-                         "euler": "explicit Euler, dt = 0.9 x 2/abs(lam_max)"}[m]
+                work = (
+                    f"{d['iters']} Newton it."
+                    if "iters" in d and "steps" not in d
+                    else f"{d['steps']} steps + {d['iters']} Newton it."
+                    if "iters" in d
+                    else f"{d['steps']} steps"
+                    if "steps" in d
+                    else ""
+                )
+                label = {
+                    "newton": "KINSOL Newton (reused polisher)",
+                    "newton+setup": "KINSOL Newton incl. NewtonPolisher()",
+                    "pipeline": "SteadySolver().solve (CVODE + KINSOL)",
+                    "cvode sparse": "CVODE relax, sparse (analytic J)",
+                    "cvode band": "CVODE relax, band (DQ J)",
+                    "scipy BDF": "scipy solve_ivp BDF, sparse J, event",
+                    "euler": "explicit Euler, dt = 0.9 x 2/abs(lam_max)",
+                }[m]
                 if m == "euler":
                     e = info[k]
                     work = f"{e['steps_est']} steps (est.), {e['per_step'] * 1e6:.0f} us/step"
                     label += " (extrapolated)"
-                rows.append([f"{sym} (n={n})", s, label, fmt_time(T[k]), work,
-                             f"{T[k] / ref_new:.3g}" if ref_new else ""])
+                rows.append(
+                    [f"{sym} (n={n})", s, label, fmt_time(T[k]), work, f"{T[k] / ref_new:.3g}" if ref_new else ""]
+                )
             if sym == "quarter":
                 it = info[key + "|newton"]["iters"]
-                rows.append([f"{sym} (n={n})", s, f"floor: band LU+solve x {it} Newton it.",
-                             fmt_time(T[key + "|floor"] * it),
-                             f"{T[key + '|floor'] * 1e6:.1f} us per LU+solve",
-                             f"{T[key + '|floor'] * it / ref_new:.3g}"])
+                rows.append(
+                    [
+                        f"{sym} (n={n})",
+                        s,
+                        f"floor: band LU+solve x {it} Newton it.",
+                        fmt_time(T[key + "|floor"] * it),
+                        f"{T[key + '|floor'] * 1e6:.1f} us per LU+solve",
+                        f"{T[key + '|floor'] * it / ref_new:.3g}",
+                    ]
+                )
     print(table(["unknowns", "start", "method", "median", "work", "/ Newton"], rows))
     for key, (tw, steps, res) in euler_once.items():
         est = info[key + "|euler"]["steps_est"]
-        print(f"\nEuler {key.replace('|', ', ')} run once to the end: {tw:.1f} s, {steps} steps "
-              f"(estimate t_event/dt = {est}, ratio {steps / est:.3f}), final residual {res:.2e}; "
-              f"extrapolated {T[key + '|euler']:.1f} s")
+        print(
+            f"\nEuler {key.replace('|', ', ')} run once to the end: {tw:.1f} s, {steps} steps "
+            f"(estimate t_event/dt = {est}, ratio {steps / est:.3f}), final residual {res:.2e}; "
+            f"extrapolated {T[key + '|euler']:.1f} s"
+        )
 
     # --- ratios and targets ---------------------------------------------------------
     print("\nRatios (same run):")
@@ -348,14 +383,14 @@ def main(argv: list[str] | None = None) -> int:
             r = e_time / T[ours]
             tr.append([s, f"Euler / {name}", f"{r:.3g}", "", ""])
         f_ = f"none|{s}"
-        tr.append([s, "full ring: scipy BDF / CVODE sparse",
-                   f"{T[f_ + '|scipy BDF'] / T[f_ + '|cvode sparse']:.3g}", "", ""])
-        tr.append([s, "full ring: Euler / CVODE sparse",
-                   f"{T[f_ + '|euler'] / T[f_ + '|cvode sparse']:.3g}", "", ""])
+        tr.append(
+            [s, "full ring: scipy BDF / CVODE sparse", f"{T[f_ + '|scipy BDF'] / T[f_ + '|cvode sparse']:.3g}", "", ""]
+        )
+        tr.append([s, "full ring: Euler / CVODE sparse", f"{T[f_ + '|euler'] / T[f_ + '|cvode sparse']:.3g}", "", ""])
     print(table(["start", "ratio", "value", "target", ""], tr))
 
     print("\nNewton time split (quarter, medians; Python callbacks timed inside KINSOL):")
-    for s in ([] if a.no_split else starts):
+    for s in [] if a.no_split else starts:
         y0 = problems["quarter"].free(starts[s])
         sp_ = newton_split(problems["quarter"], y0, max(a.rounds, 5) * 3)
         tot = sp_["total"]

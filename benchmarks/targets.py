@@ -45,11 +45,24 @@ def part_fig6(quick: bool, rounds: int) -> list[list]:
     T, C = r["wall"], r["cpu"]
     load = f"load {r['load']:.2f}"
     print(fig6.report(r), file=sys.stderr)
-    return [_row("fig6 end to end <= 2.5 s", f"{T['package']:.2f} s (cpu {C['package']:.2f} s)", "limit 2.5 s",
-                 T["package"] / 2.5, T["package"] <= 2.5, load),
-            _row("fig6 >= 8x the scipy implementation", f"{T['package']:.2f} s",
-                 f"scipy {T['scipy']:.2f} s (cpu {C['scipy']:.2f} s)", r["ratio"], r["ratio"] >= 8,
-                 f"cpu ratio {r['ratio_cpu']:.2f}; {load}")]
+    return [
+        _row(
+            "fig6 end to end <= 2.5 s",
+            f"{T['package']:.2f} s (cpu {C['package']:.2f} s)",
+            "limit 2.5 s",
+            T["package"] / 2.5,
+            T["package"] <= 2.5,
+            load,
+        ),
+        _row(
+            "fig6 >= 8x the scipy implementation",
+            f"{T['package']:.2f} s",
+            f"scipy {T['scipy']:.2f} s (cpu {C['scipy']:.2f} s)",
+            r["ratio"],
+            r["ratio"] >= 8,
+            f"cpu ratio {r['ratio_cpu']:.2f}; {load}",
+        ),
+    ]
 
 
 def part_configs(quick: bool, rounds: int) -> list[list]:
@@ -59,10 +72,17 @@ def part_configs(quick: bool, rounds: int) -> list[list]:
     names = list(all_configs.QUICK) if quick else sorted(p.stem for p in (all_configs.ROOT / "configs").glob("*.yaml"))
     r = all_configs.run_all(names, all_configs.QUICK_SET if quick else [], 1)
     print(all_configs.report(r), file=sys.stderr)
-    return [_row(f"all {len(names)} configs in one process <= 20 s", f"{r['total']:.1f} s (cpu {r['total_cpu']:.1f} s)",
-                 "limit 20 s", r["total"] / 20.0, r["total"] <= 20.0,
-                 f"load {r['calibration'] / CALIBRATION_QUIET:.2f}; slowest "
-                 + ", ".join(f"{n} {w:.1f} s" for n, w in sorted(r['wall'].items(), key=lambda kv: -kv[1])[:3]))]
+    return [
+        _row(
+            f"all {len(names)} configs in one process <= 20 s",
+            f"{r['total']:.1f} s (cpu {r['total_cpu']:.1f} s)",
+            "limit 20 s",
+            r["total"] / 20.0,
+            r["total"] <= 20.0,
+            f"load {r['calibration'] / CALIBRATION_QUIET:.2f}; slowest "
+            + ", ".join(f"{n} {w:.1f} s" for n, w in sorted(r["wall"].items(), key=lambda kv: -kv[1])[:3]),
+        )
+    ]
 
 
 def part_continuation(quick: bool, rounds: int) -> list[list]:
@@ -71,9 +91,15 @@ def part_continuation(quick: bool, rounds: int) -> list[list]:
     r = continuation.measure(64 if quick else 1000, 1 if quick else rounds)
     print(continuation.report(r), file=sys.stderr)
     pts = sum(s[1] for s in r["segments"])
-    return [_row("continuation (fold, contact, held, release) >= 10x natural stepping",
-                 f"{fmt_time(r['T']['continuation'])} ({pts} pts)",
-                 f"natural {fmt_time(r['T']['natural'])} ({r['natural_points']} pts)", r["ratio"], r["ratio"] >= 10)]
+    return [
+        _row(
+            "continuation (fold, contact, held, release) >= 10x natural stepping",
+            f"{fmt_time(r['T']['continuation'])} ({pts} pts)",
+            f"natural {fmt_time(r['T']['natural'])} ({r['natural_points']} pts)",
+            r["ratio"],
+            r["ratio"] >= 10,
+        )
+    ]
 
 
 def part_labels(quick: bool, rounds: int) -> list[list]:
@@ -82,13 +108,30 @@ def part_labels(quick: bool, rounds: int) -> list[list]:
     r = labels.measure(64 if quick else 1000, 1 if quick else max(rounds, 3))
     print(labels.report(r), file=sys.stderr)
     T = r["T"]
-    return [_row("label(warm=previous) <= 1 Newton solve", fmt_time(T["label warm"]),
-                 f"Newton {fmt_time(T['newton'])}", r["ratio"], r["ratio"] <= 1.0,
-                 f"warm accepted {100 * r['warm_accepted'].get('sym', 0):.0f}%"),
-            _row("  (cold label, for reference)", fmt_time(T["label cold"]), f"Newton {fmt_time(T['newton'])}",
-                 r["ratio_cold"], None),
-            _row("  (full-space label warm, 4 sectors)", fmt_time(T["label warm, full space"]),
-                 f"Newton {fmt_time(T['newton'])}", T["label warm, full space"] / T["newton"], None)]
+    return [
+        _row(
+            "label(warm=previous) <= 1 Newton solve",
+            fmt_time(T["label warm"]),
+            f"Newton {fmt_time(T['newton'])}",
+            r["ratio"],
+            r["ratio"] <= 1.0,
+            f"warm accepted {100 * r['warm_accepted'].get('sym', 0):.0f}%",
+        ),
+        _row(
+            "  (cold label, for reference)",
+            fmt_time(T["label cold"]),
+            f"Newton {fmt_time(T['newton'])}",
+            r["ratio_cold"],
+            None,
+        ),
+        _row(
+            "  (full-space label warm, 4 sectors)",
+            fmt_time(T["label warm, full space"]),
+            f"Newton {fmt_time(T['newton'])}",
+            T["label warm, full space"] / T["newton"],
+            None,
+        ),
+    ]
 
 
 def part_steady(quick: bool, rounds: int) -> list[list]:
@@ -103,8 +146,9 @@ def part_steady(quick: bool, rounds: int) -> list[list]:
     out = []
     for start in ("F=0.98", "circle"):
         m, b, r, ok = t[f"newton/floor {start}"]
-        out.append(_row(f"Newton within 3x the band-LU floor (from {start})", fmt_time(m), f"floor {fmt_time(b)}", r,
-                        ok))
+        out.append(
+            _row(f"Newton within 3x the band-LU floor (from {start})", fmt_time(m), f"floor {fmt_time(b)}", r, ok)
+        )
     for start in ("F=0.98", "circle"):
         m, b, r, ok = t[f"BDF/CVODE {start}"]
         out.append(_row(f"CVODE relaxation >= 10x scipy BDF (from {start})", fmt_time(m), f"BDF {fmt_time(b)}", r, ok))
@@ -118,23 +162,45 @@ def part_million(quick: bool, rounds: int) -> list[list]:
     r = scaling.circle_target(Ns, 1 if quick else max(min(rounds, 2), 1))
     print(scaling.circle_report(r), file=sys.stderr)
     big, ref = r[Ns[-1]], r[Ns[0]]
-    return [_row(f"N = {Ns[-1]} from the circle <= 10 s", f"{big['wall']:.2f} s (cpu {big['cpu']:.2f} s)",
-                 f"N = {Ns[0]}: {ref['wall']:.2f} s", big["wall"] / ref["wall"], big["wall"] <= 10.0,
-                 f"ratio = time / time(N = {Ns[0]}), N ratio {Ns[-1] // Ns[0]}"),
-            _row(f"N = {Ns[-1]} from the circle <= 2 GB peak RSS", f"{big['rss_MB']:.0f} MB",
-                 f"N = {Ns[0]}: {ref['rss_MB']:.0f} MB", big["rss_MB"] / ref["rss_MB"], big["rss_MB"] <= 2048)]
+    return [
+        _row(
+            f"N = {Ns[-1]} from the circle <= 10 s",
+            f"{big['wall']:.2f} s (cpu {big['cpu']:.2f} s)",
+            f"N = {Ns[0]}: {ref['wall']:.2f} s",
+            big["wall"] / ref["wall"],
+            big["wall"] <= 10.0,
+            f"ratio = time / time(N = {Ns[0]}), N ratio {Ns[-1] // Ns[0]}",
+        ),
+        _row(
+            f"N = {Ns[-1]} from the circle <= 2 GB peak RSS",
+            f"{big['rss_MB']:.0f} MB",
+            f"N = {Ns[0]}: {ref['rss_MB']:.0f} MB",
+            big["rss_MB"] / ref["rss_MB"],
+            big["rss_MB"] <= 2048,
+        ),
+    ]
 
 
 def part_dask(quick: bool, rounds: int) -> list[list]:
     import dask_speedup
 
-    r = (dask_speedup.measure("critical_vs_P", 1, 2, ("model.N=64",)) if quick
-         else dask_speedup.measure("twist_phase", rounds, 2))
+    r = (
+        dask_speedup.measure("critical_vs_P", 1, 2, ("model.N=64",))
+        if quick
+        else dask_speedup.measure("twist_phase", rounds, 2)
+    )
     print(dask_speedup.report(r), file=sys.stderr)
-    return [_row(f"{r['config']} on 2 dask workers (speed-up; ideal 2)", fmt_time(r["T"]["dask"]),
-                 f"serial {fmt_time(r['T']['serial'])}", r["speedup"], None,
-                 f"with cluster start-up {r['speedup_with_startup']:.2f}; cpu serial / busiest worker "
-                 f"{r['serial_cpu'] / r['busiest_worker_cpu']:.2f}; same rows {r['same']}; load {r['load']:.2f}")]
+    return [
+        _row(
+            f"{r['config']} on 2 dask workers (speed-up; ideal 2)",
+            fmt_time(r["T"]["dask"]),
+            f"serial {fmt_time(r['T']['serial'])}",
+            r["speedup"],
+            None,
+            f"with cluster start-up {r['speedup_with_startup']:.2f}; cpu serial / busiest worker "
+            f"{r['serial_cpu'] / r['busiest_worker_cpu']:.2f}; same rows {r['same']}; load {r['load']:.2f}",
+        )
+    ]
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -150,8 +216,10 @@ def main(argv: list[str] | None = None) -> int:
     for name in parts:
         print(f"--- {name}", file=sys.stderr, flush=True)
         rows += globals()[f"part_{name}"](a.quick, a.rounds)
-    print(("QUICK (tiny sizes: the numbers mean nothing)\n" if a.quick else "")
-          + table(["target", "measured", "baseline", "ratio", "met", "note"], rows))
+    print(
+        ("QUICK (tiny sizes: the numbers mean nothing)\n" if a.quick else "")
+        + table(["target", "measured", "baseline", "ratio", "met", "note"], rows)
+    )
     print(clock.line())
     return 0
 

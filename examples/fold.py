@@ -43,8 +43,13 @@ def main(argv: Sequence[str] | None = None) -> dict:
     print(f"fold (upper critical F):      F = {F_fold:.6f} at X = {X_fold:.6f}")
     print(f"release (lower critical F):   F = {F_release:.6f}  (closed form P (cot(2 pi/N) + 1) = {closed:.6f})")
     print(f"hysteresis width:             {F_fold - F_release:.6f}")
-    return {"F_fold": F_fold, "X_fold": X_fold, "F_release": F_release, "release_theory": closed,
-            "branch": np.column_stack([Xs, Fs])}
+    return {
+        "F_fold": F_fold,
+        "X_fold": X_fold,
+        "F_release": F_release,
+        "release_theory": closed,
+        "branch": np.column_stack([Xs, Fs]),
+    }
 
 
 if __name__ == "__main__":

@@ -20,8 +20,12 @@ from ringchain_ida.solvers.stability import stability
 def main(argv: Sequence[str] | None = None) -> dict:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--N", type=int, default=1000, help="number of particles (divisible by 4)")
-    ap.add_argument("--F", type=float, default=None,
-                    help="constriction force (default N P / 10: F = 1 at the paper's N = 1000, P = 0.01)")
+    ap.add_argument(
+        "--F",
+        type=float,
+        default=None,
+        help="constriction force (default N P / 10: F = 1 at the paper's N = 1000, P = 0.01)",
+    )
     ap.add_argument("--P", type=float, default=0.01)
     args = ap.parse_args(argv)
     F = args.F if args.F is not None else args.N * args.P / 10
@@ -30,8 +34,10 @@ def main(argv: Sequence[str] | None = None) -> dict:
     sym = stability(s.problem, s.r).summary()
     full = stability(Problem(model, Constraints(symmetry="none")), s.r).summary()
     print(f"N = {model.N}, F = {F:.6g}: neck radius X = {s.X:.6f} (circle R = {model.circle_radius:.6f})")
-    print(f"residual {s.residual:.2e} x force scale, {s.stats()['relax_steps']} CVODE steps, "
-          f"{s.stats()['newton_iters']} Newton iterations")
+    print(
+        f"residual {s.residual:.2e} x force scale, {s.stats()['relax_steps']} CVODE steps, "
+        f"{s.stats()['newton_iters']} Newton iterations"
+    )
     print(f"symmetric unknowns: stable = {sym['stable']}, leading eigenvalue {sym['leading_eigenvalue']:.3e}")
     print(f"full space:         stable = {full['stable']}, leading eigenvalue {full['leading_eigenvalue']:.3e}")
     return {"X": s.X, "R": model.circle_radius, "residual": s.residual, "symmetric": sym, "full": full}

@@ -31,11 +31,15 @@ def main(argv: Sequence[str] | None = None) -> dict:
     stop, back = math.ceil(1.2 * Fc / step) * step, math.floor(0.9 * Fc / step) * step
     stop, back = round(stop, 12), round(back, 12)
     res = sweep_study(model, "F", 0.0, stop, step, back, SteadySolver(), "quarter").results
-    print(f"N = {model.N}: F from 0 to {stop:.4g} and back to {back:.4g} in steps of {step:.4g} ({res['points']} "
-          f"points, {res['newton_accepted']} by a verified Newton step)")
+    print(
+        f"N = {model.N}: F from 0 to {stop:.4g} and back to {back:.4g} in steps of {step:.4g} ({res['points']} "
+        f"points, {res['newton_accepted']} by a verified Newton step)"
+    )
     for j in res["jumps"]:
-        print(f"  {j['kind']:8s} between F = {j['from']:.5g} and {j['to']:.5g}: X {j['X_before']:.4f} -> "
-              f"{j['X_after']:.4f} ({j['leg']})")
+        print(
+            f"  {j['kind']:8s} between F = {j['from']:.5g} and {j['to']:.5g}: X {j['X_before']:.4f} -> "
+            f"{j['X_after']:.4f} ({j['leg']})"
+        )
     print(f"upper critical F (last open point up): {res['upper_critical_F']}")
     print(f"lower critical F (first open point down): {res['lower_critical_F']}")
     return {"step": step, **res}

@@ -24,7 +24,23 @@ except PackageNotFoundError:  # pragma: no cover - source tree without install
     __version__ = "0.0.0+src"
 
 __all__ = [
-    "MODELS", "Constraints", "DofMap", "Model", "ParameterError", "PlanarChain", "Problem", "RingChain",
-    "SolverError", "SolverOptions", "SteadySolver", "SteadyState", "TwistChain", "circle", "make_model",
-    "register", "ring_chain", "steady_state", "__version__",
+    "MODELS",
+    "Constraints",
+    "DofMap",
+    "Model",
+    "ParameterError",
+    "PlanarChain",
+    "Problem",
+    "RingChain",
+    "SolverError",
+    "SolverOptions",
+    "SteadySolver",
+    "SteadyState",
+    "TwistChain",
+    "circle",
+    "make_model",
+    "register",
+    "ring_chain",
+    "steady_state",
+    "__version__",
 ]

@@ -16,25 +16,44 @@ BENCH = ROOT / "benchmarks"
 def run_quick(name: str) -> str:
     """Run ``benchmarks/<name>.py --quick`` in a fresh interpreter and return its stdout."""
     env = dict(os.environ, PYTHONPATH=str(ROOT), OMP_NUM_THREADS="1", OPENBLAS_NUM_THREADS="1")
-    res = subprocess.run([sys.executable, str(BENCH / f"{name}.py"), "--quick"],
-                         capture_output=True, text=True, timeout=300, cwd=ROOT, env=env)
+    res = subprocess.run(
+        [sys.executable, str(BENCH / f"{name}.py"), "--quick"],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        cwd=ROOT,
+        env=env,
+    )
     assert res.returncode == 0, res.stderr[-3000:]
     return res.stdout
 
 
-@pytest.mark.parametrize("name, expect", [
-    ("steady_state", ["KINSOL Newton", "floor: band LU+solve", "Newton / floor", "scipy BDF / CVODE relax (sparse)",
-                      "SUNDIALS (KINSOL, band LU)"]),
-    ("scaling", ["Exponent of time vs N", "Peak memory", "ru_maxrss", "One steady state from the circle",
-                 "peak RSS"]),
-    ("fig6", ["scipy / package", "Same numbers", "release_phi0"]),
-    ("all_configs", ["TOTAL", "critical_vs_P", "load factor"]),
-    ("continuation", ["natural / continuation", "continue_model"]),
-    ("labels", ["label warm / Newton", "label cold"]),
-    ("dask_speedup", ["speed-up on 2 dask workers", "dask rows equal serial rows: True"]),
-    ("profile_misses", ["phase of fig6 end to end", "function (largest cumulative)", "warm labels"]),
-    ("targets", ["| target", "Newton within 3x the band-LU floor", "label(warm=previous) <= 1 Newton solve"]),
-])
+@pytest.mark.parametrize(
+    "name, expect",
+    [
+        (
+            "steady_state",
+            [
+                "KINSOL Newton",
+                "floor: band LU+solve",
+                "Newton / floor",
+                "scipy BDF / CVODE relax (sparse)",
+                "SUNDIALS (KINSOL, band LU)",
+            ],
+        ),
+        (
+            "scaling",
+            ["Exponent of time vs N", "Peak memory", "ru_maxrss", "One steady state from the circle", "peak RSS"],
+        ),
+        ("fig6", ["scipy / package", "Same numbers", "release_phi0"]),
+        ("all_configs", ["TOTAL", "critical_vs_P", "load factor"]),
+        ("continuation", ["natural / continuation", "continue_model"]),
+        ("labels", ["label warm / Newton", "label cold"]),
+        ("dask_speedup", ["speed-up on 2 dask workers", "dask rows equal serial rows: True"]),
+        ("profile_misses", ["phase of fig6 end to end", "function (largest cumulative)", "warm labels"]),
+        ("targets", ["| target", "Newton within 3x the band-LU floor", "label(warm=previous) <= 1 Newton solve"]),
+    ],
+)
 def test_benchmark_runs_quick(name: str, expect: list[str]) -> None:
     out = run_quick(name)
     assert out.startswith("machine: nproc=")
@@ -47,8 +66,14 @@ def test_scipy_baseline_quick_agrees_with_itself() -> None:
     import json
 
     env = dict(os.environ, PYTHONPATH=str(ROOT), OMP_NUM_THREADS="1", OPENBLAS_NUM_THREADS="1")
-    res = subprocess.run([sys.executable, str(BENCH / "scipy_baseline.py"), "--quick"], capture_output=True,
-                         text=True, timeout=300, cwd=ROOT, env=env)
+    res = subprocess.run(
+        [sys.executable, str(BENCH / "scipy_baseline.py"), "--quick"],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        cwd=ROOT,
+        env=env,
+    )
     assert res.returncode == 0, res.stderr[-3000:]
     doc = json.loads(res.stdout)
     r = doc["results"]

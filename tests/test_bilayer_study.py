@@ -59,8 +59,11 @@ def test_bilayer_config_keeps_its_twist_parameter():
     from ringchain_ida.runner.schema import Config
 
     panel = dict(id="p", kind="continuation", parameter="F")
-    cfg = Config(name="b", model=dict(kind="bilayer", N=64, h=0.005, twist=False),
-                 panels=[panel, {**panel, "id": "q", "model": {"twist": True, "K_prime": 64.0}}])
+    cfg = Config(
+        name="b",
+        model=dict(kind="bilayer", N=64, h=0.005, twist=False),
+        panels=[panel, {**panel, "id": "q", "model": {"twist": True, "K_prime": 64.0}}],
+    )
     assert cfg.panel_model(cfg.panels[0]).kind == "bilayer" and not cfg.panel_model(cfg.panels[0]).twist
     assert cfg.panel_model(cfg.panels[1]).kind == "bilayer" and cfg.panel_model(cfg.panels[1]).twist
     legacy = Config(name="c", model=dict(N=64, twist=True), panels=[panel])
@@ -165,7 +168,10 @@ def test_panel_may_switch_the_model_kind():
     """A panel's ``model: {kind: planar, ...}`` in a bilayer config: the shared parameters carry over."""
     from ringchain_ida.runner.schema import Config
 
-    cfg = Config(name="b", model=dict(kind="bilayer", N=64, K=32.0, h=0.005),
-                 panels=[dict(id="p", kind="mode_spectrum", model=dict(kind="planar", K=64.0, kappa=1e-4))])
+    cfg = Config(
+        name="b",
+        model=dict(kind="bilayer", N=64, K=32.0, h=0.005),
+        panels=[dict(id="p", kind="mode_spectrum", model=dict(kind="planar", K=64.0, kappa=1e-4))],
+    )
     m = cfg.panel_model(cfg.panels[0])
     assert m.kind == "planar" and m.N == 64 and m.K == 64.0 and m.kappa == 1e-4

@@ -142,8 +142,18 @@ def test_twist_curves_follow_the_clamp_reference_in_K_prime() -> None:
     own spheroid) against one-parameter folds and branch points located at fixed K'."""
     model = ring_chain(N=96, K=64.0, P=0.01, twist=True)
     sol = SteadySolver()
-    res = bf.fold_curve_study(model, "phi0", "K_prime", (0.0, 192.0), sol, "quarter", p_max=4.5, grid=[0.0, 192.0],
-                              branch_point=True, branch_point_check=[192.0]).results
+    res = bf.fold_curve_study(
+        model,
+        "phi0",
+        "K_prime",
+        (0.0, 192.0),
+        sol,
+        "quarter",
+        p_max=4.5,
+        grid=[0.0, 192.0],
+        branch_point=True,
+        branch_point_check=[192.0],
+    ).results
     assert res["fold_curve"]["status"] == "SUCCESS" and res["grid_max_difference"] < 1e-8
     assert res["branch_point_curve"]["status"] == "SUCCESS" and res["branch_point_check_max_difference"] < 1e-8
     assert res["references_solved"] > 0

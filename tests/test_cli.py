@@ -268,14 +268,17 @@ def test_missing_file_exit_2(tmp_path, capsys, backend):
     assert_one_error_line(err, "nope.yaml", "no such file")
 
 
-@pytest.mark.parametrize("override, needle", [
-    ("model.Kp=1", "model.Kp: unknown key"),
-    ("model.N=sixty-four", "model.N: Input should be a valid integer"),
-    ("model.N=63", "model.N: N must be even"),
-    ("solver.symmetry=octant", "solver.symmetry"),
-    ("panels.7.step=1", "panels has 2 entries"),
-    ("model.P", "expected key=value"),
-])
+@pytest.mark.parametrize(
+    "override, needle",
+    [
+        ("model.Kp=1", "model.Kp: unknown key"),
+        ("model.N=sixty-four", "model.N: Input should be a valid integer"),
+        ("model.N=63", "model.N: N must be even"),
+        ("solver.symmetry=octant", "solver.symmetry"),
+        ("panels.7.step=1", "panels has 2 entries"),
+        ("model.P", "expected key=value"),
+    ],
+)
 def test_bad_set_exit_2(tmp_path, capsys, backend, override, needle):
     code, _, err = run(capsys, "run", write(tmp_path), "--set", override, "--out", tmp_path / "out")
     assert code == 2

@@ -184,20 +184,23 @@ def test_override_can_fix_the_file(tmp_path):
     assert load_config(write(tmp_path, data), ["model.N=16"]).model.N == 16
 
 
-@pytest.mark.parametrize("override, field, problem", [
-    ("model.Kp=1", "model.Kp", "unknown key"),
-    ("colour=red", "colour", "unknown key"),
-    ("foo.bar=1", "foo", "unknown key"),
-    ("panels.1.stepp=0.1", "panels[1].stepp", "unknown key"),
-    ("model.N=abc", "model.N", "valid integer"),
-    ("model.N=1.5", "model.N", "fractional part"),
-    ("model.N=10", "model.N", "at least 16"),
-    ("model.K=-1", "model.K", "K must be positive"),
-    ("solver.symmetry=octant", "solver.symmetry", "'quarter', 'half' or 'none'"),
-    ("panels.1.step=-0.1", "panels[1]", "wrong sign"),
-    ("name=../x", "name", "plain folder name"),
-    ("model=5", "model", "valid dictionary"),
-])
+@pytest.mark.parametrize(
+    "override, field, problem",
+    [
+        ("model.Kp=1", "model.Kp", "unknown key"),
+        ("colour=red", "colour", "unknown key"),
+        ("foo.bar=1", "foo", "unknown key"),
+        ("panels.1.stepp=0.1", "panels[1].stepp", "unknown key"),
+        ("model.N=abc", "model.N", "valid integer"),
+        ("model.N=1.5", "model.N", "fractional part"),
+        ("model.N=10", "model.N", "at least 16"),
+        ("model.K=-1", "model.K", "K must be positive"),
+        ("solver.symmetry=octant", "solver.symmetry", "'quarter', 'half' or 'none'"),
+        ("panels.1.step=-0.1", "panels[1]", "wrong sign"),
+        ("name=../x", "name", "plain folder name"),
+        ("model=5", "model", "valid dictionary"),
+    ],
+)
 def test_override_validated_by_schema(tmp_path, override, field, problem):
     e = error_of(write(tmp_path, BASE), [override])
     assert e.field == field and problem in str(e)

@@ -33,8 +33,21 @@ def _scalar():
 def test_scalar_fold_located_and_branch_comes_back() -> None:
     G, J = _scalar()
     stab = lambda y, p: bool(-2.0 * y[0] < 0)  # noqa: E731  (the 1x1 Jacobian's eigenvalue)
-    br = pseudo_arclength(G, J, None, np.array([1.0]), 1.0, ds=0.1, ds_min=1e-6, ds_max=0.3, p_range=(-1.0, 2.0),
-                          max_steps=200, direction=-1, stability=stab, observable=lambda y, p: float(y[0]))
+    br = pseudo_arclength(
+        G,
+        J,
+        None,
+        np.array([1.0]),
+        1.0,
+        ds=0.1,
+        ds_min=1e-6,
+        ds_max=0.3,
+        p_range=(-1.0, 2.0),
+        max_steps=200,
+        direction=-1,
+        stability=stab,
+        observable=lambda y, p: float(y[0]),
+    )
     assert br.status == "p_range"
     assert len(br.folds) == 1
     fold = br.folds[0]
@@ -42,9 +55,9 @@ def test_scalar_fold_located_and_branch_comes_back() -> None:
     p, y, tp = np.array(br.p), np.array(br.observable), np.array(br.tangent_p)
     k = fold.index
     # p decreases to the fold, then increases again on the other half (y < 0): the branch came back
-    assert np.all(np.diff(p[: k + 1]) < 0) and np.all(np.diff(p[k + 1:]) > 0)
-    assert np.all(y[: k + 1] > 0) and np.all(y[k + 1:] < 0)
-    assert np.all(tp[: k + 1] < 0) and np.all(tp[k + 1:] > 0)
+    assert np.all(np.diff(p[: k + 1]) < 0) and np.all(np.diff(p[k + 1 :]) > 0)
+    assert np.all(y[: k + 1] > 0) and np.all(y[k + 1 :] < 0)
+    assert np.all(tp[: k + 1] < 0) and np.all(tp[k + 1 :] > 0)
     assert abs(p[-1] - 2.0) < 1e-10 and abs(y[-1] + np.sqrt(2.0)) < 1e-8  # stopped at p_max, located
     assert np.allclose(p, y**2, atol=1e-10)  # every point is on the branch
     ch = br.stability_changes()
@@ -66,8 +79,21 @@ def test_banded_system_fold_and_event() -> None:
     p0 = 1.0
     y0 = np.sqrt(p0 - c) + 0.01  # the start is polished
     ev = Event("y3_is_1", lambda y, p: y[3] - 1.0, terminal=False)
-    br = pseudo_arclength(G, J, Gp, y0, p0, ds=0.05, ds_min=1e-7, ds_max=0.2, p_range=(-0.5, 1.5), max_steps=300,
-                          direction=-1, events=[ev], observable=lambda y, p: float(y[0]))
+    br = pseudo_arclength(
+        G,
+        J,
+        Gp,
+        y0,
+        p0,
+        ds=0.05,
+        ds_min=1e-7,
+        ds_max=0.2,
+        p_range=(-0.5, 1.5),
+        max_steps=300,
+        direction=-1,
+        events=[ev],
+        observable=lambda y, p: float(y[0]),
+    )
     assert br.status == "p_range" and len(br.folds) == 1
     f = br.folds[0]
     assert abs(f.p) < 1e-8 and abs(f.y[0]) < 1e-4
@@ -126,14 +152,14 @@ def test_ringchain_stable_branch_equals_sweep_and_labels_flip_at_fold(planar_F) 
     b = free.branch
     k = b.folds[0].index
     stable = b.stable
-    assert np.all(stable[: k + 1] == 1) and np.all(stable[k + 1:] == 0)
+    assert np.all(stable[: k + 1] == 1) and np.all(stable[k + 1 :] == 0)
     assert b.stability_changes()[0]["index"] == k
     # the stable part is the quasi-static sweep's branch
-    values = np.array(b.p[1: k + 1])
+    values = np.array(b.p[1 : k + 1])
     leg = run_leg(model, "F", values, st, sol)
     X_sweep = np.array([p.X for p in leg.points])
     assert not any(p.held for p in leg.points)
-    assert np.max(np.abs(X_sweep - np.array(b.observable[1: k + 1]))) < 1e-8
+    assert np.max(np.abs(X_sweep - np.array(b.observable[1 : k + 1]))) < 1e-8
 
 
 def test_full_space_labels_report_the_rotation_instability() -> None:

@@ -15,7 +15,8 @@ def test_committed_reference_is_not_stale() -> None:
     assert REFERENCE == docs.DEFAULT_PATH
     assert REFERENCE.is_file(), "docs/config_reference.md is missing: run python -m ringchain_ida.runner.docs"
     assert REFERENCE.read_text(encoding="utf-8") == docs.generate(), (
-        "docs/config_reference.md is stale (the schema changed): run python -m ringchain_ida.runner.docs")
+        "docs/config_reference.md is stale (the schema changed): run python -m ringchain_ida.runner.docs"
+    )
 
 
 def _sections(text: str) -> dict[str, str]:
@@ -41,7 +42,13 @@ def test_every_key_of_every_model_and_panel_kind_is_documented() -> None:
             assert f"| `{name}` |" in body, (kind, name)
     kinds = docs.panel_kinds()
     assert {p.model_fields["kind"].annotation.__args__[0] for p in kinds} >= {
-        "radius_vs_P", "profiles", "sweep", "fixed_x", "critical_vs", "movie"}
+        "radius_vs_P",
+        "profiles",
+        "sweep",
+        "fixed_x",
+        "critical_vs",
+        "movie",
+    }
     for p in kinds:
         body = sections[f"kind {p.model_fields['kind'].annotation.__args__[0]}"]
         for name in p.model_fields:

@@ -56,16 +56,21 @@ def test_interleaved_order_bandwidth_full_3d(N):
     assert d.max() <= ml and -d.min() <= mu
 
 
-@pytest.mark.parametrize("symmetry,planar,bound", [
-    # quarter (m = 0..N/4) and half (m = 0..N/2): the representatives are consecutive
-    # in the interleaved order and each couples only to its chain neighbours (the
-    # periodic neighbour of m = 0 is the image of m = 1, that of m = N/4 or N/2 the
-    # image of its other neighbour), so with c unknowns per particle
-    # |row - col| <= 2c - 1: 5 in 3D, 3 planar.  The planar full ring: 2 * 2 + 1 = 5.
-    ("quarter", False, 5), ("quarter", True, 3),
-    ("half", False, 5), ("half", True, 3),
-    ("none", True, 5),
-])
+@pytest.mark.parametrize(
+    "symmetry,planar,bound",
+    [
+        # quarter (m = 0..N/4) and half (m = 0..N/2): the representatives are consecutive
+        # in the interleaved order and each couples only to its chain neighbours (the
+        # periodic neighbour of m = 0 is the image of m = 1, that of m = N/4 or N/2 the
+        # image of its other neighbour), so with c unknowns per particle
+        # |row - col| <= 2c - 1: 5 in 3D, 3 planar.  The planar full ring: 2 * 2 + 1 = 5.
+        ("quarter", False, 5),
+        ("quarter", True, 3),
+        ("half", False, 5),
+        ("half", True, 3),
+        ("none", True, 5),
+    ],
+)
 def test_symmetric_bandwidths_small(symmetry, planar, bound):
     N = 64
     mask = np.zeros((N, 3), bool)
@@ -182,8 +187,9 @@ def test_unknown_symmetry_rejected():
         DofMap.build(ring_chain(N=16), "octant")
 
 
-@pytest.mark.parametrize("symmetry, sectors", [("s2", [(1, 1), (1, -1)]), ("s12", [(1, 1), (-1, 1)]),
-                                               ("half", [(1, 1), (-1, 1)])])
+@pytest.mark.parametrize(
+    "symmetry, sectors", [("s2", [(1, 1), (1, -1)]), ("s12", [(1, 1), (-1, 1)]), ("half", [(1, 1), (-1, 1)])]
+)
 def test_subgroup_spectrum_is_the_union_of_its_quarter_sectors(symmetry, sectors):
     """At a quarter-symmetric state, a subgroup's sector has exactly the eigenvalues of the quarter sectors
     that restrict to it (same characters on the subgroup's elements): the isotropy spaces of branch switching."""

@@ -60,8 +60,11 @@ def test_frames_are_the_trajectory_at_the_frame_times(split) -> None:
 def test_below_the_fold_relaxes_to_the_steady_state(solver) -> None:
     res = movie_study(SPLIT, "F", 0.100, 0.105, solver, "quarter", frames=5, ramp_step=0.01)
     assert not res.results["held_end"] and res.results["events"] == []
-    steady = solver.solve(SPLIT.with_(F=0.105), res.plot_data["states"][0],
-                          prepare(SPLIT, "F", 0.1, solver, "quarter", 0.01).problem.constraints)
+    steady = solver.solve(
+        SPLIT.with_(F=0.105),
+        res.plot_data["states"][0],
+        prepare(SPLIT, "F", 0.1, solver, "quarter", 0.01).problem.constraints,
+    )
     assert res.results["X_end"] == pytest.approx(steady.X, rel=1e-5)
     assert res.results["X_end"] < res.results["X_start"]
 
@@ -96,18 +99,36 @@ def test_frame_spacings() -> None:
         frame_times(trace, 3, "log")
 
 
-MOVIE = {"name": "mv", "model": {"N": N},
-         "panels": [{"id": "split", "kind": "movie", "parameter": "F", "from_value": 0.11, "to_value": 0.118,
-                     "frames": 6, "ramp_step": 0.01, "snapshots": 3}],
-         "expect": [{"quantity": "held_end", "value": 1, "tol": 0, "source": "test"}]}
+MOVIE = {
+    "name": "mv",
+    "model": {"N": N},
+    "panels": [
+        {
+            "id": "split",
+            "kind": "movie",
+            "parameter": "F",
+            "from_value": 0.11,
+            "to_value": 0.118,
+            "frames": 6,
+            "ramp_step": 0.01,
+            "snapshots": 3,
+        }
+    ],
+    "expect": [{"quantity": "held_end", "value": 1, "tol": 0, "source": "test"}],
+}
 
 
 def test_movie_panel_schema() -> None:
     c = validate(MOVIE)
     p = c.panels[0]
     assert (p.spacing, p.t_max, p.fps) == ("linear", None, 12)
-    for bad, where in [({"frames": 1}, "frames"), ({"spacing": "log"}, "spacing"), ({"to_value": -1.0}, "panels[0]"),
-                       ({"parameter": "P"}, "parameter"), ({"t_max": 0}, "t_max")]:
+    for bad, where in [
+        ({"frames": 1}, "frames"),
+        ({"spacing": "log"}, "spacing"),
+        ({"to_value": -1.0}, "panels[0]"),
+        ({"parameter": "P"}, "parameter"),
+        ({"t_max": 0}, "t_max"),
+    ]:
         data = yaml.safe_load(yaml.safe_dump(MOVIE))
         data["panels"][0].update(bad)
         with pytest.raises(ConfigError, match=where.replace("[", r"\[").replace("]", r"\]")):

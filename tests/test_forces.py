@@ -70,17 +70,20 @@ def term_parts(term: str, N: int):
     base = ring_chain(N=N, **BASE)
     model = ring_chain(N=N, **{**BASE, **TERMS[term]})
     if term == "springs":
+
         def f_term(r):
             return model.forces(r)
 
         def j_term(r):
             return full_jacobian(model, r).toarray()
     else:
+
         def f_term(r):
             return model.forces(r) - base.forces(r)
 
         def j_term(r):
             return full_jacobian(model, r).toarray() - full_jacobian(base, r).toarray()
+
     return model, f_term, j_term
 
 
@@ -148,7 +151,7 @@ def test_blocks_layout(rng):
     scale = np.abs(B).max()
     for m in range(N):
         for k, nb in enumerate((m, (m + 1) % N, (m - 1) % N)):
-            blk = Jfd[3 * m:3 * m + 3, 3 * nb:3 * nb + 3]
+            blk = Jfd[3 * m : 3 * m + 3, 3 * nb : 3 * nb + 3]
             assert np.abs(blk - B[k, m]).max() < 1e-7 * scale
 
 
@@ -166,8 +169,9 @@ def _squashed_circle(N: int) -> np.ndarray:
 
 def _reduced_problem(symmetry: str, twist: bool, kind: str) -> Problem:
     ref = _squashed_circle(N_RED)
-    model = ring_chain(N=N_RED, K=1.0, P=0.5, K_prime=25.0, F=0.4 if not twist else 0.0,
-                      phi0=0.9 if twist else 0.0, twist=twist)
+    model = ring_chain(
+        N=N_RED, K=1.0, P=0.5, K_prime=25.0, F=0.4 if not twist else 0.0, phi0=0.9 if twist else 0.0, twist=twist
+    )
     c = Constraints(symmetry=symmetry, clamp_ref=ref if twist else None)
     if kind == "hold":
         c = c.with_(hold=True)

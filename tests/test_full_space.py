@@ -28,8 +28,10 @@ def test_perturbation_decays_on_a_stable_branch_and_is_reproducible(start):
     solver = SteadySolver(symmetry="none")
     values = grid(1.5, 1.6, 0.05)
     plain = run_leg(TWIST, "phi0", values, start, solver, accelerate=False, keep_states=True)
-    noisy = [run_leg(TWIST, "phi0", values, start, solver, accelerate=False, keep_states=True,
-                     perturb=Perturbation(3, 1e-3)) for _ in range(2)]
+    noisy = [
+        run_leg(TWIST, "phi0", values, start, solver, accelerate=False, keep_states=True, perturb=Perturbation(3, 1e-3))
+        for _ in range(2)
+    ]
     for a, b in zip(noisy[0].states, noisy[1].states, strict=True):
         np.testing.assert_array_equal(a, b)  # the seed fixes everything
     for a, b in zip(plain.states, noisy[0].states, strict=True):
@@ -38,9 +40,14 @@ def test_perturbation_decays_on_a_stable_branch_and_is_reproducible(start):
 
 def test_perturbed_full_space_leg_leaves_the_symmetric_branch_past_the_onset(start):
     solver = SteadySolver(symmetry="none")
-    leg = run_leg(TWIST, "phi0", grid(1.74, 1.80, 0.02), run_leg(TWIST, "phi0", grid(1.55, 1.74, 0.05), start,
-                                                                  solver).last, solver,
-                  perturb=Perturbation(1, 1e-4))
+    leg = run_leg(
+        TWIST,
+        "phi0",
+        grid(1.74, 1.80, 0.02),
+        run_leg(TWIST, "phi0", grid(1.55, 1.74, 0.05), start, solver).last,
+        solver,
+        perturb=Perturbation(1, 1e-4),
+    )
     (jump,) = leg.jumps
     assert jump["kind"] == "contact" and jump["from"] == pytest.approx(1.76) and jump["to"] == pytest.approx(1.78)
     assert len(jump["necks_after"]) == 2 and all(0.4 < abs(y) / TWIST.length_scale < 0.8 for y in jump["necks_after"])
@@ -48,8 +55,9 @@ def test_perturbed_full_space_leg_leaves_the_symmetric_branch_past_the_onset(sta
 
 
 def test_full_space_study_coarse():
-    out = full_space_study(TWIST, "phi0", 1.5, 2.3, 0.1, 1.3, SteadySolver(), "quarter", seed=1, amplitude=1e-4,
-                           rates_at=[1.9])
+    out = full_space_study(
+        TWIST, "phi0", 1.5, 2.3, 0.1, 1.3, SteadySolver(), "quarter", seed=1, amplitude=1e-4, rates_at=[1.9]
+    )
     r = out.results
     assert r["symmetric_loop"]["upper_critical_phi0"] == pytest.approx(2.0)
     assert 1.7 < r["full_space_onset_phi0"] < 1.8

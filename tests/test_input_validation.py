@@ -425,9 +425,14 @@ def test_set_model_key_that_some_panels_override_warns(tmp_path):
     # natural units: P values and overrides are multiples of the config's P, so --set model.P reaches them all
     c = load_config(FIG2, ["model.P=0.02"])
     assert c.model.P == 0.02 and c.panels[0].model == {"P": 0.6} and override_warnings(c, ["model.P=0.02"]) == []
-    cfg = write(tmp_path, {"name": "w", "model": {"N": 64},
-                           "panels": [PANELS["sweep"] | {"id": "a", "model": {"K_prime": 1.0}},
-                                      PANELS["sweep"] | {"id": "b"}]})
+    cfg = write(
+        tmp_path,
+        {
+            "name": "w",
+            "model": {"N": 64},
+            "panels": [PANELS["sweep"] | {"id": "a", "model": {"K_prime": 1.0}}, PANELS["sweep"] | {"id": "b"}],
+        },
+    )
     c = load_config(cfg, ["model.K_prime=2"])
     (w,) = override_warnings(c, ["model.K_prime=2"])
     assert "a sets K_prime itself" in w and "panels.a.model.K_prime=2" in w

@@ -57,8 +57,9 @@ class NextNeighbourChain(PlanarChain):
 
     @property
     def circle_radius(self) -> float:
-        return self.P / (4.0 * self.K * math.sin(math.pi / self.N) ** 2
-                         + 4.0 * self.K3 * math.sin(2.0 * math.pi / self.N) ** 2)
+        return self.P / (
+            4.0 * self.K * math.sin(math.pi / self.N) ** 2 + 4.0 * self.K3 * math.sin(2.0 * math.pi / self.N) ** 2
+        )
 
 
 N = 64
@@ -115,8 +116,11 @@ def test_sweep_contact_and_continuation_fold_agree():
     # the open branch at a grid value below the fold: continuation and sweep give the same state
     pt = leg.points[len(leg.points) // 3]
     seg = cont.segments[0]
-    k = int(np.argmin([abs(p - pt.value) if tp > 0 else np.inf for p, tp in
-                       zip(seg.branch.p, seg.branch.tangent_p, strict=True)]))
+    k = int(
+        np.argmin(
+            [abs(p - pt.value) if tp > 0 else np.inf for p, tp in zip(seg.branch.p, seg.branch.tangent_p, strict=True)]
+        )
+    )
     corr = seg.family.corrector()
     y = corr.solve(seg.branch.states[k], pt.value, np.zeros(seg.family.n), 1.0, polish=2).y
     assert abs(TOY.neck_radius(seg.family.full(y, pt.value)) - pt.X) <= 1e-8 * TOY.circle_radius

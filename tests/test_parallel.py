@@ -11,8 +11,7 @@ from ringchain_ida.experiments.studies import critical_study
 
 def _rows(executor=None) -> list[dict]:
     m = ring_chain(N=64, K=64, P=0.01)
-    res = critical_study(m, "P", [0.005, 0.01, 0.02], "F", SteadySolver(), "quarter", X_points=12,
-                         executor=executor)
+    res = critical_study(m, "P", [0.005, 0.01, 0.02], "F", SteadySolver(), "quarter", X_points=12, executor=executor)
     return res.results["critical_vs_P"]
 
 
@@ -42,8 +41,9 @@ def test_dask_local_cluster_equals_serial(tmp_path) -> None:
         " X_points: 12}\n"
     )
     assert main(["run", str(cfg), "--out", str(tmp_path / "serial"), "--quiet"]) == 0
-    assert main(["run", str(cfg), "--out", str(tmp_path / "dask"), "--quiet", "--executor", "dask",
-                 "--workers", "2"]) == 0
+    assert (
+        main(["run", str(cfg), "--out", str(tmp_path / "dask"), "--quiet", "--executor", "dask", "--workers", "2"]) == 0
+    )
     a = json.loads((tmp_path / "serial/dask_demo/summary.json").read_text())["results"]
     b = json.loads((tmp_path / "dask/dask_demo/summary.json").read_text())["results"]
     assert a == b and a["critical_vs_P"][0]["upper"] is not None

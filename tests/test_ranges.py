@@ -117,33 +117,56 @@ def test_sweep_starting_beyond_the_fold_reports_nulls(planar, default_fold) -> N
 
 
 def test_nulls_are_listed_with_their_reasons() -> None:
-    res = {"a": None, "b": {"c": [1.0, None], "nulls": {"c.1": "why c"}}, "d": float("nan"),
-           "nulls": {"a": "why a"}, "e": {"f": None}}
+    res = {
+        "a": None,
+        "b": {"c": [1.0, None], "nulls": {"c.1": "why c"}},
+        "d": float("nan"),
+        "nulls": {"a": "why a"},
+        "e": {"f": None},
+    }
     assert nulls(res) == [("a", "why a"), ("b.c.1", "why c"), ("d", "no reason given"), ("e.f", "no reason given")]
     assert null_reason(res, "b.c.1") == "why c" and null_reason(res, "a") == "why a"
 
 
 def _config(expect: list[dict], model: dict | None = None) -> object:
-    return validate({"name": "t", "model": model or {"N": 1000, "K": 64, "P": 0.01},
-                     "panels": [{"kind": "radius_vs_P", "id": "r", "P": [1.0]}], "expect": expect})
+    return validate(
+        {
+            "name": "t",
+            "model": model or {"N": 1000, "K": 64, "P": 0.01},
+            "panels": [{"kind": "radius_vs_P", "id": "r", "P": [1.0]}],
+            "expect": expect,
+        }
+    )
 
 
 def test_a_check_against_a_null_fails_with_its_reason() -> None:
-    c = _config([{"quantity": "fold_F", "value": 1.0, "tol": 1.0, "source": "s", "deviation": "known"},
-                 {"quantity": "x", "value": "fold_F", "tol": 1.0, "source": "s"}])
+    c = _config(
+        [
+            {"quantity": "fold_F", "value": 1.0, "tol": 1.0, "source": "s", "deviation": "known"},
+            {"quantity": "x", "value": "fold_F", "tol": 1.0, "source": "s"},
+        ]
+    )
     rows = evaluate(c, {"fold_F": None, "x": 1.0, "nulls": {"fold_F": "no maximum bracketed"}})
     assert [r["status"] for r in rows] == [FAIL, FAIL]
     assert all("no maximum bracketed" in r["note"] for r in rows)
 
 
 def test_applies_at_and_tol_unit() -> None:
-    e = {"quantity": "x", "value": 1.685, "tol": 0.005, "source": "paper",
-         "applies_at": {"N": 1000, "P": 0.01, "K_prime/K": 0}}
+    e = {
+        "quantity": "x",
+        "value": 1.685,
+        "tol": 0.005,
+        "source": "paper",
+        "applies_at": {"N": 1000, "P": 0.01, "K_prime/K": 0},
+    }
     res = {"x": 1.687}
     assert evaluate(_config([e]), res)[0]["status"] == PASS
     assert evaluate(_config([e], {"N": 1000, "K": 128, "P": 0.01}), res)[0]["status"] == PASS  # F invariant in K
-    for model in ({"N": 2000, "K": 64, "P": 0.01}, {"N": 1000, "K": 64, "P": 0.02},
-                  {"N": 1000, "K": 64, "P": 0.01, "K_prime": 64}):
+    for model in (
+        {"N": 2000, "K": 64, "P": 0.01},
+        {"N": 1000, "K": 64, "P": 0.02},
+        {"N": 1000, "K": 64, "P": 0.01, "K_prime": 64},
+    ):
         row = evaluate(_config([e], model), res)[0]
         assert row["status"] == NOT_APPLICABLE and "holds at" in row["note"]
     t = {"quantity": "x", "value": 1.685, "tol": 0.0015, "tol_unit": "F", "source": "one step"}
@@ -154,8 +177,12 @@ def test_applies_at_and_tol_unit() -> None:
 
 
 def _sweep_config(units: str, start: float, stop: float, step: float, N: int = 64) -> dict:
-    return {"name": "s", "units": units, "model": {"N": N, "K": 64, "P": 0.01},
-            "panels": [{"kind": "sweep", "id": "sw", "parameter": "F", "start": start, "stop": stop, "step": step}]}
+    return {
+        "name": "s",
+        "units": units,
+        "model": {"N": N, "K": 64, "P": 0.01},
+        "panels": [{"kind": "sweep", "id": "sw", "parameter": "F", "start": start, "stop": stop, "step": step}],
+    }
 
 
 def test_natural_and_absolute_units_give_the_same_sweep() -> None:
@@ -167,9 +194,15 @@ def test_natural_and_absolute_units_give_the_same_sweep() -> None:
 
 
 def test_panel_overrides_scale_in_natural_units() -> None:
-    c = validate({"name": "o", "model": {"N": 64, "K": 32, "P": 0.02},
-                  "panels": [{"kind": "profiles", "id": "p", "parameter": "F", "values": [0.0],
-                              "model": {"K_prime": 2, "P": 0.5}}]})
+    c = validate(
+        {
+            "name": "o",
+            "model": {"N": 64, "K": 32, "P": 0.02},
+            "panels": [
+                {"kind": "profiles", "id": "p", "parameter": "F", "values": [0.0], "model": {"K_prime": 2, "P": 0.5}}
+            ],
+        }
+    )
     m = c.panel_model(c.panels[0])
     assert m.K_prime == 64 and m.P == 0.01
     c.panels[0].units = "absolute"
@@ -179,8 +212,11 @@ def test_panel_overrides_scale_in_natural_units() -> None:
 def test_units_fold_needs_a_driven_parameter() -> None:
     from ringchain_ida.runner.config import ConfigError
 
-    bad = {"name": "b", "model": {"N": 64}, "panels": [{"kind": "critical_vs", "id": "c", "parameter": "P",
-                                                        "values": [1.0], "units": "fold"}]}
+    bad = {
+        "name": "b",
+        "model": {"N": 64},
+        "panels": [{"kind": "critical_vs", "id": "c", "parameter": "P", "values": [1.0], "units": "fold"}],
+    }
     with pytest.raises(ConfigError, match="fold"):
         validate(bad)
 
@@ -210,7 +246,14 @@ def test_fold_disagreement_exits_1(tmp_path, monkeypatch, capsys) -> None:
 
     monkeypatch.setattr(fx, "pseudo_arclength", shifted)
     path = tmp_path / "f.yaml"
-    path.write_text(yaml.safe_dump({"name": "f", "model": {"N": 64},
-                                    "panels": [{"kind": "fixed_x", "id": "x", "parameter": "F", "X_points": 12}]}))
+    path.write_text(
+        yaml.safe_dump(
+            {
+                "name": "f",
+                "model": {"N": 64},
+                "panels": [{"kind": "fixed_x", "id": "x", "parameter": "F", "X_points": 12}],
+            }
+        )
+    )
     assert main(["run", str(path), "--out", str(tmp_path), "--quiet"]) == 1
     assert "more than the tolerance" in capsys.readouterr().err

@@ -19,13 +19,18 @@ DEVIATION = "our release threshold is the exact closed form, one step above the 
 
 
 def _config(name: str, expect: list[dict]) -> dict:
-    return {"name": name, "title": f"Figure {name}: a test", "model": {"N": 64},
-            "panels": [{"kind": "sweep", "id": "b_sweep", "parameter": "F", "start": 0.0, "stop": 1.0, "step": 0.1}],
-            "expect": expect}
+    return {
+        "name": name,
+        "title": f"Figure {name}: a test",
+        "model": {"N": 64},
+        "panels": [{"kind": "sweep", "id": "b_sweep", "parameter": "F", "start": 0.0, "stop": 1.0, "step": 0.1}],
+        "expect": expect,
+    }
 
 
-def _write(root: Path, name: str, results: dict, expect: list[dict], partial: bool = False,
-           figures: tuple[str, ...] = ()) -> Path:
+def _write(
+    root: Path, name: str, results: dict, expect: list[dict], partial: bool = False, figures: tuple[str, ...] = ()
+) -> Path:
     config = validate(_config(name, expect))
     t = Table("b_sweep_up", ["F", "X"], ["force", "length"])
     t.add(0.0, 1.0)
@@ -36,23 +41,34 @@ def _write(root: Path, name: str, results: dict, expect: list[dict], partial: bo
             (d / f).write_bytes(b"\x89PNG\r\n\x1a\n")
         return [d / f for f in figures]
 
-    return write_results(root / name, config, res, evaluate(config, results), 0.0, 1.5,
-                         figures_from=figs if figures else None)
+    return write_results(
+        root / name, config, res, evaluate(config, results), 0.0, 1.5, figures_from=figs if figures else None
+    )
 
 
 @pytest.fixture
 def results(tmp_path: Path) -> Path:
     root = tmp_path / "results"
-    _write(root, "fig10", {"fold_F": 1.689}, [
-        {"quantity": "fold_F", "value": 1.685, "tol": 0.005, "source": "Sec. II, F = 1.685"}],
-        figures=("fig10.png",))
-    _write(root, "fig2", {"upper_critical_F": 1.685, "exact": {"release_F": 1.6015, "release_theory": 1.6015}}, [
-        {"quantity": "upper_critical_F", "value": 1.685, "tol": 0.005, "source": "Sec. II | grid"},
-        {"quantity": "exact.release_F", "value": 1.595, "tol": 0.005, "source": "Sec. II", "deviation": DEVIATION},
-        {"quantity": "exact.release_F", "value": "exact.release_theory", "tol": 1e-8, "source": "closed form"},
-        {"quantity": "r_before_split", "value": 0.503, "tol": 0.03, "source": "Sec. II"},
-        {"quantity": "exact.fold_F", "value": 1.0, "tol": 0.1, "relation": "greater", "source": "x"}],
-        figures=("fig2.png", "a_strip.png", "movie.gif"))
+    _write(
+        root,
+        "fig10",
+        {"fold_F": 1.689},
+        [{"quantity": "fold_F", "value": 1.685, "tol": 0.005, "source": "Sec. II, F = 1.685"}],
+        figures=("fig10.png",),
+    )
+    _write(
+        root,
+        "fig2",
+        {"upper_critical_F": 1.685, "exact": {"release_F": 1.6015, "release_theory": 1.6015}},
+        [
+            {"quantity": "upper_critical_F", "value": 1.685, "tol": 0.005, "source": "Sec. II | grid"},
+            {"quantity": "exact.release_F", "value": 1.595, "tol": 0.005, "source": "Sec. II", "deviation": DEVIATION},
+            {"quantity": "exact.release_F", "value": "exact.release_theory", "tol": 1e-8, "source": "closed form"},
+            {"quantity": "r_before_split", "value": 0.503, "tol": 0.03, "source": "Sec. II"},
+            {"quantity": "exact.fold_F", "value": 1.0, "tol": 0.1, "relation": "greater", "source": "x"},
+        ],
+        figures=("fig2.png", "a_strip.png", "movie.gif"),
+    )
     _write(root, "cut", {}, [], partial=True)
     (root / ".fig2.abc.tmp").mkdir()  # a staging folder is not a result
     (root / "notes").mkdir()  # nor a folder without a summary

@@ -47,13 +47,25 @@ CASES = [
 ]
 
 # unit -> (exponent of the P factor, exponent of the K factor); a result scales by c_P^a c_K^b
-UNITS = {"force": (1, 0), "length": (1, -1), "area": (2, -2), "angle": (0, 0), "1": (0, 0),
-         "force/length": (0, 1), "angle/length": (-1, 1), "rate": (0, 1), "time": (0, -1),
-         "P": (1, 0), "K": (0, 1)}
+UNITS = {
+    "force": (1, 0),
+    "length": (1, -1),
+    "area": (2, -2),
+    "angle": (0, 0),
+    "1": (0, 0),
+    "force/length": (0, 1),
+    "angle/length": (-1, 1),
+    "rate": (0, 1),
+    "time": (0, -1),
+    "P": (1, 0),
+    "K": (0, 1),
+}
 
-SKIP = re.compile(r"(^|\.)(nulls|newton_accepted|points|steps|frames|extended|refined|fold_stationarity_residual|"
-                  r"max_relative_error|\w*scaling_spread|residual_end|status|located|segment|kind|leg|method|"
-                  r"parameter|spacing|sector|sectors|iters|holds_after|holds|hold|element)(\.|$)")
+SKIP = re.compile(
+    r"(^|\.)(nulls|newton_accepted|points|steps|frames|extended|refined|fold_stationarity_residual|"
+    r"max_relative_error|\w*scaling_spread|residual_end|status|located|segment|kind|leg|method|"
+    r"parameter|spacing|sector|sectors|iters|holds_after|holds|hold|element)(\.|$)"
+)
 """Counts and solver diagnostics: not physics (they need not be invariant), or numerical noise ~1e-15."""
 
 
@@ -62,17 +74,56 @@ def unit_of(path: str, driven: str) -> str:
     keys = [k for k in path.split(".") if not re.fullmatch(r"-?\d+(\.\d+)?(e-?\d+)?", k)]
     last = keys[-1]
     par = "force" if driven == "F" else "angle"
-    if last in ("X", "r", "X0", "fold_X", "half_distance", "X_from", "X_to", "X_before", "X_after",
-                "r_before", "r_after", "X_start", "X_end", "r_start", "r_end", "cell_radius", "cell_radius_theory",
-                "X_range", "radius", "radius_theory", "radius_continuum", "branch_unconverged_X", "necks_after",
-                "necks", "necks_end") \
-            or re.fullmatch(r"X_(up|down|aborted|before_split|after_merge|at|unstable_at)|r_(before_split|after_merge)",
-                            last) or last == "zeros" or (keys[-2:-1] == ["fold_bracket"] and last == "X"):
+    if (
+        last
+        in (
+            "X",
+            "r",
+            "X0",
+            "fold_X",
+            "half_distance",
+            "X_from",
+            "X_to",
+            "X_before",
+            "X_after",
+            "r_before",
+            "r_after",
+            "X_start",
+            "X_end",
+            "r_start",
+            "r_end",
+            "cell_radius",
+            "cell_radius_theory",
+            "X_range",
+            "radius",
+            "radius_theory",
+            "radius_continuum",
+            "branch_unconverged_X",
+            "necks_after",
+            "necks",
+            "necks_end",
+        )
+        or re.fullmatch(
+            r"X_(up|down|aborted|before_split|after_merge|at|unstable_at)|r_(before_split|after_merge)", last
+        )
+        or last == "zeros"
+        or (keys[-2:-1] == ["fold_bracket"] and last == "X")
+    ):
         return "length"
     if last == "area":
         return "area"
-    if last in ("aspect_ratio", "held", "stable", "stable_full", "subcritical", "held_start", "held_end",
-                "upper_over_P", "lower_over_P", "closing_K_prime_over_K"):
+    if last in (
+        "aspect_ratio",
+        "held",
+        "stable",
+        "stable_full",
+        "subcritical",
+        "held_start",
+        "held_end",
+        "upper_over_P",
+        "lower_over_P",
+        "closing_K_prime_over_K",
+    ):
         return "1"
     if last in ("leading", "leading_full"):
         return "rate"
@@ -80,8 +131,7 @@ def unit_of(path: str, driven: str) -> str:
         return "time"
     if last == "contact_slope":
         return f"{par}/length" if driven == "F" else "angle/length"
-    if last in ("theory_NP_2pi", "remerging_eq5", "remerging_continuum", "outward_force", "F") \
-            or last.endswith("_F"):
+    if last in ("theory_NP_2pi", "remerging_eq5", "remerging_continuum", "outward_force", "F") or last.endswith("_F"):
         return "force"
     if last == "phi0" or last.endswith("_phi0"):
         return "angle"
@@ -89,8 +139,24 @@ def unit_of(path: str, driven: str) -> str:
         return "P"
     if last in ("K_prime", "closing_K_prime"):
         return "K"
-    if last in ("upper", "lower", "width", "hysteresis_width", "release_theory", "p", "difference", "tolerance",
-                "value", "from", "to", "p_first", "p_last", "from_value", "to_value", "onset_between"):
+    if last in (
+        "upper",
+        "lower",
+        "width",
+        "hysteresis_width",
+        "release_theory",
+        "p",
+        "difference",
+        "tolerance",
+        "value",
+        "from",
+        "to",
+        "p_first",
+        "p_last",
+        "from_value",
+        "to_value",
+        "onset_between",
+    ):
         return par
     raise AssertionError(f"no unit known for the result {path!r}: add it to tests/test_scaling.py")
 
@@ -153,15 +219,18 @@ def _k_overrides(name: str, c: float) -> list[str]:
     return out
 
 
-@pytest.mark.parametrize("name,N", [pytest.param(n, N, marks=[pytest.mark.slow] if slow else [], id=n)
-                                    for n, N, slow in CASES])
+@pytest.mark.parametrize(
+    "name,N", [pytest.param(n, N, marks=[pytest.mark.slow] if slow else [], id=n) for n, N, slow in CASES]
+)
 def test_scaling_laws_on_every_result(name: str, N: int) -> None:
     t0 = time.perf_counter()
     config, base, checks = _run(name, [f"model.N={N}"])
     assert not _statuses(checks), f"{name} at N = {N}: {_statuses(checks)}"
     assert not nulls(base), f"{name} at N = {N}: null results {nulls(base)}"
-    for label, over, cP, cK in (("P -> 2P", [f"model.P={config.model.P * 2}"], 2.0, 1.0),
-                                ("K, K' -> 2K, 2K'", _k_overrides(name, 2.0), 1.0, 2.0)):
+    for label, over, cP, cK in (
+        ("P -> 2P", [f"model.P={config.model.P * 2}"], 2.0, 1.0),
+        ("K, K' -> 2K, 2K'", _k_overrides(name, 2.0), 1.0, 2.0),
+    ):
         cfg, other, chk = _run(name, [f"model.N={N}", *over])
         assert not _statuses(chk), f"{name}, {label}: {_statuses(chk)}"
         assert not nulls(other), f"{name}, {label}: null results {nulls(other)}"

@@ -293,15 +293,18 @@ def test_fixed_X_twist_pins():
 # --- errors ---------------------------------------------------------------------------
 
 
-@pytest.mark.parametrize("kw,field", [
-    (dict(N=64, K=0.0), "K"),
-    (dict(N=64, K=-1.0), "K"),
-    (dict(N=64, P=-0.01), "P"),
-    (dict(N=65), "N"),
-    (dict(N=17), "N"),
-    (dict(N=14), "N"),
-    (dict(N=8), "N"),
-])
+@pytest.mark.parametrize(
+    "kw,field",
+    [
+        (dict(N=64, K=0.0), "K"),
+        (dict(N=64, K=-1.0), "K"),
+        (dict(N=64, P=-0.01), "P"),
+        (dict(N=65), "N"),
+        (dict(N=17), "N"),
+        (dict(N=14), "N"),
+        (dict(N=8), "N"),
+    ],
+)
 def test_ringchain_rejects_bad_parameters(kw, field):
     with pytest.raises(ParameterError, match=rf"^{field}\b"):
         ring_chain(**kw)

@@ -82,6 +82,7 @@ def test_necked_state_held_above_and_released_below_the_threshold() -> None:
     held0 = sol.polish_only(model, r0, c.with_(fixed_X=0.0))
     p_rel = twist_release_angle(model.K, model.P, float(held0.r[1, 0]), float(held0.r[1, 1]))
     assert 1.5 < p_rel < 1.7
+
     def held_at(phi0: float) -> np.ndarray:  # the necked state at phi0 (the hold as a fixed-X state)
         return sol.polish_only(model.with_(phi0=phi0), held0.r, c.with_(fixed_X=0.0)).r
 

@@ -69,10 +69,19 @@ def main() -> int:
             if d is not None:
                 diffs.append((k, f"{v!r} -> {rn[k]!r} (rel {d:.1e})"))
         added = sorted(set(rn) - set(ro))
-        worst = max((differ(v, rn.get(k), 0.0) or 0.0) for k, v in ro.items() if k in rn and
-                    isinstance(v, (int, float)) and not isinstance(v, bool)) if ro else 0.0
-        print(f"{name}: {len(ro)} values, {len(diffs)} differ by > {a.tol:g}, {len(added)} added; "
-              f"largest relative difference {worst:.1e}")
+        worst = (
+            max(
+                (differ(v, rn.get(k), 0.0) or 0.0)
+                for k, v in ro.items()
+                if k in rn and isinstance(v, (int, float)) and not isinstance(v, bool)
+            )
+            if ro
+            else 0.0
+        )
+        print(
+            f"{name}: {len(ro)} values, {len(diffs)} differ by > {a.tol:g}, {len(added)} added; "
+            f"largest relative difference {worst:.1e}"
+        )
         for k, msg in diffs[: a.show]:
             print(f"    {k}: {msg}")
         bad += bool(diffs)

@@ -31,8 +31,7 @@ from ringchain_ida.runner.execute import run_config, solver_options  # noqa: E40
 from ringchain_ida.solvers.errors import SolverError  # noqa: E402
 from ringchain_ida.solvers.steady import SteadySolver  # noqa: E402
 
-FIGURES = ["fig1", "fig2", "fig3", "fig4", "fig5", "fig6", "fig7", "fig7_integer_clamps", "movie_split",
-           "movie_neck"]
+FIGURES = ["fig1", "fig2", "fig3", "fig4", "fig5", "fig6", "fig7", "fig7_integer_clamps", "movie_split", "movie_neck"]
 
 
 def _node(results: dict, key: str | None) -> dict:
@@ -48,8 +47,11 @@ def _fixed_x_rows(config, results: dict, cross: bool) -> list[str]:
         r, p = _node(results, panel.key), panel.parameter
         fold, rel, conf = r.get(f"fold_{p}"), r.get(f"release_{p}"), r.get("fold_confirmation") or {}
         why = r.get("nulls", {})
-        line = f"{panel.id}: fold {p} = " + (f"{fold:.10g} (continuation {conf.get('difference'):+.1e})"
-                                              if fold is not None else f"null ({why.get(f'fold_{p}')})")
+        line = f"{panel.id}: fold {p} = " + (
+            f"{fold:.10g} (continuation {conf.get('difference'):+.1e})"
+            if fold is not None
+            else f"null ({why.get(f'fold_{p}')})"
+        )
         if rel is None:
             line += f"; release null ({why.get(f'release_{p}')})"
         else:
@@ -59,14 +61,20 @@ def _fixed_x_rows(config, results: dict, cross: bool) -> list[str]:
         if cross:
             model = config.panel_model(panel)
             opts = solver_options(config)
-            hi = None if panel.p_max is None else panel.p_max * (1.0 if panel.units == "absolute"
-                                                                  else model.parameter_scale(p))
+            hi = (
+                None
+                if panel.p_max is None
+                else panel.p_max * (1.0 if panel.units == "absolute" else model.parameter_scale(p))
+            )
             try:
                 c = continuation_study(model, p, SteadySolver(opts), opts.symmetry, p_max=hi).results
                 cf, cr = c.get(f"fold_{p}"), c.get(f"release_{p}")
-                line += "; continuation: fold " + (f"{cf - fold:+.1e}" if cf is not None and fold is not None
-                                                   else str(cf)) + ", release " + (
-                    f"{cr - rel:+.1e}" if cr is not None and rel is not None else str(cr))
+                line += (
+                    "; continuation: fold "
+                    + (f"{cf - fold:+.1e}" if cf is not None and fold is not None else str(cf))
+                    + ", release "
+                    + (f"{cr - rel:+.1e}" if cr is not None and rel is not None else str(cr))
+                )
             except (SolverError, ExperimentAborted) as exc:
                 line += f"; continuation failed: {exc}"
         out.append(line)
@@ -86,10 +94,19 @@ def run(name: str, N: int, cross: bool) -> dict:
     counts: dict[str, int] = {}
     for c in checks:
         counts[c["status"]] = counts.get(c["status"], 0) + 1
-    return {"name": name, "N": N, "wall": wall, "cpu": cpu, "error": error, "checks": counts,
-            "failing": [f"{c['quantity']}: {c['status']} ({c.get('note')})" for c in checks
-                        if c["status"] in ("fail", "missing")],
-            "nulls": nulls(res), "fixed_x": [] if error else _fixed_x_rows(config, res, cross)}
+    return {
+        "name": name,
+        "N": N,
+        "wall": wall,
+        "cpu": cpu,
+        "error": error,
+        "checks": counts,
+        "failing": [
+            f"{c['quantity']}: {c['status']} ({c.get('note')})" for c in checks if c["status"] in ("fail", "missing")
+        ],
+        "nulls": nulls(res),
+        "fixed_x": [] if error else _fixed_x_rows(config, res, cross),
+    }
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -101,15 +118,18 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     rows = [run(name, N, not args.no_continuation) for name in args.configs for N in args.N]
     ref = {r["name"]: r["cpu"] / 1000 for r in rows if r["N"] == 1000}
-    lines = ["| config | N | wall [s] | CPU [s] | CPU per particle / N=1000's | checks | nulls | notes |",
-             "|---|---|---|---|---|---|---|---|"]
+    lines = [
+        "| config | N | wall [s] | CPU [s] | CPU per particle / N=1000's | checks | nulls | notes |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
     for r in rows:
         per = f"{(r['cpu'] / r['N']) / ref[r['name']]:.2f}" if r["name"] in ref else "-"
         checks = ", ".join(f"{n} {s}" for s, n in sorted(r["checks"].items()))
         notes = "; ".join(([f"ERROR: {r['error']}"] if r["error"] else []) + r["failing"] + r["fixed_x"])
         nl = "; ".join(f"{p}: {w}" for p, w in r["nulls"]) or "none"
-        lines.append(f"| {r['name']} | {r['N']} | {r['wall']:.1f} | {r['cpu']:.1f} | {per} | {checks} | {nl} | "
-                     f"{notes} |")
+        lines.append(
+            f"| {r['name']} | {r['N']} | {r['wall']:.1f} | {r['cpu']:.1f} | {per} | {checks} | {nl} | {notes} |"
+        )
     text = "\n".join(lines) + "\n"
     print(text)
     if args.out:

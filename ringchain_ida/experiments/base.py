@@ -89,7 +89,6 @@ def no_progress(items: Iterable, total: int | None = None, desc: str = "") -> It
     return items
 
 
-
 NULLS = "nulls"
 """The key of the dict {result path: reason} next to results that could not be computed."""
 

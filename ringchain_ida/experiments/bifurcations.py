@@ -177,10 +177,17 @@ class BranchPoint:
 
     def summary(self) -> dict:
         p = self.parameter
-        return {p: self.p, "X": self.X, "sector": list(self.sector), "sectors": [list(s) for s in self.sectors],
-                "eigenvalues": {f"{s[0]:+d},{s[1]:+d}": lam for s, lam in self.eigenvalues.items()},
-                "at_fold": self.at_fold, "segment": self.segment, "residual": self.residual,
-                "confirmed_by": self.confirmed_by}
+        return {
+            p: self.p,
+            "X": self.X,
+            "sector": list(self.sector),
+            "sectors": [list(s) for s in self.sectors],
+            "eigenvalues": {f"{s[0]:+d},{s[1]:+d}": lam for s, lam in self.eigenvalues.items()},
+            "at_fold": self.at_fold,
+            "segment": self.segment,
+            "residual": self.residual,
+            "confirmed_by": self.confirmed_by,
+        }
 
 
 def _nearest_zero(problem: Problem, r: np.ndarray, k: int) -> float:
@@ -196,8 +203,16 @@ def _chord_point(corr: BorderedCorrector, ya, pa, yb, pb, w: float) -> tuple[np.
     return res.y, res.p
 
 
-def leading_eigenvalue_root(fam: ModelFamily, block: SectorBlock, ya: np.ndarray, pa: float, yb: np.ndarray,
-                            pb: float, k: int = 6, xtol: float = 1e-13) -> tuple[float, dict]:
+def leading_eigenvalue_root(
+    fam: ModelFamily,
+    block: SectorBlock,
+    ya: np.ndarray,
+    pa: float,
+    yb: np.ndarray,
+    pb: float,
+    k: int = 6,
+    xtol: float = 1e-13,
+) -> tuple[float, dict]:
     """Brent on the sector's leading eigenvalue along the branch between (ya, pa) and (yb, pb).
 
     The branch between them is parametrised by the chord (points on the hyperplanes normal to it);
@@ -211,15 +226,26 @@ def leading_eigenvalue_root(fam: ModelFamily, block: SectorBlock, ya: np.ndarray
 
     la, lb = lead(0.0), lead(1.0)
     if not la * lb < 0:
-        raise SolverError(CONFIRM_STAGE, None, f"the leading eigenvalue of sector {block.sector} does not change "
-                          f"sign between {pa:.10g} and {pb:.10g} ({la:.3e}, {lb:.3e})")
+        raise SolverError(
+            CONFIRM_STAGE,
+            None,
+            f"the leading eigenvalue of sector {block.sector} does not change "
+            f"sign between {pa:.10g} and {pb:.10g} ({la:.3e}, {lb:.3e})",
+        )
     w, info = brentq(lead, 0.0, 1.0, xtol=xtol, rtol=4 * np.finfo(float).eps, full_output=True)
     _, p = _chord_point(corr, ya, pa, yb, pb, w)
     return float(p), {"evaluations": int(info.function_calls), "bracket": [pa, pb], "eigenvalues": [la, lb]}
 
 
-def branch_points(cont: Continuation, sectors: Sequence[tuple[int, int]] | None = None, *, segments: str = "free",
-                  k: int = 6, confirm: bool = True, confirm_tol: float = 1e-6) -> list[BranchPoint]:
+def branch_points(
+    cont: Continuation,
+    sectors: Sequence[tuple[int, int]] | None = None,
+    *,
+    segments: str = "free",
+    k: int = 6,
+    confirm: bool = True,
+    confirm_tol: float = 1e-6,
+) -> list[BranchPoint]:
     """Every symmetry-breaking singular point on the continuation's segments (``segments``: "free" or "all").
 
     ``sectors``: the sectors scanned (default every non-symmetric sector of the unknowns' symmetry).
@@ -233,8 +259,9 @@ def branch_points(cont: Continuation, sectors: Sequence[tuple[int, int]] | None 
     return out
 
 
-def _segment_branch_points(parameter: str, si: int, seg: Segment, sectors, k: int, confirm: bool,
-                           confirm_tol: float) -> list[BranchPoint]:
+def _segment_branch_points(
+    parameter: str, si: int, seg: Segment, sectors, k: int, confirm: bool, confirm_tol: float
+) -> list[BranchPoint]:
     fam, b = seg.family, seg.branch
     m = fam.model
     states, ps = b.states, b.p
@@ -247,13 +274,26 @@ def _segment_branch_points(parameter: str, si: int, seg: Segment, sectors, k: in
     found: list[tuple[Any, tuple[int, int], SectorBlock]] = []
     for sec in scan:
         block = SectorBlock(fam, tuple(sec))
-        pts = locate_singular(fam.G, fam.J, fam.Gp, states, ps, M=block, grad=_grad1(block),
-                              y_scale=m.length_scale, p_scale=scale, f_scale=m.force_scale, ftol=1e-10)
+        pts = locate_singular(
+            fam.G,
+            fam.J,
+            fam.Gp,
+            states,
+            ps,
+            M=block,
+            grad=_grad1(block),
+            y_scale=m.length_scale,
+            p_scale=scale,
+            f_scale=m.force_scale,
+            ftol=1e-10,
+        )
         for q in pts:
             if not math.isfinite(q.p):
-                raise SolverError("branch point (extended system)", None,
-                                  f"sector {sec} between {ps[q.index]:.6g} and {ps[q.index + 1]:.6g}: "
-                                  f"{q.stats.get('error')}")
+                raise SolverError(
+                    "branch point (extended system)",
+                    None,
+                    f"sector {sec} between {ps[q.index]:.6g} and {ps[q.index + 1]:.6g}: {q.stats.get('error')}",
+                )
             found.append((q, tuple(sec), block))
     found.sort(key=lambda e: (e[0].index, e[0].p))
     groups: list[list] = []
@@ -272,20 +312,47 @@ def _segment_branch_points(parameter: str, si: int, seg: Segment, sectors, k: in
         lam = {s: _nearest_zero(Problem(pr.model, c.with_(sector=s)), r, k) for s in all_sectors}
         vanish = [s for s in all_sectors if abs(lam[s]) <= VANISH * m.rate_scale]
         v = q.v / np.linalg.norm(q.v)
-        bp = BranchPoint(parameter, float(q.p), fam.X(q.y, q.p), sec, vanish, lam, (1, 1) in vanish, q.y.copy(), v,
-                         block.mode_full(v, q.p), si, q.index, q.residual, q.g, family=fam)
+        bp = BranchPoint(
+            parameter,
+            float(q.p),
+            fam.X(q.y, q.p),
+            sec,
+            vanish,
+            lam,
+            (1, 1) in vanish,
+            q.y.copy(),
+            v,
+            block.mode_full(v, q.p),
+            si,
+            q.index,
+            q.residual,
+            q.g,
+            family=fam,
+        )
         if sec not in vanish:
-            raise SolverError(CONFIRM_STAGE, None, f"located in sector {sec} at {parameter} = {q.p:.10g}, but its "
-                              f"eigenvalue nearest 0 there is {lam[sec]:.3e} (rate scale {m.rate_scale:.3e})")
+            raise SolverError(
+                CONFIRM_STAGE,
+                None,
+                f"located in sector {sec} at {parameter} = {q.p:.10g}, but its "
+                f"eigenvalue nearest 0 there is {lam[sec]:.3e} (rate scale {m.rate_scale:.3e})",
+            )
         if confirm:
             i = q.index
             p_e, info = leading_eigenvalue_root(fam, block, states[i], ps[i], states[i + 1], ps[i + 1], k)
             diff = p_e - bp.p
-            bp.confirmed_by = {"method": f"Brent on the leading eigenvalue of sector {sec} along the branch",
-                               parameter: p_e, "difference": diff, **info}
+            bp.confirmed_by = {
+                "method": f"Brent on the leading eigenvalue of sector {sec} along the branch",
+                parameter: p_e,
+                "difference": diff,
+                **info,
+            }
             if not abs(diff) <= confirm_tol * scale:
-                raise SolverError(CONFIRM_STAGE, None, f"extended system {parameter} = {bp.p:.12g}, leading "
-                                  f"eigenvalue {p_e:.12g}: they differ by {diff:.2e} > {confirm_tol:g} x {scale:g}")
+                raise SolverError(
+                    CONFIRM_STAGE,
+                    None,
+                    f"extended system {parameter} = {bp.p:.12g}, leading "
+                    f"eigenvalue {p_e:.12g}: they differ by {diff:.2e} > {confirm_tol:g} x {scale:g}",
+                )
         out.append(bp)
     return out
 
@@ -323,20 +390,37 @@ class Switch:
         r = self.result
         m = self.family.model
         scaled = r.a2 * self.family.n * m.length_scale**2 / m.parameter_scale(self.point.parameter)
-        return {"sector": list(self.sector), "symmetry": self.symmetry, "bifurcation": r.label, "a2": r.a2,
-                "a2_scaled": scaled,
-                "a2_sides": {str(k): v for k, v in r.a2_sides.items()}, "a2_normal_form": r.a2_normal_form,
-                "coefficients": [float(x) for x in r.coeffs],
-                "critical_eigenvalue": {str(k): v for k, v in r.critical_eigenvalue.items()},
-                "unstable_side": r.unstable_side, "message": r.message, "folds": self.folds,
-                "contacts": self.contacts, "returns": self.returns,
-                "branches": {str(s): {"points": len(b), "status": b.status} for s, b in r.branches.items()},
-                "stats": self.stats}
+        return {
+            "sector": list(self.sector),
+            "symmetry": self.symmetry,
+            "bifurcation": r.label,
+            "a2": r.a2,
+            "a2_scaled": scaled,
+            "a2_sides": {str(k): v for k, v in r.a2_sides.items()},
+            "a2_normal_form": r.a2_normal_form,
+            "coefficients": [float(x) for x in r.coeffs],
+            "critical_eigenvalue": {str(k): v for k, v in r.critical_eigenvalue.items()},
+            "unstable_side": r.unstable_side,
+            "message": r.message,
+            "folds": self.folds,
+            "contacts": self.contacts,
+            "returns": self.returns,
+            "branches": {str(s): {"points": len(b), "status": b.status} for s, b in r.branches.items()},
+            "stats": self.stats,
+        }
 
 
-def switch(bp: BranchPoint, sector: tuple[int, int] | None = None, *, max_steps: int = 80, ds: float = 0.02,
-           ds_max: float = 0.05, p_range: tuple[float, float] | None = None, k: int = 6,
-           stop_at_return: bool = True) -> Switch:
+def switch(
+    bp: BranchPoint,
+    sector: tuple[int, int] | None = None,
+    *,
+    max_steps: int = 80,
+    ds: float = 0.02,
+    ds_max: float = 0.05,
+    p_range: tuple[float, float] | None = None,
+    k: int = 6,
+    stop_at_return: bool = True,
+) -> Switch:
     """Switch onto the branch bifurcating at ``bp`` along its mode in ``sector`` (default ``bp.sector``).
 
     The larger space is the fixed space of the mode's isotropy (``isotropy_symmetry``), where the kernel
@@ -364,22 +448,41 @@ def switch(bp: BranchPoint, sector: tuple[int, int] | None = None, *, max_steps:
     y_star = pr.free(r)
     v = pr.free(block.mode_full(bp.mode, bp.p))
     Jb = big.J(y_star, bp.p)
-    zero = [name for name, z in rigid_modes(pr, r).items()
-            if np.linalg.norm(Jb @ z) <= 1e-9 * float(abs(Jb).sum(axis=0).max()) * np.linalg.norm(z)]
+    zero = [
+        name
+        for name, z in rigid_modes(pr, r).items()
+        if np.linalg.norm(Jb @ z) <= 1e-9 * float(abs(Jb).sum(axis=0).max()) * np.linalg.norm(z)
+    ]
     if zero:
         raise ValueError(f"the space {sym!r} keeps the zero mode(s) {zero}: pin them to switch branches there")
 
     def lab(y: np.ndarray, p: float) -> dict:
         q = big.shape_problem(p)
         L = stability_label(q, q.full(y), full_space=True, k=k)
-        return {"stable": bool(L.stable_full), "leading": L.leading_full, "stable_in_space": L.stable,
-                "leading_in_space": L.leading, "sectors": [list(s) for s in L.sectors]}
+        return {
+            "stable": bool(L.stable_full),
+            "leading": L.leading_full,
+            "stable_in_space": L.stable,
+            "leading_in_space": L.leading,
+            "sectors": [list(s) for s in L.sectors],
+        }
 
     a = 1e-2 * m.length_scale  # the amplitude of the first points (switch_branch's default)
     lo, hi = p_range or m.parameter_range(parameter)
     corr = big.corrector()
-    res = switch_branch(big.G, big.J, big.Gp, y_star, bp.p, v, amplitude=a, y_scale=m.length_scale,
-                        p_scale=m.parameter_scale(parameter), f_scale=m.force_scale, stability=lab)
+    res = switch_branch(
+        big.G,
+        big.J,
+        big.Gp,
+        y_star,
+        bp.p,
+        v,
+        amplitude=a,
+        y_scale=m.length_scale,
+        p_scale=m.parameter_scale(parameter),
+        f_scale=m.force_scale,
+        stability=lab,
+    )
     v_unit = res.v
 
     def amplitude(y: np.ndarray, p: float) -> float:
@@ -390,23 +493,42 @@ def switch(bp: BranchPoint, sector: tuple[int, int] | None = None, *, max_steps:
         if stop_at_return:  # the amplitude crossing 0 towards this half's side: back through the point
             events.append(Event("return", amplitude, True, sgn))
         _, p0, y0 = res.points[3] if sgn > 0 else res.points[0]
-        res.branches[sgn] = pseudo_arclength(big.G, big.J, big.Gp, y0, p0, ds=ds, ds_min=1e-7, ds_max=ds_max,
-                                             p_range=(lo, hi), max_steps=max_steps, events=events, stability=lab,
-                                             observable=amplitude, corrector=corr, tangent0=(sgn * v_unit, 0.0))
+        res.branches[sgn] = pseudo_arclength(
+            big.G,
+            big.J,
+            big.Gp,
+            y0,
+            p0,
+            ds=ds,
+            ds_min=1e-7,
+            ds_max=ds_max,
+            p_range=(lo, hi),
+            max_steps=max_steps,
+            events=events,
+            stability=lab,
+            observable=amplitude,
+            corrector=corr,
+            tangent0=(sgn * v_unit, 0.0),
+        )
     out = Switch(bp, sec, sym, res, big)
     tiny = 1e-8 * m.length_scale
     for side, br in res.branches.items():
         for h in br.folds:
-            out.folds.append({"side": side, parameter: h.p, "X": big.X(h.y, h.p),
-                              "stable": None if h.label is None else h.label["stable"]})
+            out.folds.append(
+                {
+                    "side": side,
+                    parameter: h.p,
+                    "X": big.X(h.y, h.p),
+                    "stable": None if h.label is None else h.label["stable"],
+                }
+            )
         for e in br.events:
             X = big.X(e.y, e.p)
             if e.kind == "contact" and X <= tiny:
                 out.contacts.append({"side": side, parameter: e.p, "X": X})
             elif e.kind == "return":
                 out.returns.append({"side": side, parameter: e.p, "X": X})
-    out.stats = {"wall": time.perf_counter() - wall0, "n": big.n,
-                 "points": sum(len(b) for b in res.branches.values())}
+    out.stats = {"wall": time.perf_counter() - wall0, "n": big.n, "points": sum(len(b) for b in res.branches.values())}
     return out
 
 
@@ -438,8 +560,15 @@ class TwoParameterFamily:
     solved (so the twist clamps follow K').  Caches are bounded.
     """
 
-    def __init__(self, model: Model, p1: str, p2: str, constraints: Constraints,
-                 solver: SteadySolver | None = None, cache: int = 24) -> None:
+    def __init__(
+        self,
+        model: Model,
+        p1: str,
+        p2: str,
+        constraints: Constraints,
+        solver: SteadySolver | None = None,
+        cache: int = 24,
+    ) -> None:
         self.model, self.p1, self.p2, self.constraints = model, p1, p2, constraints
         self.solver = solver or SteadySolver()
         self.cache = int(cache)
@@ -542,17 +671,51 @@ class Curve:
         return np.array([self.family.X(y, a, b) for y, a, b in zip(self.curve.states, self.p1, self.p2, strict=True)])
 
 
-def _curve(fam: TwoParameterFamily, kind: str, y0: np.ndarray, a0: float, b0: float, sector, *,
-           p1_range, p2_range, direction: int = 1, ds: float = 0.05, ds_max: float = 0.2, max_steps: int = 400,
-           contact: bool = True, cusp: bool = False, ftol: float = 1e-10) -> Curve:
+def _curve(
+    fam: TwoParameterFamily,
+    kind: str,
+    y0: np.ndarray,
+    a0: float,
+    b0: float,
+    sector,
+    *,
+    p1_range,
+    p2_range,
+    direction: int = 1,
+    ds: float = 0.05,
+    ds_max: float = 0.2,
+    max_steps: int = 400,
+    contact: bool = True,
+    cusp: bool = False,
+    ftol: float = 1e-10,
+) -> Curve:
     m = fam.model
-    opts = dict(p1_range=tuple(p1_range), p2_range=tuple(p2_range), y_scale=m.length_scale,
-                p_scale=(m.parameter_scale(fam.p1), m.parameter_scale(fam.p2)), f_scale=m.force_scale, ftol=ftol)
+    opts = dict(
+        p1_range=tuple(p1_range),
+        p2_range=tuple(p2_range),
+        y_scale=m.length_scale,
+        p_scale=(m.parameter_scale(fam.p1), m.parameter_scale(fam.p2)),
+        f_scale=m.force_scale,
+        ftol=ftol,
+    )
     if sector is not None:
         opts.update(M=fam.sector(sector), grad=fam.sector_gradient(sector))
     evs = [CurveEvent("contact", fam.gap, terminal=True, direction=-1)] if contact else []
-    cv = continue_singular_curve(fam.G, fam.J, None, y0, a0, b0, ds=ds, ds_max=ds_max, max_steps=max_steps,
-                                 direction=direction, events=evs, cusp=cusp and sector is None, **opts)
+    cv = continue_singular_curve(
+        fam.G,
+        fam.J,
+        None,
+        y0,
+        a0,
+        b0,
+        ds=ds,
+        ds_max=ds_max,
+        max_steps=max_steps,
+        direction=direction,
+        events=evs,
+        cusp=cusp and sector is None,
+        **opts,
+    )
     return Curve(kind, fam, cv, sector, opts)
 
 
@@ -561,8 +724,9 @@ def fold_curve(fam: TwoParameterFamily, y0: np.ndarray, p1: float, p2: float, **
     return _curve(fam, "fold", y0, p1, p2, None, **kw)
 
 
-def branch_point_curve(fam: TwoParameterFamily, y0: np.ndarray, p1: float, p2: float,
-                       sector: tuple[int, int], **kw) -> Curve:
+def branch_point_curve(
+    fam: TwoParameterFamily, y0: np.ndarray, p1: float, p2: float, sector: tuple[int, int], **kw
+) -> Curve:
     """The branch point of ``sector`` through (y0, p1) at p2 continued in (p1, p2) (M = the sector block)."""
     return _curve(fam, "branch point", y0, p1, p2, tuple(sector), **kw)
 
@@ -574,8 +738,9 @@ def curve_at(cv: Curve, q: float) -> tuple[float, np.ndarray] | None:
         return None
     i = int(np.argmin(np.abs(c.p2 - q)))
     o = {k: v for k, v in cv.options.items()}
-    one = continue_singular_curve(cv.family.G, cv.family.J, None, c.states[i], float(c.p1[i]), float(q),
-                                  max_steps=0, **o)
+    one = continue_singular_curve(
+        cv.family.G, cv.family.J, None, c.states[i], float(c.p1[i]), float(q), max_steps=0, **o
+    )
     if not len(one):
         return None
     return float(one.p1[0]), one.states[0]
@@ -584,15 +749,33 @@ def curve_at(cv: Curve, q: float) -> tuple[float, np.ndarray] | None:
 # --- studies (the panel kinds ``branch_point`` and ``fold_curve``) ------------------------------------
 
 
-def _start(model: Model, parameter: str, solver: SteadySolver, symmetry: str, p_max: float | None, *,
-           ds_max: float, labels: bool, full_space: bool = False) -> tuple[Continuation, Constraints, float]:
+def _start(
+    model: Model,
+    parameter: str,
+    solver: SteadySolver,
+    symmetry: str,
+    p_max: float | None,
+    *,
+    ds_max: float,
+    labels: bool,
+    full_space: bool = False,
+) -> tuple[Continuation, Constraints, float]:
     """The continuation in ``parameter`` from 0 (the experiments' start state), as ``continuation_study``."""
     r0, c = start_state(model, solver, symmetry)
     m0 = model.with_(**{parameter: 0.0})
     st = solver.solve(m0, r0, c)
     hi = float(p_max or model.parameter_range(parameter)[1])
-    cont = continue_model(m0, parameter, st, p_range=(0.0, hi), ds_max=ds_max, labels=labels,
-                          full_space=full_space, ftol=solver.options.tol, locate_onsets=False)
+    cont = continue_model(
+        m0,
+        parameter,
+        st,
+        p_range=(0.0, hi),
+        ds_max=ds_max,
+        labels=labels,
+        full_space=full_space,
+        ftol=solver.options.tol,
+        locate_onsets=False,
+    )
     return cont, c, hi
 
 
@@ -600,11 +783,23 @@ def _sector_key(s: Sequence[int]) -> str:
     return f"{int(s[0]):+d},{int(s[1]):+d}"
 
 
-def branch_point_study(model: Model, parameter: str, solver: SteadySolver, symmetry: str, *,
-                       p_max: float | None = None, ds_max: float = 0.05, full_space: bool = False,
-                       sectors: Sequence[tuple[int, int]] | None = None, switch_branches: bool = True,
-                       switch_sectors: str = "first", switch_steps: int = 80, switch_ds_max: float = 0.05,
-                       stop_at_return: bool = True, confirm_tol: float = 1e-6) -> ExperimentResult:
+def branch_point_study(
+    model: Model,
+    parameter: str,
+    solver: SteadySolver,
+    symmetry: str,
+    *,
+    p_max: float | None = None,
+    ds_max: float = 0.05,
+    full_space: bool = False,
+    sectors: Sequence[tuple[int, int]] | None = None,
+    switch_branches: bool = True,
+    switch_sectors: str = "first",
+    switch_steps: int = 80,
+    switch_ds_max: float = 0.05,
+    stop_at_return: bool = True,
+    confirm_tol: float = 1e-6,
+) -> ExperimentResult:
     """The symmetric branch from ``parameter`` = 0, its symmetry-breaking branch points and the bifurcating
     branch at the first one (``branch_points``, ``switch``).
 
@@ -617,29 +812,48 @@ def branch_point_study(model: Model, parameter: str, solver: SteadySolver, symme
     """
     out = ExperimentResult()
     wall0 = time.perf_counter()
-    cont, _, hi = _start(model, parameter, solver, symmetry, p_max, ds_max=ds_max, labels=True,
-                         full_space=full_space)
+    cont, _, hi = _start(model, parameter, solver, symmetry, p_max, ds_max=ds_max, labels=True, full_space=full_space)
     unit = model.parameter_unit(parameter)
-    t = Table("symmetric_branch", ["segment", parameter, "X", "stable", "stable_full"],
-              ["0 free/1 held", unit, "length", "bool", "bool"])
+    t = Table(
+        "symmetric_branch",
+        ["segment", parameter, "X", "stable", "stable_full"],
+        ["0 free/1 held", unit, "length", "bool", "bool"],
+    )
     for seg in cont.segments:
         for i, p in enumerate(seg.branch.p):
             lab = seg.branch.labels[i] or {}
-            t.add(seg.kind == "held", p, model.neck_radius(seg.r(i)), float(lab.get("stable", np.nan)),
-                  float(lab.get("stable_full", np.nan)))
+            t.add(
+                seg.kind == "held",
+                p,
+                model.neck_radius(seg.r(i)),
+                float(lab.get("stable", np.nan)),
+                float(lab.get("stable_full", np.nan)),
+            )
     out.tables.append(t)
     t_cont = time.perf_counter() - wall0
     pts = branch_points(cont, sectors, confirm_tol=confirm_tol)
     t_bp = time.perf_counter() - wall0 - t_cont
-    res: dict[str, Any] = {"branch_points": [bp.summary() for bp in pts],
-                           "symmetric_folds": [{parameter: f[parameter], "X": f["X"]} for f in cont.folds]}
-    bt = Table("branch_points", [parameter, "X", "chi1", "chi2", "at_fold", f"{parameter}_eigenvalue_root",
-                                 "difference"], [unit, "length", "1", "1", "bool", unit, unit])
+    res: dict[str, Any] = {
+        "branch_points": [bp.summary() for bp in pts],
+        "symmetric_folds": [{parameter: f[parameter], "X": f["X"]} for f in cont.folds],
+    }
+    bt = Table(
+        "branch_points",
+        [parameter, "X", "chi1", "chi2", "at_fold", f"{parameter}_eigenvalue_root", "difference"],
+        [unit, "length", "1", "1", "bool", unit, unit],
+    )
     for bp in pts:
         for s_ in bp.sectors:
             if s_ != (1, 1):
-                bt.add(bp.p, bp.X, s_[0], s_[1], bp.at_fold, bp.confirmed_by.get(parameter, np.nan),
-                       bp.confirmed_by.get("difference", np.nan))
+                bt.add(
+                    bp.p,
+                    bp.X,
+                    s_[0],
+                    s_[1],
+                    bp.at_fold,
+                    bp.confirmed_by.get(parameter, np.nan),
+                    bp.confirmed_by.get("difference", np.nan),
+                )
     out.tables.append(bt)
     bp = primary(pts)
     out.stats.update(time_continuation=t_cont, time_branch_points=t_bp)
@@ -647,11 +861,18 @@ def branch_point_study(model: Model, parameter: str, solver: SteadySolver, symme
         res.update({f"branch_point_{parameter}": None, "bifurcation": None})
         out.results = res
         return out
-    res.update({f"branch_point_{parameter}": bp.p, "branch_point_X": bp.X, "branch_point_sector": list(bp.sector),
-                "branch_point_sectors": [list(s_) for s_ in bp.sectors],
-                "branch_point_eigenvalues": {_sector_key(s_): v for s_, v in bp.eigenvalues.items()},
-                "branch_point_confirmed_by": bp.confirmed_by, "branch_point_residual": bp.residual,
-                "branch_point_degenerate": len([s_ for s_ in bp.sectors if s_ != (1, 1)]) > 1})
+    res.update(
+        {
+            f"branch_point_{parameter}": bp.p,
+            "branch_point_X": bp.X,
+            "branch_point_sector": list(bp.sector),
+            "branch_point_sectors": [list(s_) for s_ in bp.sectors],
+            "branch_point_eigenvalues": {_sector_key(s_): v for s_, v in bp.eigenvalues.items()},
+            "branch_point_confirmed_by": bp.confirmed_by,
+            "branch_point_residual": bp.residual,
+            "branch_point_degenerate": len([s_ for s_ in bp.sectors if s_ != (1, 1)]) > 1,
+        }
+    )
     mt = Table("critical_mode", ["i", "dx", "dy", "dz"], ["1", "length", "length", "length"])
     idx = np.arange(1, bp.mode_full.shape[0] + 1)
     mt.extend(np.column_stack([idx, bp.mode_full / np.abs(bp.mode_full).max()]))
@@ -660,12 +881,16 @@ def branch_point_study(model: Model, parameter: str, solver: SteadySolver, symme
     if switch_branches:
         secs = [s_ for s_ in bp.sectors if s_ != (1, 1)]
         secs = secs[:1] if switch_sectors == "first" else secs
-        st_ = Table("bifurcating_branch", ["chi1", "chi2", "side", parameter, "X", "amplitude", "stable"],
-                    ["1", "1", "1", unit, "length", "length", "bool"])
+        st_ = Table(
+            "bifurcating_branch",
+            ["chi1", "chi2", "side", parameter, "X", "amplitude", "stable"],
+            ["1", "1", "1", unit, "length", "length", "bool"],
+        )
         sw_all = {}
         for s_ in secs:
-            sw = switch(bp, s_, max_steps=switch_steps, ds_max=switch_ds_max, p_range=(0.0, hi),
-                        stop_at_return=stop_at_return)
+            sw = switch(
+                bp, s_, max_steps=switch_steps, ds_max=switch_ds_max, p_range=(0.0, hi), stop_at_return=stop_at_return
+            )
             sw_all[_sector_key(s_)] = sw.summary()
             for side, br in sw.result.branches.items():
                 stable = br.stable
@@ -675,9 +900,17 @@ def branch_point_study(model: Model, parameter: str, solver: SteadySolver, symme
         out.tables.append(st_)
         first = sw_all[_sector_key(secs[0])]
         labels = {v["bifurcation"] for v in sw_all.values()}
-        res.update({"bifurcation": first["bifurcation"] if len(labels) == 1 else "mixed: " + ", ".join(
-            f"{k} {v['bifurcation']}" for k, v in sw_all.items()), "a2": first["a2"], "a2_scaled": first["a2_scaled"],
-            "a2_normal_form": first["a2_normal_form"], "bifurcating": sw_all})
+        res.update(
+            {
+                "bifurcation": first["bifurcation"]
+                if len(labels) == 1
+                else "mixed: " + ", ".join(f"{k} {v['bifurcation']}" for k, v in sw_all.items()),
+                "a2": first["a2"],
+                "a2_scaled": first["a2_scaled"],
+                "a2_normal_form": first["a2_normal_form"],
+                "bifurcating": sw_all,
+            }
+        )
     else:
         res["bifurcation"] = None
     out.results = res
@@ -685,11 +918,24 @@ def branch_point_study(model: Model, parameter: str, solver: SteadySolver, symme
     return out
 
 
-def fold_curve_study(model: Model, parameter: str, second: str, p2_range: tuple[float, float],
-                     solver: SteadySolver, symmetry: str, *, p_max: float | None = None, grid: Sequence[float] = (),
-                     ds: float = 0.05, ds_max: float = 0.2, max_steps: int = 400, X_points: int = 40,
-                     branch_point: bool = False, branch_point_check: Sequence[float] = (),
-                     progress=no_progress) -> ExperimentResult:
+def fold_curve_study(
+    model: Model,
+    parameter: str,
+    second: str,
+    p2_range: tuple[float, float],
+    solver: SteadySolver,
+    symmetry: str,
+    *,
+    p_max: float | None = None,
+    grid: Sequence[float] = (),
+    ds: float = 0.05,
+    ds_max: float = 0.2,
+    max_steps: int = 400,
+    X_points: int = 40,
+    branch_point: bool = False,
+    branch_point_check: Sequence[float] = (),
+    progress=no_progress,
+) -> ExperimentResult:
     """The fold of the branch in ``parameter`` continued in ``second`` over ``p2_range`` (and optionally the
     first branch point), from the one-parameter continuation at ``second`` = p2_range[0].
 
@@ -720,16 +966,29 @@ def fold_curve_study(model: Model, parameter: str, second: str, p2_range: tuple[
     ft.extend(np.column_stack([cv.p2, cv.p1, cv.X(), cv.curve.s]))
     out.tables.append(ft)
     c_ = cv.curve
-    res: dict[str, Any] = {"fold_curve": {"status": c_.status.name, "message": c_.message, "points": len(c_),
-                                          f"{second}_first": float(c_.p2[0]), f"{second}_last": float(c_.p2[-1]),
-                                          f"{parameter}_first": float(c_.p1[0]),
-                                          f"{parameter}_last": float(c_.p1[-1]),
-                                          "max_abs_g": float(np.max(np.abs(c_.g)))}}
+    res: dict[str, Any] = {
+        "fold_curve": {
+            "status": c_.status.name,
+            "message": c_.message,
+            "points": len(c_),
+            f"{second}_first": float(c_.p2[0]),
+            f"{second}_last": float(c_.p2[-1]),
+            f"{parameter}_first": float(c_.p1[0]),
+            f"{parameter}_last": float(c_.p1[-1]),
+            "max_abs_g": float(np.max(np.abs(c_.g))),
+        }
+    }
     hits = c_.hits("contact")
     if hits:
         h = hits[0]
-        res.update({f"cusp_{second}": h.p2, f"cusp_{second}_scaled": h.p2 / model.parameter_scale(second),
-                    f"cusp_{parameter}": h.p1, "cusp_X": fam.X(h.y, h.p1, h.p2)})
+        res.update(
+            {
+                f"cusp_{second}": h.p2,
+                f"cusp_{second}_scaled": h.p2 / model.parameter_scale(second),
+                f"cusp_{parameter}": h.p1,
+                "cusp_X": fam.X(h.y, h.p1, h.p2),
+            }
+        )
     else:
         res[f"cusp_{second}"] = None
     if grid:
@@ -746,8 +1005,14 @@ def fold_curve_study(model: Model, parameter: str, second: str, p2_range: tuple[
             rows.append({second: float(v), "curve": a, "grid": g, "difference": d})
             gt.add(v, *[np.nan if x is None else x for x in (a, g, d)])
         out.tables.append(gt)
-        res.update({"grid": rows, "grid_max_difference": max(diffs) if diffs else None,
-                    "grid_points_compared": len(diffs), "grid_consistent": bool(consistent)})
+        res.update(
+            {
+                "grid": rows,
+                "grid_max_difference": max(diffs) if diffs else None,
+                "grid_points_compared": len(diffs),
+                "grid_consistent": bool(consistent),
+            }
+        )
         out.stats["time_grid"] = time.perf_counter() - wall0 - out.stats["time_fold_curve"]
     if branch_point:
         t0 = time.perf_counter()
@@ -759,10 +1024,17 @@ def fold_curve_study(model: Model, parameter: str, second: str, p2_range: tuple[
         bt.extend(np.column_stack([bc.p2, bc.p1, bc.X(), bc.curve.s]))
         out.tables.append(bt)
         b_ = bc.curve
-        res["branch_point_curve"] = {"sector": list(bp.sector), "status": b_.status.name, "message": b_.message,
-                                     "points": len(b_), f"{second}_first": float(b_.p2[0]),
-                                     f"{second}_last": float(b_.p2[-1]), f"{parameter}_first": float(b_.p1[0]),
-                                     f"{parameter}_last": float(b_.p1[-1]), "max_abs_g": float(np.max(np.abs(b_.g)))}
+        res["branch_point_curve"] = {
+            "sector": list(bp.sector),
+            "status": b_.status.name,
+            "message": b_.message,
+            "points": len(b_),
+            f"{second}_first": float(b_.p2[0]),
+            f"{second}_last": float(b_.p2[-1]),
+            f"{parameter}_first": float(b_.p1[0]),
+            f"{parameter}_last": float(b_.p1[-1]),
+            "max_abs_g": float(np.max(np.abs(b_.g))),
+        }
         if branch_point_check:
             ct = Table("branch_point_check", [second, "curve", "located", "difference"], [u2, u1, u1, u1])
             rows, diffs = [], []
@@ -778,8 +1050,7 @@ def fold_curve_study(model: Model, parameter: str, second: str, p2_range: tuple[
                 rows.append({second: float(v), "curve": a, "located": g, "difference": d})
                 ct.add(v, *[np.nan if x is None else x for x in (a, g, d)])
             out.tables.append(ct)
-            res.update({"branch_point_check": rows,
-                        "branch_point_check_max_difference": max(diffs) if diffs else None})
+            res.update({"branch_point_check": rows, "branch_point_check_max_difference": max(diffs) if diffs else None})
         out.stats["time_branch_point_curve"] = time.perf_counter() - t0
     res["references_solved"] = fam.counts["references"]
     out.results = res

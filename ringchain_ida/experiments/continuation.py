@@ -86,8 +86,17 @@ class ModelFamily:
 
     def corrector(self, ftol: float = 1e-10, max_iters: int = 8) -> BorderedCorrector:
         m = self.model
-        return BorderedCorrector(self.G, self.J, self.n, self.Gp, y_scale=m.length_scale,
-                                 p_scale=self.p_scale, f_scale=m.force_scale, ftol=ftol, max_iters=max_iters)
+        return BorderedCorrector(
+            self.G,
+            self.J,
+            self.n,
+            self.Gp,
+            y_scale=m.length_scale,
+            p_scale=self.p_scale,
+            f_scale=m.force_scale,
+            ftol=ftol,
+            max_iters=max_iters,
+        )
 
     def shape_problem(self, p: float) -> Problem:
         """The problem whose map y -> r and Jacobian hold at p (an affine parameter changes neither)."""
@@ -151,12 +160,24 @@ class Continuation:
 
     def summary(self) -> dict:
         strip = lambda d: {k: v for k, v in d.items() if k != "r"}  # noqa: E731
-        return {"parameter": self.parameter, "folds": [strip(f) for f in self.folds],
-                "contacts": [strip(c) for c in self.contacts], "releases": [strip(r) for r in self.releases],
-                "symmetry_breaking": self.disagreements,
-                "segments": [{"kind": s.kind, "points": len(s.branch), "status": s.branch.status,
-                              "p_first": s.branch.p[0], "p_last": s.branch.p[-1]} for s in self.segments],
-                "stats": self.stats}
+        return {
+            "parameter": self.parameter,
+            "folds": [strip(f) for f in self.folds],
+            "contacts": [strip(c) for c in self.contacts],
+            "releases": [strip(r) for r in self.releases],
+            "symmetry_breaking": self.disagreements,
+            "segments": [
+                {
+                    "kind": s.kind,
+                    "points": len(s.branch),
+                    "status": s.branch.status,
+                    "p_first": s.branch.p[0],
+                    "p_last": s.branch.p[-1],
+                }
+                for s in self.segments
+            ],
+            "stats": self.stats,
+        }
 
 
 def _hit_record(seg: Segment, h: Hit, parameter: str) -> dict:
@@ -165,8 +186,9 @@ def _hit_record(seg: Segment, h: Hit, parameter: str) -> dict:
     return {parameter: h.p, "X": m.neck_radius(r), "r": r, "segment": seg.kind, "half_distance": m.half_distance(r)}
 
 
-def _chord_point(corr: BorderedCorrector, ya: np.ndarray, pa: float, yb: np.ndarray, pb: float,
-                 w: float) -> tuple[np.ndarray, float]:
+def _chord_point(
+    corr: BorderedCorrector, ya: np.ndarray, pa: float, yb: np.ndarray, pb: float, w: float
+) -> tuple[np.ndarray, float]:
     """The branch point whose projection on the chord a -> b is at fraction w (a short chord)."""
     dy, dp = yb - ya, pb - pa
     nrm = corr.norm(dy, dp)
@@ -177,8 +199,12 @@ def _as_point(res) -> tuple[np.ndarray, float]:
     return res.y, res.p
 
 
-def _disagreements(seg: Segment, parameter: str, corr: BorderedCorrector | None = None,
-                   labeller: Callable[[np.ndarray, float], dict] | None = None) -> list[dict]:
+def _disagreements(
+    seg: Segment,
+    parameter: str,
+    corr: BorderedCorrector | None = None,
+    labeller: Callable[[np.ndarray, float], dict] | None = None,
+) -> list[dict]:
     """Where the symmetric and the full-space labels disagree (intervals of branch points).
 
     The symmetric subspace is invariant, so the only disagreement is a symmetry-breaking
@@ -195,9 +221,15 @@ def _disagreements(seg: Segment, parameter: str, corr: BorderedCorrector | None 
             continue
         differ = bool(lab["stable"]) and not lab["stable_full"]
         if differ and cur is None:
-            cur = {"segment": seg.kind, f"{parameter}_from": b.p[i], "X_from": b.observable[i],
-                   "kind": "symmetry-breaking instability", "leading_full": lab["leading_full"],
-                   "onset_between": [b.p[i - 1], b.p[i]] if i > 0 else None, "onset": None}
+            cur = {
+                "segment": seg.kind,
+                f"{parameter}_from": b.p[i],
+                "X_from": b.observable[i],
+                "kind": "symmetry-breaking instability",
+                "leading_full": lab["leading_full"],
+                "onset_between": [b.p[i - 1], b.p[i]] if i > 0 else None,
+                "onset": None,
+            }
             prev = labs[i - 1] if i > 0 else None
             if corr is not None and labeller is not None and prev and prev.get("stable_full"):
                 ya, pa, yb, pb = b.states[i - 1], b.p[i - 1], b.states[i], b.p[i]
@@ -207,6 +239,7 @@ def _disagreements(seg: Segment, parameter: str, corr: BorderedCorrector | None 
                     lab = labeller(yb, pb)
                     cur["leading_full"] = lab["leading_full"]
                 if ya is not None and yb is not None:
+
                     def g(w: float, ya=ya, pa=pa, yb=yb, pb=pb) -> float:
                         return labeller(*_chord_point(corr, ya, pa, yb, pb, w))["leading_full"]
 
@@ -224,8 +257,9 @@ def _disagreements(seg: Segment, parameter: str, corr: BorderedCorrector | None 
     return out
 
 
-def _held_start(fam: ModelFamily, corr: BorderedCorrector, y: np.ndarray, p: float, delta: float,
-                parameter: str, tries: int = 8) -> tuple[tuple[np.ndarray, float], dict | None]:
+def _held_start(
+    fam: ModelFamily, corr: BorderedCorrector, y: np.ndarray, p: float, delta: float, parameter: str, tries: int = 8
+) -> tuple[tuple[np.ndarray, float], dict | None]:
     """At the start of a held segment: the tangent oriented into the held region, and the release.
 
     The release threshold (outward force = 0) lies at or next to the contact point; it is
@@ -247,9 +281,15 @@ def _held_start(fam: ModelFamily, corr: BorderedCorrector, y: np.ndarray, p: flo
             s_r = root(f, -delta, delta, fm, fp, 1e-14) if f0 != 0.0 else 0.0
             y_r, p_r = arc.point(s_r)
             r = fam.full(y_r, p_r)
-            rec = {parameter: p_r, "X": fam.model.neck_radius(r), "r": r, "segment": "held",
-                   "half_distance": fam.model.half_distance(r), "outward_force": fam.outward_force(y_r, p_r),
-                   "located": "on the held branch at the contact point"}
+            rec = {
+                parameter: p_r,
+                "X": fam.model.neck_radius(r),
+                "r": r,
+                "segment": "held",
+                "half_distance": fam.model.half_distance(r),
+                "outward_force": fam.outward_force(y_r, p_r),
+                "located": "on the held branch at the contact point",
+            }
             break
         delta *= 2.0
     if fp > fm:  # orient into the held region (outward force decreasing)
@@ -257,8 +297,9 @@ def _held_start(fam: ModelFamily, corr: BorderedCorrector, y: np.ndarray, p: flo
     return t, rec
 
 
-def _free_start(fam: ModelFamily, corr: BorderedCorrector, y: np.ndarray, p: float,
-                delta: float) -> tuple[np.ndarray, float]:
+def _free_start(
+    fam: ModelFamily, corr: BorderedCorrector, y: np.ndarray, p: float, delta: float
+) -> tuple[np.ndarray, float]:
     """At the start of a free segment (just released): the tangent oriented into x_1 > 0."""
     t = corr.tangent(y, p, direction=1)
     arc = Arc(corr, y, p, t)
@@ -336,20 +377,35 @@ def continue_model(
                 if rel is not None:
                     out.releases.append(rel)
                     if pending_contact == "approached":
-                        out.contacts.append({**rel, "segment": "free",
-                                             "located": "approached; at the held branch's release point"})
+                        out.contacts.append(
+                            {**rel, "segment": "free", "located": "approached; at the held branch's release point"}
+                        )
             else:
                 tangent0 = _free_start(fam, corr, y, p, 0.1 * ds)
         evs = []
         if contact:
-            evs = [Event("release", fam.outward_force, True, +1) if kind == "held"
-                   else Event("contact", fam.gap, True, -1)]
-        br = pseudo_arclength(fam.G, fam.J, fam.Gp, y, p, ds=ds, ds_min=ds_min, ds_max=ds_max, p_range=p_range,
-                              max_steps=max_steps, direction=direction, events=evs,
-                              stability=fam.labeller(full_space, k) if labels else None,
-                              hit_stability=fam.labeller(full_space, k, track=False) if labels else None,
-                              observable=fam.X,
-                              corrector=corr, tangent0=tangent0)
+            evs = [
+                Event("release", fam.outward_force, True, +1) if kind == "held" else Event("contact", fam.gap, True, -1)
+            ]
+        br = pseudo_arclength(
+            fam.G,
+            fam.J,
+            fam.Gp,
+            y,
+            p,
+            ds=ds,
+            ds_min=ds_min,
+            ds_max=ds_max,
+            p_range=p_range,
+            max_steps=max_steps,
+            direction=direction,
+            events=evs,
+            stability=fam.labeller(full_space, k) if labels else None,
+            hit_stability=fam.labeller(full_space, k, track=False) if labels else None,
+            observable=fam.X,
+            corrector=corr,
+            tangent0=tangent0,
+        )
         seg = Segment(kind, fam, br)
         out.segments.append(seg)
         for f_ in br.folds:
@@ -358,11 +414,13 @@ def continue_model(
             if e.kind == "contact":
                 out.contacts.append({**_hit_record(seg, e, parameter), "located": "event on the free branch"})
             elif e.kind == "release":
-                out.releases.append({**_hit_record(seg, e, parameter), "outward_force": e.value,
-                                     "located": "event on the held branch"})
+                out.releases.append(
+                    {**_hit_record(seg, e, parameter), "outward_force": e.value, "located": "event on the held branch"}
+                )
         if full_space and labels:
-            out.disagreements += _disagreements(seg, parameter, corr if locate_onsets else None,
-                                                fam.labeller(True, k, track=False))
+            out.disagreements += _disagreements(
+                seg, parameter, corr if locate_onsets else None, fam.labeller(True, k, track=False)
+            )
         if not contact:
             break
         if kind == "free":
@@ -379,6 +437,9 @@ def continue_model(
         r, p = seg.r(len(br) - 1).copy(), br.p[-1]
         if kind == "held":  # the located contact: the held coordinates onto the axis exactly
             r = contacts.snap_onto_hold(model, base, r)
-    out.stats = {"wall": time.perf_counter() - wall0, "points": sum(len(s.branch) for s in out.segments),
-                 "segments": [s.branch.stats for s in out.segments]}
+    out.stats = {
+        "wall": time.perf_counter() - wall0,
+        "points": sum(len(s.branch) for s in out.segments),
+        "segments": [s.branch.stats for s in out.segments],
+    }
     return out

@@ -83,9 +83,18 @@ class Trajectory:
 Observer = Callable[[float, np.ndarray, bool], None]
 
 
-def _integrate(model: Model, r0: np.ndarray, constraints: Constraints, observer: Observer, *,
-               tol: float, rtol: float, linsolver: str, t_max: float | None, max_switches: int = 20,
-               ) -> tuple[str, list[dict], np.ndarray, int, Constraints]:
+def _integrate(
+    model: Model,
+    r0: np.ndarray,
+    constraints: Constraints,
+    observer: Observer,
+    *,
+    tol: float,
+    rtol: float,
+    linsolver: str,
+    t_max: float | None,
+    max_switches: int = 20,
+) -> tuple[str, list[dict], np.ndarray, int, Constraints]:
     """Relax from r0 through the contact rule (``contacts.follow``); observer(t, r, held) after every step.
 
     Returns (status, events, final state, internal steps).
@@ -101,15 +110,15 @@ def _integrate(model: Model, r0: np.ndarray, constraints: Constraints, observer:
             observer(t0 + t, problem.full(y), held)
 
         remaining = 1e9 if t_max is None else max(limit - t0, 0.0)
-        rr = relax(problem, problem.free(r), tol=tol, rtol=rtol, linsolver=linsolver, t_max=remaining,
-                   observer=obs)
+        rr = relax(problem, problem.free(r), tol=tol, rtol=rtol, linsolver=linsolver, t_max=remaining, observer=obs)
         clock["steps"] += rr.stats.get("steps", 0)
         clock["t0"] += rr.t
         if isinstance(rr.status, contacts.Switch):
             events.append({"kind": rr.status.kind, "t": clock["t0"], "what": contacts.describe(rr.status.what)})
         elif rr.status == "t_max" and t_max is None:
-            raise SolverError("relax (CVODE)", None,
-                              f"not steady by t = {clock['t0']:.3g} (residual {rr.residual:.2e})")
+            raise SolverError(
+                "relax (CVODE)", None, f"not steady by t = {clock['t0']:.3g} (residual {rr.residual:.2e})"
+            )
         return rr.status, problem.full(rr.y)
 
     status, problem, r = contacts.follow(model, r0, constraints, run, max_switches=max_switches)
@@ -141,10 +150,20 @@ def frame_times(trace: np.ndarray, frames: int, spacing: str, t_max: float | Non
     return out
 
 
-def record(model: Model, r0: np.ndarray, constraints: Constraints, *, frames: int = 60,
-           spacing: str = "linear", t_max: float | None = None, tol: float = 1e-7, rtol: float = 1e-8,
-           linsolver: str = "auto", reference: np.ndarray | None = None,
-           max_switches: int = 20) -> Trajectory:
+def record(
+    model: Model,
+    r0: np.ndarray,
+    constraints: Constraints,
+    *,
+    frames: int = 60,
+    spacing: str = "linear",
+    t_max: float | None = None,
+    tol: float = 1e-7,
+    rtol: float = 1e-8,
+    linsolver: str = "auto",
+    reference: np.ndarray | None = None,
+    max_switches: int = 20,
+) -> Trajectory:
     """The relaxation of ``r0`` under ``model`` (contact/release followed), at ``frames`` output times.
 
     ``reference``: a state whose distance max_i |r_i(t) - reference_i| is recorded at every step.
@@ -189,12 +208,23 @@ def record(model: Model, r0: np.ndarray, constraints: Constraints, *, frames: in
     for k in range(prev["k"], frames):  # frames at or beyond the last step: the final state
         states[k], held[k] = prev["r"], prev["h"]
     stats = {"trajectory_steps": steps, "trajectory_wall": time.perf_counter() - wall0}
-    return Trajectory(model, times, states, held, trace, events, status, stats, c_end,
-                      np.asarray(dev, float) if reference is not None else None)
+    return Trajectory(
+        model,
+        times,
+        states,
+        held,
+        trace,
+        events,
+        status,
+        stats,
+        c_end,
+        np.asarray(dev, float) if reference is not None else None,
+    )
 
 
-def prepare(model: Model, parameter: str, value: float, solver: SteadySolver, symmetry: str,
-            step: float = 0.05) -> SteadyState:
+def prepare(
+    model: Model, parameter: str, value: float, solver: SteadySolver, symmetry: str, step: float = 0.05
+) -> SteadyState:
     """The steady state at ``parameter = value``, reached quasi-statically from 0 in ``step``s."""
     r0, c = start_state(model, solver, symmetry)
     st = solver.solve(model.with_(**{parameter: 0.0}), r0, c)
@@ -211,8 +241,9 @@ def prepare(model: Model, parameter: str, value: float, solver: SteadySolver, sy
 PERTURBATIONS = ("none", "mode", "random")
 
 
-def leading_mode(model: Model, r: np.ndarray, constraints: Constraints,
-                 sector: tuple[int, int] | None = None) -> tuple[np.ndarray, float, tuple[int, int]]:
+def leading_mode(
+    model: Model, r: np.ndarray, constraints: Constraints, sector: tuple[int, int] | None = None
+) -> tuple[np.ndarray, float, tuple[int, int]]:
     """The leading eigenmode of the full-space Jacobian at the symmetric state r: (displacement (n_sites, 3)
     with max |.| = 1, its eigenvalue, its sector).  By default the sector of the leading rate (the first
     of tied ones, ``stability.label``); the mode is computed in that sector's unknowns and mapped back."""
@@ -252,11 +283,25 @@ def _growth_rate(dev: np.ndarray, a0: float, scale: float) -> float | None:
     return float(np.polyfit(t[ok], np.log(d[ok]), 1)[0])
 
 
-def movie_study(model: Model, parameter: str, from_value: float, to_value: float, solver: SteadySolver,
-                symmetry: str, *, frames: int = 60, spacing: str = "linear", t_max: float | None = None,
-                ramp_step: float = 0.05, tol: float | None = None, trajectory_symmetry: str | None = None,
-                perturbation: str = "none", amplitude: float = 1e-3, seed: int = 1,
-                mode_sector: tuple[int, int] | None = None) -> ExperimentResult:
+def movie_study(
+    model: Model,
+    parameter: str,
+    from_value: float,
+    to_value: float,
+    solver: SteadySolver,
+    symmetry: str,
+    *,
+    frames: int = 60,
+    spacing: str = "linear",
+    t_max: float | None = None,
+    ramp_step: float = 0.05,
+    tol: float | None = None,
+    trajectory_symmetry: str | None = None,
+    perturbation: str = "none",
+    amplitude: float = 1e-3,
+    seed: int = 1,
+    mode_sector: tuple[int, int] | None = None,
+) -> ExperimentResult:
     """The steady state at ``from_value`` relaxing after the parameter is set to ``to_value``.
 
     The trajectory ends when max|dr/dt| <= ``tol`` x force scale (default ``END_TOL``, or the
@@ -285,24 +330,44 @@ def movie_study(model: Model, parameter: str, from_value: float, to_value: float
     if perturbation != "none":
         p0 = Problem(target, c0)
         r0 = p0.full(p0.free(r0))  # the perturbation in the trajectory's unknowns
-    traj = record(target, r0, c0, frames=frames, spacing=spacing, t_max=t_max,
-                  tol=min(END_TOL, solver.options.relax_tol) if tol is None else tol, rtol=solver.options.rtol,
-                  linsolver=solver.options.linsolver, reference=start.r if perturbation != "none" else None,
-                  max_switches=solver.options.max_switches)
+    traj = record(
+        target,
+        r0,
+        c0,
+        frames=frames,
+        spacing=spacing,
+        t_max=t_max,
+        tol=min(END_TOL, solver.options.relax_tol) if tol is None else tol,
+        rtol=solver.options.rtol,
+        linsolver=solver.options.linsolver,
+        reference=start.r if perturbation != "none" else None,
+        max_switches=solver.options.max_switches,
+    )
     unit = model.parameter_unit(parameter)
-    ft = Table("frames", ["frame", "t", "X", "r", "held", parameter], ["1", "time", "length", "length", "bool",
-                                                                       unit])
+    ft = Table("frames", ["frame", "t", "X", "r", "held", parameter], ["1", "time", "length", "length", "bool", unit])
     for k, (t, r, h) in enumerate(zip(traj.times, traj.states, traj.held, strict=True)):
         ft.add(k, t, model.neck_radius(r), model.half_distance(r), h, to_value)
     tt = Table("trace", ["t", "X", "r", "held", "path_length"], ["time", "length", "length", "bool", "length"])
     tt.rows = traj.trace.tolist()
     contact = next((e["t"] for e in traj.events if e["kind"] == "contact"), None)
-    res = {"parameter": parameter, "from_value": from_value, "to_value": to_value,
-           "X_start": start.X, "r_start": start.half_distance, "held_start": start.held,
-           "X_end": model.neck_radius(traj.final), "r_end": model.half_distance(traj.final),
-           "held_end": bool(traj.held[-1]), "t_contact": contact, "t_end": traj.t_end,
-           "status": traj.status, "events": traj.events, "frames": frames, "spacing": spacing,
-           "steps": traj.stats["trajectory_steps"]}
+    res = {
+        "parameter": parameter,
+        "from_value": from_value,
+        "to_value": to_value,
+        "X_start": start.X,
+        "r_start": start.half_distance,
+        "held_start": start.held,
+        "X_end": model.neck_radius(traj.final),
+        "r_end": model.half_distance(traj.final),
+        "held_end": bool(traj.held[-1]),
+        "t_contact": contact,
+        "t_end": traj.t_end,
+        "status": traj.status,
+        "events": traj.events,
+        "frames": frames,
+        "spacing": spacing,
+        "steps": traj.stats["trajectory_steps"],
+    }
     c_end = traj.constraints if traj.constraints is not None else c0
     end = Problem(target, c_end)
     res["residual_end"] = end.residual(end.free(traj.final))
@@ -323,7 +388,15 @@ def movie_study(model: Model, parameter: str, from_value: float, to_value: float
     out.results = res
     out.tables += [ft, tt]
     out.stats.update(traj.stats)
-    out.plot_data = {"times": traj.times, "states": traj.states, "held": traj.held, "trace": traj.trace,
-                     "events": traj.events, "parameter": parameter, "from_value": from_value,
-                     "to_value": to_value, "model": target}
+    out.plot_data = {
+        "times": traj.times,
+        "states": traj.states,
+        "held": traj.held,
+        "trace": traj.trace,
+        "events": traj.events,
+        "parameter": parameter,
+        "from_value": from_value,
+        "to_value": to_value,
+        "model": target,
+    }
     return out

@@ -159,8 +159,9 @@ class FixedXScanner:
                 out.append(float(brentq(lambda X: self.v(X, p), a, b, xtol=1e-12, rtol=1e-13)))
         return sorted(out)
 
-    def fold(self, Xs: np.ndarray, ps: np.ndarray, bracket: tuple[float, float],
-             xtol: float = 1e-8) -> tuple[float, float]:
+    def fold(
+        self, Xs: np.ndarray, ps: np.ndarray, bracket: tuple[float, float], xtol: float = 1e-8
+    ) -> tuple[float, float]:
         """(X_fold, p_fold): the maximum of p*(X), refined from the best scan point.
 
         The maximum must lie strictly inside the scan with finite (converged) neighbours
@@ -171,8 +172,12 @@ class FixedXScanner:
         if not (0 < i < ps.size - 1 and np.isfinite(ps[i - 1]) and np.isfinite(ps[i + 1])):
             raise ValueError(f"the maximum of p*(X) at X = {Xs[i]:.6g} is not bracketed by converged branch points")
         lo, hi = Xs[i - 1], Xs[i + 1]
-        res = minimize_scalar(lambda X: -self.p_star(X, bracket, float(ps[i])), bounds=(min(lo, hi), max(lo, hi)),
-                              method="bounded", options={"xatol": xtol})
+        res = minimize_scalar(
+            lambda X: -self.p_star(X, bracket, float(ps[i])),
+            bounds=(min(lo, hi), max(lo, hi)),
+            method="bounded",
+            options={"xatol": xtol},
+        )
         return float(res.x), float(-res.fun)
 
     def release(self, bracket: tuple[float, float], guess: float | None = None) -> float:
@@ -238,9 +243,18 @@ def _span(X: list[float]) -> str:
     return f"X in [{min(X):.6g}, {max(X):.6g}]"
 
 
-def bracket_fold(sc: FixedXScanner, Xs: np.ndarray, ps: np.ndarray, release: float | None,
-                 bracket: tuple[float, float], X_top: float, *, rounds: int = 12, max_refine: int = 6,
-                 xtol: float = 1e-8) -> FoldSearch:
+def bracket_fold(
+    sc: FixedXScanner,
+    Xs: np.ndarray,
+    ps: np.ndarray,
+    release: float | None,
+    bracket: tuple[float, float],
+    X_top: float,
+    *,
+    rounds: int = 12,
+    max_refine: int = 6,
+    xtol: float = 1e-8,
+) -> FoldSearch:
     """The maximum of p*(X) over the scan and the release point (X = 0, p = ``release``), bracketed.
 
     Accepted only strictly inside the branch with converged (finite) neighbours on both sides.
@@ -278,18 +292,24 @@ def bracket_fold(sc: FixedXScanner, Xs: np.ndarray, ps: np.ndarray, release: flo
             continue
         if rel is not None and i == n - 1:
             if nan_X:
-                out.reason = (f"p*(X) is largest at X = 0 (the release) among the converged points, but the branch "
-                              f"has unconverged points at X = {', '.join(f'{x:.6g}' for x in nan_X[:6])}")
+                out.reason = (
+                    f"p*(X) is largest at X = 0 (the release) among the converged points, but the branch "
+                    f"has unconverged points at X = {', '.join(f'{x:.6g}' for x in nan_X[:6])}"
+                )
                 return out
             out.subcritical = False
-            out.reason = ("p*(X) rises monotonically to the release threshold at X = 0: no fold above the "
-                          f"release (supercritical) in {_span(X)}")
+            out.reason = (
+                "p*(X) rises monotonically to the release threshold at X = 0: no fold above the "
+                f"release (supercritical) in {_span(X)}"
+            )
             return out
         gap = next((j for j in (i - 1, i + 1) if 0 <= j < n and not fin[j]), None)
         if gap is not None:
             if out.refined >= max_refine or abs(pts_X[i] - pts_X[gap]) < 1e-6 * max(X_top, 1e-300):
-                out.reason = (f"the largest p*(X) = {pts_p[i]:.10g} at X = {pts_X[i]:.6g} lies next to "
-                              f"unconverged branch points (X = {pts_X[gap]:.6g}): not a bracketed maximum")
+                out.reason = (
+                    f"the largest p*(X) = {pts_p[i]:.10g} at X = {pts_X[i]:.6g} lies next to "
+                    f"unconverged branch points (X = {pts_X[gap]:.6g}): not a bracketed maximum"
+                )
                 return out
             Xm = 0.5 * (pts_X[i] + pts_X[gap])
             pm = sc.p_star(Xm, bracket, pts_p[i])
@@ -300,8 +320,10 @@ def bracket_fold(sc: FixedXScanner, Xs: np.ndarray, ps: np.ndarray, release: flo
             continue
         if i == 0:
             if X[0] >= X_top * (1 - 1e-9):
-                out.reason = (f"p*(X) is largest at the largest admissible X = {X[0]:.6g} (just below X0): "
-                              f"no maximum bracketed in {_span(X)}")
+                out.reason = (
+                    f"p*(X) is largest at the largest admissible X = {X[0]:.6g} (just below X0): "
+                    f"no maximum bracketed in {_span(X)}"
+                )
                 return out
             new = [X[0] + (X_top - X[0]) * f for f in (0.25, 0.5, 0.75, 1.0)]
             guess, add = p[0], []
@@ -326,8 +348,9 @@ def bracket_fold(sc: FixedXScanner, Xs: np.ndarray, ps: np.ndarray, release: flo
             out.extended += 1
             continue
         hi_X, lo_X, p_i = pts_X[i - 1], pts_X[i + 1], pts_p[i]
-        res = minimize_scalar(lambda x, g=p_i: -sc.p_star(x, bracket, g), bounds=(lo_X, hi_X), method="bounded",
-                              options={"xatol": xtol})
+        res = minimize_scalar(
+            lambda x, g=p_i: -sc.p_star(x, bracket, g), bounds=(lo_X, hi_X), method="bounded", options={"xatol": xtol}
+        )
         fX, fp = float(res.x), float(-res.fun)
         if not np.isfinite(fp) or fp < pts_p[i] - 1e-12 * max(abs(pts_p[i]), 1.0):
             fX, fp = pts_X[i], pts_p[i]  # Brent's end point no better than the scanned maximum
@@ -338,8 +361,9 @@ def bracket_fold(sc: FixedXScanner, Xs: np.ndarray, ps: np.ndarray, release: flo
     return out
 
 
-def confirm_fold(sc: FixedXScanner, found: FoldSearch, p_range: tuple[float, float], *,
-                 ftol: float = 1e-10, max_steps: int = 200) -> dict:
+def confirm_fold(
+    sc: FixedXScanner, found: FoldSearch, p_range: tuple[float, float], *, ftol: float = 1e-10, max_steps: int = 200
+) -> dict:
     """The fold by a second method: pseudo-arclength continuation of the free problem through it.
 
     Starts at the bracketing branch point on the open side (the larger X: a steady state of the
@@ -359,16 +383,32 @@ def confirm_fold(sc: FixedXScanner, found: FoldSearch, p_range: tuple[float, flo
     tol = FOLD_RTOL * max(abs(found.fold_p), scale)
     out: dict = {"method": "continuation", "p": None, "X": None, "difference": None, "tolerance": tol}
     try:
-        br = pseudo_arclength(fam.G, fam.J, fam.Gp, y0, float(p_hi), ds=1e-3, ds_min=1e-9, ds_max=0.02,
-                              p_range=p_range, max_steps=max_steps, direction=+1, events=[past],
-                              observable=fam.X, corrector=corr, keep_states=False)
+        br = pseudo_arclength(
+            fam.G,
+            fam.J,
+            fam.Gp,
+            y0,
+            float(p_hi),
+            ds=1e-3,
+            ds_min=1e-9,
+            ds_max=0.02,
+            p_range=p_range,
+            max_steps=max_steps,
+            direction=+1,
+            events=[past],
+            observable=fam.X,
+            corrector=corr,
+            keep_states=False,
+        )
     except SolverError as exc:
         out["reason"] = f"the confirming continuation failed: {exc}"
         return out
     out["status"] = br.status
     if not br.folds:
-        out["reason"] = (f"the continuation from X = {X_hi:.6g} ({sc.parameter} = {p_hi:.10g}) found no fold "
-                         f"before X = {X_lo:.6g} (status {br.status})")
+        out["reason"] = (
+            f"the continuation from X = {X_hi:.6g} ({sc.parameter} = {p_hi:.10g}) found no fold "
+            f"before X = {X_lo:.6g} (status {br.status})"
+        )
         return out
     f = br.folds[0]
     out.update(p=f.p, X=f.observable, difference=f.p - found.fold_p)
@@ -376,5 +416,6 @@ def confirm_fold(sc: FixedXScanner, found: FoldSearch, p_range: tuple[float, flo
         raise FoldDisagreement(
             f"fold of {sc.parameter}: fixed-X scan {found.fold_p:.12g} (X = {found.fold_X:.8g}) and continuation "
             f"{f.p:.12g} (X = {f.observable:.8g}) differ by {f.p - found.fold_p:.3g}, more than the tolerance "
-            f"{tol:.3g} ({FOLD_RTOL:g} relative)")
+            f"{tol:.3g} ({FOLD_RTOL:g} relative)"
+        )
     return out

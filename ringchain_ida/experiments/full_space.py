@@ -41,19 +41,50 @@ def _key(v: float) -> str:
     return f"{v:g}"
 
 
-def _loop(model: Model, parameter: str, start: float, stop: float, step: float, back_to: float | None,
-          solver: SteadySolver, symmetry: str, *, with_stability: bool, perturb: Perturbation | None,
-          progress, tag: str) -> dict[str, SweepLeg]:
+def _loop(
+    model: Model,
+    parameter: str,
+    start: float,
+    stop: float,
+    step: float,
+    back_to: float | None,
+    solver: SteadySolver,
+    symmetry: str,
+    *,
+    with_stability: bool,
+    perturb: Perturbation | None,
+    progress,
+    tag: str,
+) -> dict[str, SweepLeg]:
     """The loop's legs {"up", "down"} (states kept); a failure raises LegAborted with the legs so far."""
     st = prepare(model, parameter, start, solver, symmetry, step=max(5.0 * abs(step), 0.05))
     legs: dict[str, SweepLeg] = {}
     try:
-        legs["up"] = run_leg(model, parameter, grid(start, stop, step), st, solver, with_stability=with_stability,
-                             keep_states=True, progress=progress, desc=f"{tag} {parameter} up", perturb=perturb)
+        legs["up"] = run_leg(
+            model,
+            parameter,
+            grid(start, stop, step),
+            st,
+            solver,
+            with_stability=with_stability,
+            keep_states=True,
+            progress=progress,
+            desc=f"{tag} {parameter} up",
+            perturb=perturb,
+        )
         if back_to is not None:
-            legs["down"] = run_leg(model, parameter, grid(stop, back_to, -step), legs["up"].last, solver,
-                                   with_stability=with_stability, keep_states=True, progress=progress,
-                                   desc=f"{tag} {parameter} back", perturb=perturb)
+            legs["down"] = run_leg(
+                model,
+                parameter,
+                grid(stop, back_to, -step),
+                legs["up"].last,
+                solver,
+                with_stability=with_stability,
+                keep_states=True,
+                progress=progress,
+                desc=f"{tag} {parameter} back",
+                perturb=perturb,
+            )
     except LegAborted as exc:
         legs["aborted"] = exc.leg
         exc.legs = legs  # type: ignore[attr-defined]
@@ -66,8 +97,11 @@ def rates(model: Model, parameter: str, values: list[float], solver: SteadySolve
     out, sectors, X = {}, {}, {}
     st = None
     for v in sorted(values):
-        st = prepare(model, parameter, v, solver, symmetry, step=0.05) if st is None else \
-            run_leg(model, parameter, [float(v)], st, solver).last
+        st = (
+            prepare(model, parameter, v, solver, symmetry, step=0.05)
+            if st is None
+            else run_leg(model, parameter, [float(v)], st, solver).last
+        )
         lab = label(st.problem, st.r, full_space=True)
         out[_key(v)] = lab.leading_full
         sectors[_key(v)] = [list(s) for s in lab.sectors]
@@ -75,20 +109,56 @@ def rates(model: Model, parameter: str, values: list[float], solver: SteadySolve
     return {"rate": out, "sectors": sectors, "X": X, "rate_scale": model.rate_scale}
 
 
-def full_space_study(model: Model, parameter: str, start: float, stop: float, step: float,
-                     back_to: float | None, solver: SteadySolver, symmetry: str, *, seed: int = 1,
-                     amplitude: float = 1e-4, rates_at: list[float] | None = None, with_stability: bool = True,
-                     progress=no_progress) -> ExperimentResult:
+def full_space_study(
+    model: Model,
+    parameter: str,
+    start: float,
+    stop: float,
+    step: float,
+    back_to: float | None,
+    solver: SteadySolver,
+    symmetry: str,
+    *,
+    seed: int = 1,
+    amplitude: float = 1e-4,
+    rates_at: list[float] | None = None,
+    with_stability: bool = True,
+    progress=no_progress,
+) -> ExperimentResult:
     """The symmetric and the full-space loops, the full-space rates and jumps (module docstring)."""
     out = ExperimentResult()
     perturb = Perturbation(seed, amplitude)
     full_solver = SteadySolver(solver.options.with_(symmetry=FULL))
     loops: dict[str, dict[str, SweepLeg]] = {}
     try:
-        loops["symmetric"] = _loop(model, parameter, start, stop, step, back_to, solver, symmetry,
-                                   with_stability=with_stability, perturb=None, progress=progress, tag="symmetric")
-        loops["full"] = _loop(model, parameter, start, stop, step, back_to, full_solver, FULL,
-                              with_stability=with_stability, perturb=perturb, progress=progress, tag="full space")
+        loops["symmetric"] = _loop(
+            model,
+            parameter,
+            start,
+            stop,
+            step,
+            back_to,
+            solver,
+            symmetry,
+            with_stability=with_stability,
+            perturb=None,
+            progress=progress,
+            tag="symmetric",
+        )
+        loops["full"] = _loop(
+            model,
+            parameter,
+            start,
+            stop,
+            step,
+            back_to,
+            full_solver,
+            FULL,
+            with_stability=with_stability,
+            perturb=perturb,
+            progress=progress,
+            tag="full space",
+        )
     except LegAborted as exc:
         which = "symmetric" if "symmetric" not in loops else "full"
         loops[which] = getattr(exc, "legs", {"aborted": exc.leg})
@@ -157,8 +227,16 @@ def _departure(sym: SweepLeg | None, full: SweepLeg | None, scale: float) -> dic
         if q is not None and (abs(p.r - q.r) > DEPARTURE * scale or p.held != q.held):
             if prev is None:
                 return None
-            return {"leg": "up", "kind": "departure", "from": prev.value, "to": p.value, "X_before": prev.X,
-                    "X_after": p.X, "necks_after": list(p.necks), "holds_after": list(p.holds)}
+            return {
+                "leg": "up",
+                "kind": "departure",
+                "from": prev.value,
+                "to": p.value,
+                "X_before": prev.X,
+                "X_after": p.X,
+                "necks_after": list(p.necks),
+                "holds_after": list(p.holds),
+            }
         prev = p
     return None
 
@@ -179,11 +257,25 @@ def _landing(model: Model, legs: dict[str, SweepLeg], parameter: str, extra: lis
         vals = [p.value for p in leg.points]
         for j in [*[e for e in extra if e["leg"] == name], *leg.jumps]:
             k = vals.index(j["to"])
-            out.append({"leg": name, parameter: j["to"], "kind": j["kind"], "r": leg.states[k],
-                        "necks": j.get("necks_after", [])})
+            out.append(
+                {
+                    "leg": name,
+                    parameter: j["to"],
+                    "kind": j["kind"],
+                    "r": leg.states[k],
+                    "necks": j.get("necks_after", []),
+                }
+            )
         if leg.points:
-            out.append({"leg": name, parameter: leg.points[-1].value, "kind": "end", "r": leg.states[-1],
-                        "necks": leg.points[-1].necks})
+            out.append(
+                {
+                    "leg": name,
+                    parameter: leg.points[-1].value,
+                    "kind": "end",
+                    "r": leg.states[-1],
+                    "necks": leg.points[-1].necks,
+                }
+            )
     return out
 
 
@@ -199,8 +291,11 @@ def _tables(out: ExperimentResult, loops: dict, parameter: str) -> None:
                 row.append(float(len(p.holds)))
                 row.append(float(p.necks[0]) if p.necks else math.nan)
             out.tables.append(t)
-    land = Table("landing_profiles", [parameter, "i", "x", "y", "z", "r_i"],
-                 ["rad" if parameter == "phi0" else "force", "1", "length", "length", "length", "length"])
+    land = Table(
+        "landing_profiles",
+        [parameter, "i", "x", "y", "z", "r_i"],
+        ["rad" if parameter == "phi0" else "force", "1", "length", "length", "length", "length"],
+    )
     for legs in loops.get("full", {}).values():
         vals = [p.value for p in legs.points]
         for j in legs.jumps:
@@ -208,4 +303,3 @@ def _tables(out: ExperimentResult, loops: dict, parameter: str) -> None:
             n = r.shape[0]
             land.extend(np.column_stack([np.full(n, j["to"]), np.arange(1, n + 1), r, np.hypot(r[:, 0], r[:, 2])]))
     out.tables.append(land)
-

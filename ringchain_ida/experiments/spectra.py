@@ -34,13 +34,16 @@ def _circle(model: Model) -> tuple[Model, np.ndarray]:
     r = m.initial_state()
     res = float(np.abs(m.forces(r)).max()) / m.force_scale
     if res > 1e-8:
-        raise ParameterError(f"the shape modes need the circle as the F = 0 equilibrium (K_prime = 0); "
-                             f"the initial state's residual is {res:.2e} x force scale")
+        raise ParameterError(
+            f"the shape modes need the circle as the F = 0 equilibrium (K_prime = 0); "
+            f"the initial state's residual is {res:.2e} x force scale"
+        )
     return m, r
 
 
-def mode_spectrum(model: Model, q_min: int = 2, q_max: int = 20, fit_q_min: int = 8,
-                  fit_q_max: int | None = None) -> ExperimentResult:
+def mode_spectrum(
+    model: Model, q_min: int = 2, q_max: int = 20, fit_q_min: int = 8, fit_q_max: int | None = None
+) -> ExperimentResult:
     """Rates and static stiffness of the circle's modes q_min..q_max; kappa fitted on fit_q_min..fit_q_max."""
     m, r = _circle(model)
     q = np.arange(q_min, q_max + 1, dtype=float)
@@ -60,24 +63,52 @@ def mode_spectrum(model: Model, q_min: int = 2, q_max: int = 20, fit_q_min: int 
 
     kappa_fit = float(least_squares(resid, [kappa_th], x_scale=[kappa_th], xtol=1e-14, ftol=1e-14).x[0])
     fit = m.circle_mode_theory(q, kappa_fit)
-    t = Table("mode_spectrum",
-              ["q", "static", "static_tension", "static_theory", "static_fit", "static_continuum",
-               "bending_measured", "bending_theory", "rate_slowest", "rate_tension"],
-              ["1", *["force/length"] * 7, "1/time", "1/time"])
-    t.extend(np.column_stack([q, static, th["static_tension"], th["static"], fit["static"], th["static_continuum"],
-                              bend, th["static"] - th["static_tension"], -rates, -th["rate_tension"]]))
+    t = Table(
+        "mode_spectrum",
+        [
+            "q",
+            "static",
+            "static_tension",
+            "static_theory",
+            "static_fit",
+            "static_continuum",
+            "bending_measured",
+            "bending_theory",
+            "rate_slowest",
+            "rate_tension",
+        ],
+        ["1", *["force/length"] * 7, "1/time", "1/time"],
+    )
+    t.extend(
+        np.column_stack(
+            [
+                q,
+                static,
+                th["static_tension"],
+                th["static"],
+                fit["static"],
+                th["static_continuum"],
+                bend,
+                th["static"] - th["static_tension"],
+                -rates,
+                -th["rate_tension"],
+            ]
+        )
+    )
     rate_shift = np.abs(rates / th["rate_tension"] - 1.0)
     static_shift = np.abs(static / th["static_tension"] - 1.0)
     out = ExperimentResult()
     out.results = {
-        "kappa_eff_fit": kappa_fit, "kappa_eff_theory": float(kappa_th),
+        "kappa_eff_fit": kappa_fit,
+        "kappa_eff_theory": float(kappa_th),
         "kappa_eff_relative_error": kappa_fit / kappa_th - 1.0,
         "fit_q": [int(fit_q_min), int(fit_q_max)],
         "theory_misfit": float(np.max(np.abs(th["static"][sel] / static[sel] - 1.0))),
         "continuum_misfit": float(np.max(np.abs(th["static_continuum"][sel] / static[sel] - 1.0))),
         "static_bending_share": float(np.max(static_shift[sel])),
         "rate_bending_share": float(np.max(rate_shift[sel])),
-        "rate_shift_at_q_max": float(rate_shift[-1]), "static_shift_at_q_max": float(static_shift[-1]),
+        "rate_shift_at_q_max": float(rate_shift[-1]),
+        "static_shift_at_q_max": float(static_shift[-1]),
     }
     out.tables.append(t)
     return out

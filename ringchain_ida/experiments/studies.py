@@ -28,8 +28,9 @@ def _key(v: float) -> str:
     return f"{v:g}"
 
 
-def _ramp(model: Model, parameter: str, target: float, solver: SteadySolver, symmetry: str,
-          step: float) -> tuple[SteadyState, Constraints]:
+def _ramp(
+    model: Model, parameter: str, target: float, solver: SteadySolver, symmetry: str, step: float
+) -> tuple[SteadyState, Constraints]:
     """The steady state at ``parameter = target``, reached quasi-statically from 0."""
     r0, c = start_state(model, solver, symmetry)
     m0 = model.with_(**{parameter: 0.0})
@@ -42,15 +43,17 @@ def _ramp(model: Model, parameter: str, target: float, solver: SteadySolver, sym
     return st, c
 
 
-def radius_vs_P(model: Model, Ps: list[float], solver: SteadySolver, symmetry: str,
-                scale: float = 1.0) -> ExperimentResult:
+def radius_vs_P(
+    model: Model, Ps: list[float], solver: SteadySolver, symmetry: str, scale: float = 1.0
+) -> ExperimentResult:
     """Fig. 1(b): the relaxed circle radius R(P) against Eq. (3), from a circle of 0.7 R.
 
     ``Ps`` are absolute; the results are keyed by P / ``scale`` (the panel's unit).
     """
     out = ExperimentResult()
-    t = Table("radius", ["P", "R", "R_theory", "R_continuum", "relative_error"],
-              ["force", "length", "length", "length", "1"])
+    t = Table(
+        "radius", ["P", "R", "R_theory", "R_continuum", "relative_error"], ["force", "length", "length", "length", "1"]
+    )
     radius, theo, err = {}, {}, []
     for P in Ps:
         m = model.with_(P=P, F=0.0)
@@ -62,15 +65,25 @@ def radius_vs_P(model: Model, Ps: list[float], solver: SteadySolver, symmetry: s
         radius[_key(P / scale)], theo[_key(P / scale)] = R, R_th
         err.append(e)
         out.plot_data.setdefault("radius_profiles", {})[_key(P / scale)] = st.r[:, :2].tolist()
-    out.results = {"radius": radius, "radius_theory": theo, "max_relative_error": max(err),
-                   "radius_continuum": {_key(P / scale): theory.circle_radius_continuum(model.N, model.K, P)
-                                        for P in Ps}}
+    out.results = {
+        "radius": radius,
+        "radius_theory": theo,
+        "max_relative_error": max(err),
+        "radius_continuum": {_key(P / scale): theory.circle_radius_continuum(model.N, model.K, P) for P in Ps},
+    }
     out.tables.append(t)
     return out
 
 
-def profiles(model: Model, parameter: str, values: list[float], solver: SteadySolver,
-             symmetry: str, step: float = 0.05, scale: float = 1.0) -> ExperimentResult:
+def profiles(
+    model: Model,
+    parameter: str,
+    values: list[float],
+    solver: SteadySolver,
+    symmetry: str,
+    step: float = 0.05,
+    scale: float = 1.0,
+) -> ExperimentResult:
     """Steady profiles at the given values, each continued quasi-statically from the last.
 
     ``values`` and ``step`` are absolute; the results are keyed by value / ``scale``.
@@ -78,8 +91,11 @@ def profiles(model: Model, parameter: str, values: list[float], solver: SteadySo
     out = ExperimentResult()
     st, _ = _ramp(model, parameter, 0.0, solver, symmetry, step)
     prev = 0.0
-    t = Table("profiles", [parameter, "i", "x", "y", "z", "r_i"],
-              [model.parameter_unit(parameter), "1", "length", "length", "length", "length"])
+    t = Table(
+        "profiles",
+        [parameter, "i", "x", "y", "z", "r_i"],
+        [model.parameter_unit(parameter), "1", "length", "length", "length", "length"],
+    )
     summary = {}
     for v in values:
         if v != prev:
@@ -91,20 +107,36 @@ def profiles(model: Model, parameter: str, values: list[float], solver: SteadySo
         rho = np.hypot(rr[:, 0], rr[:, 2])
         idx = np.arange(1, rr.shape[0] + 1)
         t.extend(np.column_stack([np.full(rr.shape[0], float(v)), idx, rr, rho]))
-        summary[_key(v / scale)] = {"X": st.X, "r": st.half_distance, "held": st.held,
-                            "area": geometry.profile_area(rr),
-                            "aspect_ratio": float(np.ptp(rr[:, 1]) / (2.0 * rho.max()))}
+        summary[_key(v / scale)] = {
+            "X": st.X,
+            "r": st.half_distance,
+            "held": st.held,
+            "area": geometry.profile_area(rr),
+            "aspect_ratio": float(np.ptp(rr[:, 1]) / (2.0 * rho.max())),
+        }
         out.plot_data.setdefault("profiles", {})[_key(v / scale)] = rr.tolist()
     out.results = {"profiles": summary}
     out.tables.append(t)
     return out
 
 
-def sweep_study(model: Model, parameter: str, start: float, stop: float, step: float,
-                back_to: float | None, solver: SteadySolver, symmetry: str, *,
-                with_stability: bool = False, accelerate: bool = True, progress=no_progress,
-                ramp_step: float | None = None, scale: float = 1.0,
-                perturb: Perturbation | None = None) -> ExperimentResult:
+def sweep_study(
+    model: Model,
+    parameter: str,
+    start: float,
+    stop: float,
+    step: float,
+    back_to: float | None,
+    solver: SteadySolver,
+    symmetry: str,
+    *,
+    with_stability: bool = False,
+    accelerate: bool = True,
+    progress=no_progress,
+    ramp_step: float | None = None,
+    scale: float = 1.0,
+    perturb: Perturbation | None = None,
+) -> ExperimentResult:
     """Quasi-static sweep start -> stop (-> back_to): the branch, its jumps, grid critical values.
 
     Values are absolute; ``X_up``/``X_down`` are keyed by value / ``scale`` (the panel's unit).
@@ -114,14 +146,33 @@ def sweep_study(model: Model, parameter: str, start: float, stop: float, step: f
     st, _ = _ramp(model, parameter, start, solver, symmetry, ramp_step or 5.0 * abs(step))
     legs: dict[str, object] = {}
     try:
-        up = run_leg(model, parameter, grid(start, stop, step), st, solver, accelerate=accelerate,
-                     with_stability=with_stability, progress=progress, desc=f"{parameter} sweep", perturb=perturb)
+        up = run_leg(
+            model,
+            parameter,
+            grid(start, stop, step),
+            st,
+            solver,
+            accelerate=accelerate,
+            with_stability=with_stability,
+            progress=progress,
+            desc=f"{parameter} sweep",
+            perturb=perturb,
+        )
         legs["up"] = up
         down = None
         if back_to is not None:
-            down = run_leg(model, parameter, grid(stop, back_to, -step), up.last, solver,
-                           accelerate=accelerate, with_stability=with_stability, progress=progress,
-                           desc=f"{parameter} sweep back", perturb=perturb)
+            down = run_leg(
+                model,
+                parameter,
+                grid(stop, back_to, -step),
+                up.last,
+                solver,
+                accelerate=accelerate,
+                with_stability=with_stability,
+                progress=progress,
+                desc=f"{parameter} sweep back",
+                perturb=perturb,
+            )
             legs["down"] = down
     except LegAborted as exc:
         legs["aborted"] = exc.leg
@@ -133,8 +184,12 @@ def sweep_study(model: Model, parameter: str, start: float, stop: float, step: f
     key = f"X_zero_{parameter}"
     held = [p.value for p in up.points if p.held]
     if up.points and up.points[0].held:
-        set_null(res, key, f"the sweep starts beyond the fold: held at its first point ({parameter} = "
-                           f"{up.points[0].value:g}), so where X first reaches 0 is not on the sweep")
+        set_null(
+            res,
+            key,
+            f"the sweep starts beyond the fold: held at its first point ({parameter} = "
+            f"{up.points[0].value:g}), so where X first reaches 0 is not on the sweep",
+        )
     elif held:
         res[key] = held[0]
     else:
@@ -147,8 +202,12 @@ def sweep_study(model: Model, parameter: str, start: float, stop: float, step: f
     if with_stability:
         onset = instability_onset(up)
         if onset is None:
-            set_null(res, "full_space_instability", "no positive full-space eigenvalue on the open branch "
-                                                    "of the up leg (stable in the full space throughout)")
+            set_null(
+                res,
+                "full_space_instability",
+                "no positive full-space eigenvalue on the open branch "
+                "of the up leg (stable in the full space throughout)",
+            )
         else:
             res["full_space_instability"] = onset
     out.results = res
@@ -175,11 +234,25 @@ def _sweep_tables(out: ExperimentResult, legs: dict, parameter: str) -> None:
         out.tables.append(leg_table(f"sweep_{name}", leg, direction))
 
 
-def fixed_x_study(model: Model, parameter: str, curves: list[float], X_min: float | None, X_max: float | None,
-                  X_points: int, solver: SteadySolver, symmetry: str, *,
-                  fold: bool = True, release: bool = True, labels: bool = True,
-                  p_max: float | None = None, progress=no_progress, X_unit: str = "absolute",
-                  scale: float = 1.0, confirm: bool = True) -> ExperimentResult:
+def fixed_x_study(
+    model: Model,
+    parameter: str,
+    curves: list[float],
+    X_min: float | None,
+    X_max: float | None,
+    X_points: int,
+    solver: SteadySolver,
+    symmetry: str,
+    *,
+    fold: bool = True,
+    release: bool = True,
+    labels: bool = True,
+    p_max: float | None = None,
+    progress=no_progress,
+    X_unit: str = "absolute",
+    scale: float = 1.0,
+    confirm: bool = True,
+) -> ExperimentResult:
     """v(X) curves, their zeros, the stationary branch p*(X) with stability, fold and release.
 
     ``X_min``, ``X_max``: the scan's range, in the model's length unit (``X_unit="absolute"``)
@@ -193,17 +266,49 @@ def fixed_x_study(model: Model, parameter: str, curves: list[float], X_min: floa
     """
     out = ExperimentResult()
     try:
-        return _fixed_x(out, model, parameter, curves, X_min, X_max, X_points, solver, symmetry, fold=fold,
-                        release=release, labels=labels, p_max=p_max, progress=progress, X_unit=X_unit,
-                        scale=scale, confirm=confirm)
+        return _fixed_x(
+            out,
+            model,
+            parameter,
+            curves,
+            X_min,
+            X_max,
+            X_points,
+            solver,
+            symmetry,
+            fold=fold,
+            release=release,
+            labels=labels,
+            p_max=p_max,
+            progress=progress,
+            X_unit=X_unit,
+            scale=scale,
+            confirm=confirm,
+        )
     except FoldDisagreement as exc:
         raise ExperimentAborted(str(exc), out) from exc
 
 
-def _fixed_x(out: ExperimentResult, model: Model, parameter: str, curves: list[float], X_min: float | None,
-             X_max: float | None, X_points: int, solver: SteadySolver, symmetry: str, *, fold: bool, release: bool,
-             labels: bool, p_max: float | None, progress, X_unit: str, scale: float,
-             confirm: bool) -> ExperimentResult:
+def _fixed_x(
+    out: ExperimentResult,
+    model: Model,
+    parameter: str,
+    curves: list[float],
+    X_min: float | None,
+    X_max: float | None,
+    X_points: int,
+    solver: SteadySolver,
+    symmetry: str,
+    *,
+    fold: bool,
+    release: bool,
+    labels: bool,
+    p_max: float | None,
+    progress,
+    X_unit: str,
+    scale: float,
+    confirm: bool,
+) -> ExperimentResult:
     r0, c = start_state(model, solver, symmetry)
     sc = FixedXScanner(model, parameter, c, solver, r0)
     X0 = model.neck_radius(r0)  # the neck radius of the untwisted, unforced state
@@ -241,12 +346,17 @@ def _fixed_x(out: ExperimentResult, model: Model, parameter: str, curves: list[f
         found = bracket_fold(sc, Xs, ps, rp, bracket, 0.999 * X0)
     if release:
         if rp is None:
-            set_null(res, f"release_{parameter}",
-                     f"v(0, {parameter}) has no zero for {parameter} in [{bracket[0]:g}, {bracket[1]:g}]")
+            set_null(
+                res,
+                f"release_{parameter}",
+                f"v(0, {parameter}) has no zero for {parameter} in [{bracket[0]:g}, {bracket[1]:g}]",
+            )
             set_null(res, "contact_slope", f"no release threshold (release_{parameter} is null)")
         elif (stat := sc.free_residual(0.0, rp)) > STATIONARY_TOL:
-            why = (f"the fixed-X state at X = 0, {parameter} = {rp:.10g} is not a steady state of the held problem: "
-                   f"residual {stat:.3g} x force scale (> {STATIONARY_TOL:g}; broken symmetry)")
+            why = (
+                f"the fixed-X state at X = 0, {parameter} = {rp:.10g} is not a steady state of the held problem: "
+                f"residual {stat:.3g} x force scale (> {STATIONARY_TOL:g}; broken symmetry)"
+            )
             set_null(res, f"release_{parameter}", why)
             set_null(res, "contact_slope", why)
         else:
@@ -255,13 +365,19 @@ def _fixed_x(out: ExperimentResult, model: Model, parameter: str, curves: list[f
         res.update(model.closed_forms(parameter, sc.state(0.0, 0.0).r if parameter == "phi0" else None))
     if fold:
         _fold_results(res, sc, found, rp, bracket, parameter, release, confirm)
-    bt = Table("stationary_branch", ["X", parameter, "stable", "leading", "stable_full", "leading_full"],
-               ["length", unit, "bool", "1/time", "bool", "1/time"])
+    bt = Table(
+        "stationary_branch",
+        ["X", parameter, "stable", "leading", "stable_full", "leading_full"],
+        ["length", unit, "bool", "1/time", "bool", "1/time"],
+    )
     for X, p in zip(found.X, found.p, strict=True):
         if not np.isfinite(p):
             continue
-        lab = sc.label(float(X), float(p)) if labels else {"stable": np.nan, "leading": np.nan,
-                                                            "stable_full": np.nan, "leading_full": np.nan}
+        lab = (
+            sc.label(float(X), float(p))
+            if labels
+            else {"stable": np.nan, "leading": np.nan, "stable_full": np.nan, "leading_full": np.nan}
+        )
         bt.add(X, p, lab["stable"], lab["leading"], lab["stable_full"], lab["leading_full"])
     unconverged = [float(X) for X, p in zip(found.X, found.p, strict=True) if not np.isfinite(p)]
     if unconverged:
@@ -272,20 +388,34 @@ def _fixed_x(out: ExperimentResult, model: Model, parameter: str, curves: list[f
     return out
 
 
-def _fold_results(res: dict, sc: FixedXScanner, found: FoldSearch, rp: float | None, bracket: tuple[float, float],
-                  parameter: str, release: bool, confirm: bool) -> None:
+def _fold_results(
+    res: dict,
+    sc: FixedXScanner,
+    found: FoldSearch,
+    rp: float | None,
+    bracket: tuple[float, float],
+    parameter: str,
+    release: bool,
+    confirm: bool,
+) -> None:
     """fold_<p>, fold_X, subcritical, hysteresis_width and the fold's confirmation, or nulls with reasons."""
     key = f"fold_{parameter}"
-    res["fold_scan"] = {"X_range": [float(np.min(found.X)), float(np.max(found.X))], "points": int(found.X.size),
-                        "extended": found.extended, "refined": found.refined}
+    res["fold_scan"] = {
+        "X_range": [float(np.min(found.X)), float(np.max(found.X))],
+        "points": int(found.X.size),
+        "extended": found.extended,
+        "refined": found.refined,
+    }
     reason = found.reason
     if found.fold_p is not None:
         stat = max(sc.free_residual(X, p) for X, p in found.neighbours)
         res["fold_stationarity_residual"] = stat
         if stat > STATIONARY_TOL:
-            reason = (f"the fixed-X states next to the maximum {found.fold_p:.10g} (X = {found.fold_X:.6g}) are not "
-                      f"steady states of the model: residual {stat:.3g} x force scale without the fixed-X pins "
-                      f"(> {STATIONARY_TOL:g}): the pins hold the forced sites against a force (broken symmetry)")
+            reason = (
+                f"the fixed-X states next to the maximum {found.fold_p:.10g} (X = {found.fold_X:.6g}) are not "
+                f"steady states of the model: residual {stat:.3g} x force scale without the fixed-X pins "
+                f"(> {STATIONARY_TOL:g}): the pins hold the forced sites against a force (broken symmetry)"
+            )
             found.subcritical = None
     if found.fold_p is not None and confirm and reason is None:
         conf = confirm_fold(sc, found, bracket, ftol=sc.solver.options.tol)
@@ -318,9 +448,17 @@ def _fold_results(res: dict, sc: FixedXScanner, found: FoldSearch, rp: float | N
             set_null(res, "hysteresis_width", reason)
 
 
-def critical_point(model: Model, parameter: str, v: float, driven: str, solver: SteadySolver,
-                   symmetry: str, X_points: int = 40, p_max: float | None = None,
-                   p_max_natural: bool = False) -> dict:
+def critical_point(
+    model: Model,
+    parameter: str,
+    v: float,
+    driven: str,
+    solver: SteadySolver,
+    symmetry: str,
+    X_points: int = 40,
+    p_max: float | None = None,
+    p_max_natural: bool = False,
+) -> dict:
     """Exact fold and release of ``driven`` at ``parameter = v`` (one row of ``critical_study``).
 
     ``p_max`` is absolute, or with ``p_max_natural`` in the natural unit of ``driven`` of this
@@ -330,9 +468,25 @@ def critical_point(model: Model, parameter: str, v: float, driven: str, solver: 
     m = model.with_(**{parameter: int(round(v)) if parameter == "N" else float(v)})
     if p_max is not None and p_max_natural:
         p_max = p_max * m.parameter_scale(driven)
-    r = _fixed_x(ExperimentResult(), m, driven, [], None, None, X_points, solver, symmetry, fold=True, release=True,
-                 labels=False, p_max=p_max, progress=no_progress, X_unit="absolute", scale=1.0,
-                 confirm=True).results
+    r = _fixed_x(
+        ExperimentResult(),
+        m,
+        driven,
+        [],
+        None,
+        None,
+        X_points,
+        solver,
+        symmetry,
+        fold=True,
+        release=True,
+        labels=False,
+        p_max=p_max,
+        progress=no_progress,
+        X_unit="absolute",
+        scale=1.0,
+        confirm=True,
+    ).results
     why = r.get("nulls", {})
     up, lo = r.get(f"fold_{driven}"), r.get(f"release_{driven}")
     if up is not None and lo is not None:
@@ -341,13 +495,25 @@ def critical_point(model: Model, parameter: str, v: float, driven: str, solver: 
         width = 0.0  # supercritical: the hysteresis is closed
     else:
         width = None
-    row = {parameter: float(v), "upper": up, "lower": lo, "fold_X": r.get("fold_X"), "width": width,
-           "contact_slope": r.get("contact_slope"),
-           "theory_NP_2pi": m.closed_forms(driven).get("theory_NP_2pi"),
-           "release_theory": r.get("release_theory"), **_bending(m)}
+    row = {
+        parameter: float(v),
+        "upper": up,
+        "lower": lo,
+        "fold_X": r.get("fold_X"),
+        "width": width,
+        "contact_slope": r.get("contact_slope"),
+        "theory_NP_2pi": m.closed_forms(driven).get("theory_NP_2pi"),
+        "release_theory": r.get("release_theory"),
+        **_bending(m),
+    }
     nulls = {}
-    for k, src in (("upper", f"fold_{driven}"), ("lower", f"release_{driven}"), ("fold_X", "fold_X"),
-                   ("width", "hysteresis_width"), ("contact_slope", "contact_slope")):
+    for k, src in (
+        ("upper", f"fold_{driven}"),
+        ("lower", f"release_{driven}"),
+        ("fold_X", "fold_X"),
+        ("width", "hysteresis_width"),
+        ("contact_slope", "contact_slope"),
+    ):
         if row[k] is None:
             nulls[k] = why.get(src, f"{src} is null")
     for k in ("release_theory", "theory_NP_2pi"):  # closed forms: absent where the model has none
@@ -373,10 +539,21 @@ def _bending(m: Model) -> dict:
     return {} if kb is None else {"kappa_eff": kb, "kappa_eff_over_TR2": kb / m.parameter_scale("kappa")}
 
 
-def critical_study(model: Model, parameter: str, values: list[float], driven: str,
-                   solver: SteadySolver, symmetry: str, progress=no_progress, *, X_points: int = 40,
-                   p_max: float | None = None, p_max_natural: bool = False, refine_closing: bool = False,
-                   executor: Executor | None = None) -> ExperimentResult:
+def critical_study(
+    model: Model,
+    parameter: str,
+    values: list[float],
+    driven: str,
+    solver: SteadySolver,
+    symmetry: str,
+    progress=no_progress,
+    *,
+    X_points: int = 40,
+    p_max: float | None = None,
+    p_max_natural: bool = False,
+    refine_closing: bool = False,
+    executor: Executor | None = None,
+) -> ExperimentResult:
     """Exact fold (upper) and release (lower) critical values of ``driven`` against ``parameter``.
 
     parameter P:        Fig. 2(c) done exactly; r -> (P/K) r makes F_c / P independent of P,
@@ -395,11 +572,27 @@ def critical_study(model: Model, parameter: str, values: list[float], driven: st
     A null entry of a row has its reason in ``nulls`` (``critical_vs_<parameter>.<row>.<key>``).
     """
     out = ExperimentResult()
-    t = Table(f"critical_vs_{parameter}", [parameter, f"upper_{driven}", f"lower_{driven}", "fold_X", "width",
-                                           "contact_slope", "theory_NP_2pi", "release_theory"],
-              [model.parameter_unit(parameter), *[model.parameter_unit(driven)] * 2, "length",
-               model.parameter_unit(driven), f"{model.parameter_unit(driven)}/length",
-               *[model.parameter_unit(driven)] * 2])
+    t = Table(
+        f"critical_vs_{parameter}",
+        [
+            parameter,
+            f"upper_{driven}",
+            f"lower_{driven}",
+            "fold_X",
+            "width",
+            "contact_slope",
+            "theory_NP_2pi",
+            "release_theory",
+        ],
+        [
+            model.parameter_unit(parameter),
+            *[model.parameter_unit(driven)] * 2,
+            "length",
+            model.parameter_unit(driven),
+            f"{model.parameter_unit(driven)}/length",
+            *[model.parameter_unit(driven)] * 2,
+        ],
+    )
 
     def one(v: float) -> dict:
         return critical_point(model, parameter, v, driven, solver, symmetry, X_points, p_max, p_max_natural)
@@ -411,9 +604,21 @@ def critical_study(model: Model, parameter: str, values: list[float], driven: st
                 rows.append(one(v))
         else:
             # One solver per task: its Newton polishers hold SUNDIALS state (threads must not share it).
-            futures = [executor.submit(critical_point, model, parameter, float(v), driven,
-                                       SteadySolver(solver.options), symmetry, X_points, p_max, p_max_natural)
-                       for v in values]
+            futures = [
+                executor.submit(
+                    critical_point,
+                    model,
+                    parameter,
+                    float(v),
+                    driven,
+                    SteadySolver(solver.options),
+                    symmetry,
+                    X_points,
+                    p_max,
+                    p_max_natural,
+                )
+                for v in values
+            ]
             for f in progress(futures, total=len(futures), desc=f"critical vs {parameter}"):
                 rows.append(f.result())
     except FoldDisagreement as exc:
@@ -444,7 +649,7 @@ def critical_study(model: Model, parameter: str, values: list[float], driven: st
         _absorb(res, _closing(rows, one if refine_closing else None, model.K))
     if parameter in BENDING_PARAMETERS:
         _absorb(res, _closing(rows, one if refine_closing else None, model.parameter_scale(parameter), parameter))
-        res.update(_cusp(model, parameter, res, rows))
+        _absorb(res, _cusp(model, parameter, res, rows))
     if parameter == "N":
         _absorb(res, _n_limit(rows, driven))
     out.results = res
@@ -470,8 +675,10 @@ def _closing(rows: list[dict], evaluate, K: float, parameter: str = "K_prime") -
     """
     if parameter != "K_prime":
         out = _closing([{**r, "K_prime": r[parameter]} for r in rows], evaluate, K)
-        return {f"closing_{parameter}": out["closing_K_prime"],
-                **({"closing_bracket": out["closing_bracket"]} if "closing_bracket" in out else {})}
+        return {
+            f"closing_{parameter}": out["closing_K_prime"],
+            **({"closing_bracket": out["closing_bracket"]} if "closing_bracket" in out else {}),
+        }
     s = [(r["K_prime"], r["contact_slope"]) for r in rows if r.get("contact_slope") is not None]
     s.sort()
     for (ka, sa), (kb, sb) in zip(s[:-1], s[1:], strict=False):
@@ -480,31 +687,54 @@ def _closing(rows: list[dict], evaluate, K: float, parameter: str = "K_prime") -
                 kc = ka + sa * (kb - ka) / (sa - sb)
             else:
                 kc = float(brentq(lambda k: evaluate(k)["contact_slope"], ka, kb, xtol=1e-6 * K, rtol=1e-10))
-            return {"closing_K_prime": float(kc), "closing_K_prime_over_K": float(kc) / K,
-                    "closing_bracket": [ka, kb]}
-    why = (f"the contact slope dp*/dX at X = 0 does not change sign from + to - over K' in "
-           f"[{s[0][0]:g}, {s[-1][0]:g}]" if s else "no contact slope computed")
-    return {"closing_K_prime": None, "closing_K_prime_over_K": None,
-            "nulls": {"closing_K_prime": why, "closing_K_prime_over_K": why}}
+            return {"closing_K_prime": float(kc), "closing_K_prime_over_K": float(kc) / K, "closing_bracket": [ka, kb]}
+    why = (
+        f"the contact slope dp*/dX at X = 0 does not change sign from + to - over K' in [{s[0][0]:g}, {s[-1][0]:g}]"
+        if s
+        else "no contact slope computed"
+    )
+    return {
+        "closing_K_prime": None,
+        "closing_K_prime_over_K": None,
+        "nulls": {"closing_K_prime": why, "closing_K_prime_over_K": why},
+    }
 
 
 def _cusp(model: Model, parameter: str, res: dict, rows: list[dict]) -> dict:
     """The cusp (where the hysteresis closes) as a bending modulus, and the rows keyed by kappa_eff."""
     out: dict = {}
+    nulls: dict[str, str] = {}
     if parameter != "kappa" and any("kappa_eff" in r for r in rows):  # (in kappa the rows are that table)
-        out["critical_vs_kappa"] = {f"{r.get('kappa_eff', 0.0):.6g}": {
-            parameter: r[parameter], "upper": r["upper"], "lower": r["lower"], "width": r["width"],
-            "kappa_eff_over_TR2": r.get("kappa_eff_over_TR2", 0.0)} for r in rows}
+        out["critical_vs_kappa"] = {}
+        for i, r in enumerate(rows):
+            key = f"{r.get('kappa_eff', 0.0):.6g}"
+            out["critical_vs_kappa"][key] = {
+                parameter: r[parameter],
+                "upper": r["upper"],
+                "lower": r["lower"],
+                "width": r["width"],
+                "kappa_eff_over_TR2": r.get("kappa_eff_over_TR2", 0.0),
+            }
+            for k in ("upper", "lower", "width"):
+                if r[k] is None:
+                    nulls[f"critical_vs_kappa.{key}.{k}"] = res.get("nulls", {}).get(
+                        f"critical_vs_{parameter}.{i}.{k}", f"critical_vs_{parameter}.{i}.{k} is null"
+                    )
+    out["nulls"] = nulls
     c = res.get(f"closing_{parameter}")
     if c is None:
         slopes = [r["contact_slope"] for r in rows if r.get("contact_slope") is not None]
-        state = ("subcritical (contact slope > 0) throughout" if slopes and min(slopes) > 0 else
-                 "supercritical (contact slope <= 0) throughout" if slopes and max(slopes) <= 0 else
-                 "no sign change from > 0 to <= 0 of the contact slope")
+        state = (
+            "subcritical (contact slope > 0) throughout"
+            if slopes and min(slopes) > 0
+            else "supercritical (contact slope <= 0) throughout"
+            if slopes and max(slopes) <= 0
+            else "no sign change from > 0 to <= 0 of the contact slope"
+        )
         vals = [r[parameter] for r in rows]
-        return {**out, "cusp_kappa": None, "cusp_kappa_over_TR2": None,
-                "cusp_kappa_reason": f"the hysteresis does not close for {parameter} in "
-                                     f"[{min(vals):g}, {max(vals):g}]: {state}"}
+        why = f"the hysteresis does not close for {parameter} in [{min(vals):g}, {max(vals):g}]: {state}"
+        nulls.update({"cusp_kappa": why, "cusp_kappa_over_TR2": why})
+        return {**out, "cusp_kappa": None, "cusp_kappa_over_TR2": None, "cusp_kappa_reason": why}
     b = _bending(model.with_(**{parameter: c}))
     return {**out, "cusp_kappa": b.get("kappa_eff"), "cusp_kappa_over_TR2": b.get("kappa_eff_over_TR2")}
 
@@ -534,9 +764,18 @@ def _n_limit(rows: list[dict], driven: str) -> dict:
     return out
 
 
-def continuation_study(model: Model, parameter: str, solver: SteadySolver, symmetry: str, *,
-                       p_max: float | None = None, ds_max: float = 0.05, full_space: bool = False,
-                       compare_at: list[float] | None = None, scale: float = 1.0) -> ExperimentResult:
+def continuation_study(
+    model: Model,
+    parameter: str,
+    solver: SteadySolver,
+    symmetry: str,
+    *,
+    p_max: float | None = None,
+    ds_max: float = 0.05,
+    full_space: bool = False,
+    compare_at: list[float] | None = None,
+    scale: float = 1.0,
+) -> ExperimentResult:
     """Pseudo-arclength continuation of the branch from ``parameter`` = 0 (``continuation``).
 
     ``p_max`` and ``compare_at`` are absolute; ``X_at`` is keyed by value / ``scale``.
@@ -552,10 +791,14 @@ def continuation_study(model: Model, parameter: str, solver: SteadySolver, symme
     m0 = model.with_(**{parameter: 0.0})
     st = solver.solve(m0, r0, c)
     hi = p_max or model.parameter_range(parameter)[1]
-    cont = continue_model(m0, parameter, st, p_range=(0.0, float(hi)), ds_max=ds_max, full_space=full_space,
-                          ftol=solver.options.tol)
-    t = Table("branch", ["segment", parameter, "X", "stable"],
-              ["0 free/1 held", model.parameter_unit(parameter), "length", "bool"])
+    cont = continue_model(
+        m0, parameter, st, p_range=(0.0, float(hi)), ds_max=ds_max, full_space=full_space, ftol=solver.options.tol
+    )
+    t = Table(
+        "branch",
+        ["segment", parameter, "X", "stable"],
+        ["0 free/1 held", model.parameter_unit(parameter), "length", "bool"],
+    )
     rows = []  # one per branch point
     for seg in cont.segments:
         st_ = seg.branch.stable
@@ -564,8 +807,9 @@ def continuation_study(model: Model, parameter: str, solver: SteadySolver, symme
             t.add(seg.kind == "held", p, X, st_[i])
             rows.append([p, X, float(st_[i]), seg.kind == "held"])
     res: dict = {"summary": {k: v for k, v in cont.summary().items() if k != "stats"}}
-    ends = "; ".join(f"{s.kind} segment ended: {s.branch.status} at {parameter} = {s.branch.p[-1]:.6g}"
-                     for s in cont.segments)
+    ends = "; ".join(
+        f"{s.kind} segment ended: {s.branch.status} at {parameter} = {s.branch.p[-1]:.6g}" for s in cont.segments
+    )
     span = f"{parameter} in [0, {hi:g}] ({ends})"
     if cont.folds:
         f = max(cont.folds, key=lambda d: d[parameter])
@@ -598,8 +842,12 @@ def continuation_study(model: Model, parameter: str, solver: SteadySolver, symme
                 if not part.size or not (pb[part].min() <= pc <= pb[part].max()):
                     lo, hi_ = (pb[part].min(), pb[part].max()) if part.size else (np.nan, np.nan)
                     out[k] = None
-                    set_null(res, f"{name}.{k}", f"{parameter} = {pc:.6g} is not on the {name} part of the open "
-                                                 f"branch ({parameter} from {lo:.6g} to {hi_:.6g})")
+                    set_null(
+                        res,
+                        f"{name}.{k}",
+                        f"{parameter} = {pc:.6g} is not on the {name} part of the open "
+                        f"branch ({parameter} from {lo:.6g} to {hi_:.6g})",
+                    )
                     continue
                 i = int(part[np.argmin(np.abs(pb[part] - pc))])
                 n = seg.branch.states[i].size
@@ -612,9 +860,13 @@ def continuation_study(model: Model, parameter: str, solver: SteadySolver, symme
     out.results = res
     out.tables.append(t)
     out.stats["continuation_points"] = len(rows)
-    out.stats["continuation_newton_iters"] = sum(seg.branch.stats.get("corrector_newton_iters", 0)
-                                                 for seg in cont.segments)
+    out.stats["continuation_newton_iters"] = sum(
+        seg.branch.stats.get("corrector_newton_iters", 0) for seg in cont.segments
+    )
     out.stats["continuation_max_residual"] = max(
         float(np.max(np.abs(seg.family.G(y, p)))) / model.force_scale
-        for seg in cont.segments for y, p in zip(seg.branch.states, seg.branch.p, strict=True) if y is not None)
+        for seg in cont.segments
+        for y, p in zip(seg.branch.states, seg.branch.p, strict=True)
+        if y is not None
+    )
     return out

@@ -78,8 +78,9 @@ class LegAborted(Exception):
         self.reason, self.leg = reason, leg
 
 
-def _newton_step(solver: SteadySolver, model: Model, prev: SteadyState,
-                 warm: Label | None = None) -> tuple[SteadyState, Label] | None:
+def _newton_step(
+    solver: SteadySolver, model: Model, prev: SteadyState, warm: Label | None = None
+) -> tuple[SteadyState, Label] | None:
     """Newton from the previous state; None unless the result is a stable, rule-abiding state.
 
     ``warm``: the previous point's label (its spectrum warm-starts this one's, ``stability.label``).
@@ -129,8 +130,7 @@ def run_leg(
     """
     leg = SweepLeg(parameter, last=start)
     try:
-        _steps(leg, model, parameter, values, solver, accelerate, with_stability, keep_states, progress, desc,
-               perturb)
+        _steps(leg, model, parameter, values, solver, accelerate, with_stability, keep_states, progress, desc, perturb)
     except SolverError as exc:
         raise LegAborted(str(exc), leg) from exc
     except KeyboardInterrupt as exc:
@@ -139,9 +139,19 @@ def run_leg(
     return leg
 
 
-def _steps(leg: SweepLeg, model: Model, parameter: str, values: Sequence[float], solver: SteadySolver,
-           accelerate: bool, with_stability: bool, keep_states: bool, progress, desc: str,
-           perturb: Perturbation | None = None) -> None:
+def _steps(
+    leg: SweepLeg,
+    model: Model,
+    parameter: str,
+    values: Sequence[float],
+    solver: SteadySolver,
+    accelerate: bool,
+    with_stability: bool,
+    keep_states: bool,
+    progress,
+    desc: str,
+    perturb: Perturbation | None = None,
+) -> None:
     prev = leg.last
     prev_pt: SweepPoint | None = None
     warm: Label | None = None  # the previous point's label: a warm start for this one's spectrum
@@ -162,13 +172,19 @@ def _steps(leg: SweepLeg, model: Model, parameter: str, values: Sequence[float],
                 st = solver.solve(m, r0, prev.problem.constraints)
             except SolverError as exc:
                 raise SolverError(exc.stage, exc.flag, f"{exc.meaning} (at {parameter} = {v:g})") from exc
-        pt = SweepPoint(float(v), st.X, st.half_distance, st.held, st.residual, method,
-                        necks=m.neck_positions(st.r, st.problem.constraints),
-                        holds=[contacts.describe(h) for h in contacts.holds(st.problem.constraints)])
+        pt = SweepPoint(
+            float(v),
+            st.X,
+            st.half_distance,
+            st.held,
+            st.residual,
+            method,
+            necks=m.neck_positions(st.r, st.problem.constraints),
+            holds=[contacts.describe(h) for h in contacts.holds(st.problem.constraints)],
+        )
         if with_stability:
             # the full space on the open branch only (the held one is a rigid rotation of the untwisted cells)
-            lab = label(st.problem, st.r, full_space=not st.held, symmetric=stab.symmetric if stab else None,
-                        warm=warm)
+            lab = label(st.problem, st.r, full_space=not st.held, symmetric=stab.symmetric if stab else None, warm=warm)
             warm = lab
             pt.leading, pt.stable, pt.stable_full = lab.leading, lab.stable, lab.stable_full
             if lab.leading_full is not None:
@@ -177,10 +193,19 @@ def _steps(leg: SweepLeg, model: Model, parameter: str, values: Sequence[float],
         if prev_pt is not None:
             kind = _classify(prev_pt, pt)
             if kind:
-                leg.jumps.append({"kind": kind, "from": prev_pt.value, "to": pt.value,
-                                  "X_before": prev_pt.X, "X_after": pt.X,
-                                  "r_before": prev_pt.r, "r_after": pt.r,
-                                  "necks_after": list(pt.necks), "holds_after": list(pt.holds)})
+                leg.jumps.append(
+                    {
+                        "kind": kind,
+                        "from": prev_pt.value,
+                        "to": pt.value,
+                        "X_before": prev_pt.X,
+                        "X_after": pt.X,
+                        "r_before": prev_pt.r,
+                        "r_after": pt.r,
+                        "necks_after": list(pt.necks),
+                        "holds_after": list(pt.holds),
+                    }
+                )
         leg.points.append(pt)
         if keep_states:
             leg.states.append(st.r.copy())
@@ -203,19 +228,44 @@ def grid(start: float, stop: float, step: float) -> np.ndarray:
 def leg_table(name: str, leg: SweepLeg, direction: str) -> Table:
     """The leg as a table; stability columns NaN where not labelled, rates NaN where carried over."""
     unit = {"phi0": "rad"}.get(leg.parameter, "force")
-    t = Table(name, [leg.parameter, "X", "r", "held", "residual", "newton", "stable", "stable_full", "leading",
-                     "leading_full", "direction"],
-              [unit, "length", "length", "bool", "force_scale", "bool", "bool", "bool", "1/time", "1/time",
-               "+1 up/-1 down"])
+    t = Table(
+        name,
+        [
+            leg.parameter,
+            "X",
+            "r",
+            "held",
+            "residual",
+            "newton",
+            "stable",
+            "stable_full",
+            "leading",
+            "leading_full",
+            "direction",
+        ],
+        [unit, "length", "length", "bool", "force_scale", "bool", "bool", "bool", "1/time", "1/time", "+1 up/-1 down"],
+    )
     sgn = 1.0 if direction == "up" else -1.0
 
     def num(v) -> float:
         return np.nan if v is None else float(v)
 
     for p in leg.points:
-        t.add(p.value, p.X, p.r, p.held, p.residual, p.method == "newton", num(p.stable), num(p.stable_full),
-              num(p.leading), num(p.leading_full), sgn)
+        t.add(
+            p.value,
+            p.X,
+            p.r,
+            p.held,
+            p.residual,
+            p.method == "newton",
+            num(p.stable),
+            num(p.stable_full),
+            num(p.leading),
+            num(p.leading_full),
+            sgn,
+        )
     return t
+
 
 def critical_from_legs(up: SweepLeg | None, down: SweepLeg | None, parameter: str) -> dict:
     """Grid critical values, reported on the open side of the jump as the paper does.
@@ -267,7 +317,11 @@ def instability_onset(leg: SweepLeg, tol: float = 0.0) -> dict | None:
     """The first point of a leg whose full-space leading eigenvalue is above ``tol`` (open branch)."""
     for p in leg.points:
         if p.leading_full is not None and not p.held and p.leading_full > tol:
-            return {"value": p.value, "X": p.X, "leading_full": p.leading_full,
-                    "sector": list(p.sector) if p.sector else None,
-                    "sectors": [list(s) for s in p.sectors]}
+            return {
+                "value": p.value,
+                "X": p.X,
+                "leading_full": p.leading_full,
+                "sector": list(p.sector) if p.sector else None,
+                "sectors": [list(s) for s in p.sectors],
+            }
     return None

@@ -16,5 +16,15 @@ def ring_chain(twist: bool = False, **params) -> RingChain:
     return (TwistChain if twist else PlanarChain)(**params)
 
 
-__all__ = ["MODELS", "BilayerChain", "Model", "ParameterError", "PlanarChain", "RingChain", "TwistChain",
-           "make_model", "register", "ring_chain"]
+__all__ = [
+    "MODELS",
+    "BilayerChain",
+    "Model",
+    "ParameterError",
+    "PlanarChain",
+    "RingChain",
+    "TwistChain",
+    "make_model",
+    "register",
+    "ring_chain",
+]

@@ -581,18 +581,26 @@ class BilayerChain(Model):
     FIELD_DOCS: ClassVar[dict[str, str]] = {
         **RingChain.FIELD_DOCS,
         "K_h": "spring constant of the rungs and diagonals between the leaflets (>= 0)",
-        "h": "leaflet distance of the reference circle, the rungs' rest length (0 <= h < P/(4K sin^2(pi/N))) "
-             "[length]",
+        "h": "leaflet distance of the reference circle, the rungs' rest length (0 <= h < P/(4K sin^2(pi/N))) [length]",
         "twist": "the twisted bilayer (Eq. 8 on both leaflets, both leaflets clamped, Eq. 7)",
         "pressure_split": "balanced: P_o : P_i = R_o : R_i (an unstressed coupling on the reference circle); "
-                          "outer: all of P on the outer leaflet",
+        "outer: all of P on the outer leaflet",
     }
 
     def parameter_scale(self, name: str) -> float:
         """F in the force scale, phi0 in rad, P in itself, K' and K_h in K, h in the length scale, a bending
         modulus (kappa) in T R_m^2."""
-        return {"F": self.force_scale, "phi0": 1.0, "P": self.P, "K_prime": self.K, "K": self.K, "K_h": self.K,
-                "h": self.length_scale, "N": float(self.N), "kappa": self.bending_scale}[name]
+        return {
+            "F": self.force_scale,
+            "phi0": 1.0,
+            "P": self.P,
+            "K_prime": self.K,
+            "K": self.K,
+            "K_h": self.K,
+            "h": self.length_scale,
+            "N": float(self.N),
+            "kappa": self.bending_scale,
+        }[name]
 
     @property
     def bending_scale(self) -> float:
@@ -647,10 +655,12 @@ class BilayerChain(Model):
         tension = ring_static_stiffness(N, K, q)
         ratio = 0.0 if kappa == 0 else kappa_effective(K, self.K_h, a, self.h, q / R) / max(self.kappa_eff, 1e-300)
         continuum = K * a * a * (q * q - 1) / R**2 + kappa * ratio * a * q * q * (q * q - 1) / (2 * R**4)
-        return {"static": tension + kappa * 8.0 / a**3 * s2 * s2 / (c2 + mu * s2) * ring_factor(N, q),
-                "static_tension": tension,
-                "static_continuum": continuum,
-                "rate_tension": self._thin_rates(q)}
+        return {
+            "static": tension + kappa * 8.0 / a**3 * s2 * s2 / (c2 + mu * s2) * ring_factor(N, q),
+            "static_tension": tension,
+            "static_continuum": continuum,
+            "rate_tension": self._thin_rates(q),
+        }
 
     def _thin_rates(self, q: np.ndarray) -> np.ndarray:
         # h -> 0+, not h = 0: a rung of zero rest length is isotropic (K_h I) and resists the slip, one of

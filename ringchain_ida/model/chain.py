@@ -47,8 +47,13 @@ def kernels_sign(N: int) -> np.ndarray:
 SYMMETRIES = ("quarter", "half", "s2", "s12", "none")
 
 # The distinct sectors (chi1, chi2) of each symmetry: the characters of S1 and S2 that its elements see.
-SECTORS = {"quarter": [(1, 1), (-1, 1), (1, -1), (-1, -1)], "half": [(1, 1), (-1, 1)], "s2": [(1, 1), (1, -1)],
-           "s12": [(1, 1), (-1, 1)], "none": [(1, 1)]}
+SECTORS = {
+    "quarter": [(1, 1), (-1, 1), (1, -1), (-1, -1)],
+    "half": [(1, 1), (-1, 1)],
+    "s2": [(1, 1), (1, -1)],
+    "s12": [(1, 1), (-1, 1)],
+    "none": [(1, 1)],
+}
 
 
 def interleaved_position(N: int) -> np.ndarray:
@@ -113,9 +118,9 @@ class RingChain(Model):
         "F": "ring-constriction force F on i = 1, N/2+1, Eq. (4) (>= 0)",
         "phi0": "twist angle phi0 of the clamped end regions, Eq. (7) (twist model) [rad]",
         "clamp_rule": "Eq. (7)'s clamp bounds: on i-1, centred (symmetric); or on i in integer arithmetic "
-                      "(integer: off-centre by one particle, needs solver.symmetry: none)",
+        "(integer: off-centre by one particle, needs solver.symmetry: none)",
         "kappa": "bending modulus: (kappa/2) sum |r_{i+1} - 2 r_i + r_{i-1}|^2 / a0^3, a0 = 2 R0 sin(pi/N) the bond "
-                 "of the circle of Eq. (3); not in the paper (>= 0; 0: no bending) [force length^2]",
+        "of the circle of Eq. (3); not in the paper (>= 0; 0: no bending) [force length^2]",
     }
 
     N: int
@@ -282,8 +287,16 @@ class RingChain(Model):
         (``kernels.chain_forces``).  Clamps and contact holds are constraints on the unknowns, not forces.
         """
         m, sign = self._kernel_args(rows)
-        f = kernels.chain_forces(np.ascontiguousarray(r, dtype=float), m, float(self.K), float(self.P),
-                                 self.K2, float(self.F), self.TWISTED_PRESSURE, sign)
+        f = kernels.chain_forces(
+            np.ascontiguousarray(r, dtype=float),
+            m,
+            float(self.K),
+            float(self.P),
+            self.K2,
+            float(self.F),
+            self.TWISTED_PRESSURE,
+            sign,
+        )
         if self.kappa:
             f += bending.bending_forces(r, self.kappa, self.bond_ref, m)
         return f
@@ -295,11 +308,13 @@ class RingChain(Model):
         and where e depends on r_m (twist), dg/dr_m = [u]_x de/dr_m (``kernels.chain_blocks``).
         """
         m, sign = self._kernel_args(rows)
-        B = kernels.chain_blocks(np.ascontiguousarray(r, dtype=float), m, float(self.K), float(self.P),
-                                 self.K2, self.TWISTED_PRESSURE, sign)
+        B = kernels.chain_blocks(
+            np.ascontiguousarray(r, dtype=float), m, float(self.K), float(self.P), self.K2, self.TWISTED_PRESSURE, sign
+        )
         if self.kappa:  # slots m, m+1, m-1 as above, then m+2, m-2
-            B = np.concatenate([B, np.zeros((2,) + B.shape[1:])]) + bending.bending_blocks(r, self.kappa,
-                                                                                          self.bond_ref, m)
+            B = np.concatenate([B, np.zeros((2,) + B.shape[1:])]) + bending.bending_blocks(
+                r, self.kappa, self.bond_ref, m
+            )
         return B
 
     def dG_dp(self, name: str, r: np.ndarray) -> np.ndarray | None:
@@ -310,13 +325,27 @@ class RingChain(Model):
         d[0, 0], d[self.N // 2, 0] = -1.0, 1.0
         return d
 
-    UNITS: ClassVar[dict[str, str]] = {"F": "force", "phi0": "rad", "P": "force", "K_prime": "force/length",
-                                       "K": "force/length", "N": "1", "kappa": "force length^2"}
+    UNITS: ClassVar[dict[str, str]] = {
+        "F": "force",
+        "phi0": "rad",
+        "P": "force",
+        "K_prime": "force/length",
+        "K": "force/length",
+        "N": "1",
+        "kappa": "force length^2",
+    }
 
     def parameter_scale(self, name: str) -> float:
         """The natural unit of a parameter: F in the force scale, phi0 in rad, P in itself, K' in K."""
-        return {"F": self.force_scale, "phi0": 1.0, "P": max(self.P, 1e-12), "K_prime": self.K,
-                "K": self.K, "N": float(self.N), "kappa": self.bending_scale}[name]
+        return {
+            "F": self.force_scale,
+            "phi0": 1.0,
+            "P": max(self.P, 1e-12),
+            "K_prime": self.K,
+            "K": self.K,
+            "N": float(self.N),
+            "kappa": self.bending_scale,
+        }[name]
 
     @property
     def bending_scale(self) -> float:
@@ -349,8 +378,9 @@ class RingChain(Model):
         """The planar, unforced chain whose steady state (the spheroid) every experiment starts from."""
         from .planar import PlanarChain
 
-        return PlanarChain(N=self.N, K=self.K, P=self.P, K_prime=self.K_prime, clamp_rule=self.clamp_rule,
-                           kappa=self.kappa)
+        return PlanarChain(
+            N=self.N, K=self.K, P=self.P, K_prime=self.K_prime, clamp_rule=self.clamp_rule, kappa=self.kappa
+        )
 
     def neck_radius(self, r: np.ndarray) -> float:
         """X = sqrt(x_1^2 + z_1^2), the distance of particle i = 1 from the y axis."""
@@ -396,9 +426,11 @@ class RingChain(Model):
         if parameter == "F":
             out = {"theory_NP_2pi": theory.remerging_force_continuum(self.N, self.P)}
             if self.K2 == 0.0 and self.kappa == 0.0:
-                out.update(release_theory=theory.release_force_estimate(self.N, self.P),
-                           remerging_eq5=theory.remerging_force_eq5(self.N, self.P),
-                           remerging_continuum=theory.remerging_force_continuum(self.N, self.P))
+                out.update(
+                    release_theory=theory.release_force_estimate(self.N, self.P),
+                    remerging_eq5=theory.remerging_force_eq5(self.N, self.P),
+                    remerging_continuum=theory.remerging_force_continuum(self.N, self.P),
+                )
             return out
         if parameter == "phi0" and held is not None:
             x2, y2 = float(held[1, 0]), float(held[1, 1])
@@ -425,10 +457,12 @@ class RingChain(Model):
             return -(J[..., 0, 0] - J[..., 0, 1] * J[..., 1, 0] / J[..., 1, 1])
 
         J0 = bending.ring_mode_matrix(self.N, self.K, q)
-        return {"static": static(bending.ring_mode_matrix(self.N, self.K, q, kappa, a)),
-                "static_tension": static(J0),
-                "static_continuum": self.K * a * a * (q * q - 1) / R**2 + kappa * a * (q * q - 1) * (q * q - 3) / R**4,
-                "rate_tension": np.linalg.eigvals(J0).real.max(axis=-1)}
+        return {
+            "static": static(bending.ring_mode_matrix(self.N, self.K, q, kappa, a)),
+            "static_tension": static(J0),
+            "static_continuum": self.K * a * a * (q * q - 1) / R**2 + kappa * a * (q * q - 1) * (q * q - 3) / R**4,
+            "rate_tension": np.linalg.eigvals(J0).real.max(axis=-1),
+        }
 
     def profile_2d(self, r: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The closed curve drawn for a state: (x_i, y_i) (planar) or (+/- r_i, y_i) (twist)."""

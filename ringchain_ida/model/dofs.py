@@ -56,8 +56,13 @@ def full_pattern(nbr: np.ndarray, rows: np.ndarray | None = None) -> tuple[np.nd
     return rows_.reshape(-1), cols.reshape(-1)
 
 
-def _structure(model: Model, symmetry: str, pin_mask: np.ndarray, sector: tuple[int, int] = (1, 1),
-               shares: tuple[tuple[int, int, int], ...] = ()) -> dict:
+def _structure(
+    model: Model,
+    symmetry: str,
+    pin_mask: np.ndarray,
+    sector: tuple[int, int] = (1, 1),
+    shares: tuple[tuple[int, int, int], ...] = (),
+) -> dict:
     """Everything of a DofMap that depends on which coordinates are free, not on pin values.
 
     ``sector`` (chi1, chi2): the characters of S1 and S2.  (1, 1) is the symmetric subspace;
@@ -127,10 +132,25 @@ def _structure(model: Model, symmetry: str, pin_mask: np.ndarray, sector: tuple[
     indptr = np.searchsorted(pc, np.arange(n + 1))
     pattern = sp.csc_matrix((np.ones(ukey.size), pr.astype(np.int32), indptr.astype(np.int32)), shape=(n, n))
     gather = np.where(keep, col_of, n)  # y extended by one 0: fixed coordinates read it
-    return dict(rows=rows, col_of=col_of, sign_of=sign_of, particles=particles, local=local, pattern=pattern,
-                reps=reps, b_src=b_src, b_sign=b_sign, gather=gather,
-                jac_slot=slot.astype(np.intp), jac_src=src.astype(np.intp), jac_w=w, n_slots=int(ukey.size),
-                share_k=share_k, share_rows=share_rows, share_local=share_local)
+    return dict(
+        rows=rows,
+        col_of=col_of,
+        sign_of=sign_of,
+        particles=particles,
+        local=local,
+        pattern=pattern,
+        reps=reps,
+        b_src=b_src,
+        b_sign=b_sign,
+        gather=gather,
+        jac_slot=slot.astype(np.intp),
+        jac_src=src.astype(np.intp),
+        jac_w=w,
+        n_slots=int(ukey.size),
+        share_k=share_k,
+        share_rows=share_rows,
+        share_local=share_local,
+    )
 
 
 def _canonical_sector(model: Model, symmetry: str, sector: tuple[int, int]) -> tuple[int, int]:
@@ -218,8 +238,21 @@ class DofMap:
         vals = pin_values[st["reps"]].reshape(-1)
         src = st["b_src"]
         b = np.where(src >= 0, st["b_sign"] * vals[np.maximum(src, 0)], 0.0)
-        return cls(N, symmetry, st["rows"], b, st["col_of"], st["sign_of"], st["particles"], st["local"],
-                   st["pattern"], st, st["share_k"], st["share_rows"], st["share_local"])
+        return cls(
+            N,
+            symmetry,
+            st["rows"],
+            b,
+            st["col_of"],
+            st["sign_of"],
+            st["particles"],
+            st["local"],
+            st["pattern"],
+            st,
+            st["share_k"],
+            st["share_rows"],
+            st["share_local"],
+        )
 
     @property
     def A(self) -> sp.csr_matrix:
@@ -227,8 +260,9 @@ class DofMap:
         A = self._st.get("A")
         if A is None:
             keep = self.col_of >= 0
-            A = sp.csr_matrix((self.sign_of[keep], (np.flatnonzero(keep), self.col_of[keep])),
-                              shape=(3 * self.N, self.n))
+            A = sp.csr_matrix(
+                (self.sign_of[keep], (np.flatnonzero(keep), self.col_of[keep])), shape=(3 * self.N, self.n)
+            )
             self._st["A"] = A
         return A
 

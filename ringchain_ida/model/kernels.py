@@ -39,8 +39,9 @@ def _normal(r: np.ndarray, m: int, twist: bool, s: float) -> tuple[float, float,
 
 
 @njit(cache=True, fastmath=False)
-def chain_forces(r: np.ndarray, rows: np.ndarray, K: float, P: float, K2: float, F: float, twist: bool,
-                 sign: np.ndarray) -> np.ndarray:
+def chain_forces(
+    r: np.ndarray, rows: np.ndarray, K: float, P: float, K2: float, F: float, twist: bool, sign: np.ndarray
+) -> np.ndarray:
     """dr/dt at particles ``rows`` of the full state r (N, 3); ``sign`` = s_i of Eq. (8) (twist only)."""
     N = r.shape[0]
     n = rows.shape[0]
@@ -74,8 +75,9 @@ def chain_forces(r: np.ndarray, rows: np.ndarray, K: float, P: float, K2: float,
 
 
 @njit(cache=True, fastmath=False)
-def chain_blocks(r: np.ndarray, rows: np.ndarray, K: float, P: float, K2: float, twist: bool,
-                 sign: np.ndarray) -> np.ndarray:
+def chain_blocks(
+    r: np.ndarray, rows: np.ndarray, K: float, P: float, K2: float, twist: bool, sign: np.ndarray
+) -> np.ndarray:
     """The Jacobian blocks B (3, n, 3, 3) of ``chain_forces`` (module docstring)."""
     N = r.shape[0]
     n = rows.shape[0]

@@ -32,8 +32,10 @@ class PlanarChain(RingChain):
         if self.K2 != 0.0 or self.kappa != 0.0:
             return {}
         cell = r[: self.N // 2, :2]
-        return {"cell_radius": float(np.linalg.norm(cell - cell.mean(axis=0), axis=1).mean()),
-                "cell_radius_theory": self.P / (4.0 * self.K * math.sin(2.0 * math.pi / self.N) ** 2)}
+        return {
+            "cell_radius": float(np.linalg.norm(cell - cell.mean(axis=0), axis=1).mean()),
+            "cell_radius_theory": self.P / (4.0 * self.K * math.sin(2.0 * math.pi / self.N) ** 2),
+        }
 
     def neck_radius(self, r: np.ndarray) -> float:
         """X = |x_1 - x_{N/2+1}| / 2, half the x-gap of the forced pair wherever it is (x_1 in the
@@ -105,8 +107,10 @@ class PairMeeting(ContactGeometry):
             return None
         a, b = hit
         N = self.model.N
-        return (f"the ring crosses itself: bond ({a + 1}, {(a + 1) % N + 1}) crosses bond ({b + 1}, {(b + 1) % N + 1}) "
-                f"(particles i, 1-based)")
+        return (
+            f"the ring crosses itself: bond ({a + 1}, {(a + 1) % N + 1}) crosses bond ({b + 1}, {(b + 1) % N + 1}) "
+            f"(particles i, 1-based)"
+        )
 
 
 def self_intersection(r: np.ndarray) -> tuple[int, int] | None:

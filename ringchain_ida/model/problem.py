@@ -211,16 +211,25 @@ class _Links:
         base = dofs.pattern.tocsr()
         cols = np.unique(np.concatenate([rows, base[rows].indices]))
         self.rows, self.cols = rows, cols
-        block = sp.csc_matrix((np.ones(rows.size * cols.size), (np.repeat(rows, cols.size), np.tile(cols, rows.size))),
-                              shape=(n, n))
+        block = sp.csc_matrix(
+            (np.ones(rows.size * cols.size), (np.repeat(rows, cols.size), np.tile(cols, rows.size))), shape=(n, n)
+        )
         union = (dofs.pattern.astype(bool) + block.astype(bool)).tocsc()
         union.sort_indices()
         union.data = np.ones(union.nnz)
         self.pattern = union
         self._base_pos = _positions(union, dofs.pattern)
-        self._block_pos = _positions(union, sp.csc_matrix((np.arange(1, rows.size * cols.size + 1, dtype=float),
-                                                           (np.repeat(rows, cols.size), np.tile(cols, rows.size))),
-                                                          shape=(n, n)), values=True)
+        self._block_pos = _positions(
+            union,
+            sp.csc_matrix(
+                (
+                    np.arange(1, rows.size * cols.size + 1, dtype=float),
+                    (np.repeat(rows, cols.size), np.tile(cols, rows.size)),
+                ),
+                shape=(n, n),
+            ),
+            values=True,
+        )
         self._base_pattern = dofs.pattern
 
     def _v(self, y: np.ndarray) -> list[np.ndarray]:

@@ -54,5 +54,4 @@ def twist_release_force(phi0: float, K: float, P: float, x2: float, y2: float) -
 
 def twist_release_angle(K: float, P: float, x2: float, y2: float) -> float:
     """The phi0 in (0, pi) at which ``twist_release_force`` vanishes."""
-    return float(brentq(lambda p: twist_release_force(p, K, P, x2, y2), 1e-9, math.pi - 1e-9,
-                        xtol=1e-14, rtol=1e-15))
+    return float(brentq(lambda p: twist_release_force(p, K, P, x2, y2), 1e-9, math.pi - 1e-9, xtol=1e-14, rtol=1e-15))

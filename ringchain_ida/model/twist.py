@@ -60,8 +60,10 @@ class TwistChain(RingChain):
         if constraints.clamp_ref is None:
             raise ParameterError("the twist problem needs clamp_ref (the F=0 spheroid)")
         if self.clamp_rule != "symmetric" and constraints.symmetry != "none":
-            raise ParameterError(f"clamp_rule {self.clamp_rule!r} breaks the mirror symmetry: "
-                                 "use the full-ring unknowns (solver.symmetry: none)")
+            raise ParameterError(
+                f"clamp_rule {self.clamp_rule!r} breaks the mirror symmetry: "
+                "use the full-ring unknowns (solver.symmetry: none)"
+            )
         cm = geometry.clamp_mask(self.N, self.clamp_rule)
         mask[cm] = True
         vals[cm] = geometry.clamp_positions(np.asarray(constraints.clamp_ref), self.phi0)[cm]
@@ -71,8 +73,12 @@ class TwistChain(RingChain):
 
     def links(self, constraints: Any) -> list[Link]:
         """A held bond (a, b) meets the axis: x_a z_b - z_a x_b = 0 (``BOND_Q``)."""
-        return [Link(np.array([3 * a, 3 * a + 2, 3 * b, 3 * b + 2]), BOND_Q, c.side)
-                for c in constraints.contacts if c.kind == "bond" for a, b in [c.sites]]
+        return [
+            Link(np.array([3 * a, 3 * a + 2, 3 * b, 3 * b + 2]), BOND_Q, c.side)
+            for c in constraints.contacts
+            if c.kind == "bond"
+            for a, b in [c.sites]
+        ]
 
     def winding(self, r: np.ndarray, constraints: Any = None) -> np.ndarray:
         """The total azimuth (about y) turned by each arc between its clamps: (right, left) [rad].
@@ -106,7 +112,7 @@ class TwistChain(RingChain):
         cm = geometry.clamp_mask(N, self.clamp_rule)
         out = []
         m = np.arange(N)
-        for arc in (np.roll(m, N // 4)[: N // 2 + 1], m[N // 4: 3 * N // 4 + 1]):
+        for arc in (np.roll(m, N // 4)[: N // 2 + 1], m[N // 4 : 3 * N // 4 + 1]):
             free = arc[~cm[arc]]
             bonds = np.arange(free[0] - 1, free[-1] + 1) % N if free[0] <= free[-1] else None
             if bonds is None:  # the arc wraps through m = 0
@@ -233,7 +239,7 @@ class AxisGeometry(ContactGeometry):
             ends = np.unique(np.r_[a, b])
             f3 = np.zeros((self.N, 3))
             f3[ends] = self.model.forces(r, ends)
-            g_dot = (f3[a, 0] * r[b, 2] + r[a, 0] * f3[b, 2] - f3[a, 2] * r[b, 0] - r[a, 2] * f3[b, 0])
+            g_dot = f3[a, 0] * r[b, 2] + r[a, 0] * f3[b, 2] - f3[a, 2] * r[b, 0] - r[a, 2] * f3[b, 0]
             d[near] = np.where(g_dot >= 0.0, 1.0, -1.0) * math.pi
         inherited = getattr(self, "_inherited", None)
         if inherited is not None:  # continue the memory from before the switch
@@ -250,8 +256,10 @@ class AxisGeometry(ContactGeometry):
         """The unwrapped turns of the bonds and the sides of the sites that stay candidates."""
         if not isinstance(previous, AxisGeometry) or previous.dth is None:
             return
-        self._inherited = (dict(zip(previous.bonds.tolist(), previous.dth.tolist(), strict=True)),
-                           dict(zip(previous.sites.tolist(), previous.sigma.tolist(), strict=True)))
+        self._inherited = (
+            dict(zip(previous.bonds.tolist(), previous.dth.tolist(), strict=True)),
+            dict(zip(previous.sites.tolist(), previous.sigma.tolist(), strict=True)),
+        )
 
     def accept(self, r: np.ndarray) -> None:
         if self.sigma is None:

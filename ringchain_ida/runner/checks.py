@@ -134,7 +134,7 @@ def nulls(results: Any) -> list[tuple[str, str]]:
 
 def _reason(path: str, reasons: list[tuple[str, dict]]) -> str:
     for prefix, table in reversed(reasons):  # the innermost explanation first
-        rel = path[len(prefix) + 1:] if prefix else path
+        rel = path[len(prefix) + 1 :] if prefix else path
         if (not prefix or path.startswith(prefix + ".")) and rel in table:
             return str(table[rel])
     return NO_REASON
@@ -196,8 +196,9 @@ def _not_applicable(config: Config, e: Any) -> str | None:
         if b and isinstance(h, (int, float)) and isinstance(have.get(b), (int, float)) and have[b]:
             h = h / have[b]
         if not isinstance(h, (int, float)) or abs(float(h) - float(v)) > 1e-12 * max(abs(float(v)), 1e-300):
-            differ.append(f"{k} = {h:g} (the reference holds at {k} = {v:g})" if isinstance(h, (int, float))
-                          else f"{k} = {h}")
+            differ.append(
+                f"{k} = {h:g} (the reference holds at {k} = {v:g})" if isinstance(h, (int, float)) else f"{k} = {h}"
+            )
     return "the reference value holds at other parameters: " + ", ".join(differ) if differ else None
 
 
@@ -207,10 +208,18 @@ def evaluate(config: Config, results: dict[str, Any]) -> list[dict[str, Any]]:
     model = None
     for e in config.expect:
         row: dict[str, Any] = {
-            "quantity": e.quantity, "expected": None, "reference": None, "tol": e.tol, "relation": e.relation,
+            "quantity": e.quantity,
+            "expected": None,
+            "reference": None,
+            "tol": e.tol,
+            "relation": e.relation,
             "measured": None,
-            "difference": None, "status": MISSING, "source": e.source, "tol_reason": e.tol_reason,
-            "deviation": e.deviation, "note": None,
+            "difference": None,
+            "status": MISSING,
+            "source": e.source,
+            "tol_reason": e.tol_reason,
+            "deviation": e.deviation,
+            "note": None,
         }
         rows.append(row)
         if e.tol_unit is not None:
@@ -304,8 +313,9 @@ def format_table(rows: list[dict[str, Any]]) -> str:
     right = {1, 2, 3}
 
     def line(cells: list[str]) -> str:
-        return "  ".join(c.rjust(w) if i in right else c.ljust(w)
-                         for i, (c, w) in enumerate(zip(cells, widths, strict=True))).rstrip()
+        return "  ".join(
+            c.rjust(w) if i in right else c.ljust(w) for i, (c, w) in enumerate(zip(cells, widths, strict=True))
+        ).rstrip()
 
     out = [line(head), line(["-" * w for w in widths]), *map(line, body)]
     out += [f"[{i}] {n}" for i, n in enumerate(notes, 1)]

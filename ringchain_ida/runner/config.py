@@ -262,8 +262,11 @@ def _location(loc: tuple[Any, ...], data: Any, last_missing: bool) -> list[str |
             node = node[part]
         elif isinstance(node, dict) and last and last_missing:
             out.append(part)  # a missing or unknown key: not in the data, but the field
-        elif isinstance(part, str) and isinstance(node, dict) and node.get("kind", part in MODEL_SECTIONS) in (
-                part, True):
+        elif (
+            isinstance(part, str)
+            and isinstance(node, dict)
+            and node.get("kind", part in MODEL_SECTIONS) in (part, True)
+        ):
             continue  # the discriminated union's tag (panels[i].kind, model.kind, planar by default)
         elif isinstance(part, str) and not last:
             continue  # a union member's name, e.g. 'float' in value: float | str
@@ -305,7 +308,7 @@ def describe_validation_error(exc: ValidationError, data: Any) -> tuple[str, str
         loc.append(first)
     m = _PATH_PREFIX.match(msg)
     if not loc and m:  # a config-level check that names its field: "panels[0].to_value: ..."
-        return m.group(1), msg[m.end():]
+        return m.group(1), msg[m.end() :]
     return _dotted(loc) or "config", msg
 
 

@@ -120,9 +120,10 @@ def profiles(ax, states: dict, model: Model, parameter: str) -> None:
     for j, (key, r) in enumerate(states.items()):
         r = np.asarray(r)
         x, y = model.profile_2d(r)
-        ax.plot(np.append(x, x[0]), np.append(y, y[0]), lw=1.2, color=sequence(j, n),
-                label=f"{label(parameter)} = {key}")
-        N = r.shape[0]
+        ax.plot(
+            np.append(x, x[0]), np.append(y, y[0]), lw=1.2, color=sequence(j, n), label=f"{label(parameter)} = {key}"
+        )
+        N = x.size  # the drawn chain (the outer one of a bilayer)
         ax.plot(x[[0, N // 2]], y[[0, N // 2]], **BAND)
     ax.set_xlabel(model.profile_xlabel)
     ax.set_ylabel("$y_i$")
@@ -135,8 +136,13 @@ def draw_radius(axes, v: View) -> None:
     circles = v.data.get("radius_profiles", {})
     for j, (key, r) in enumerate(circles.items()):
         r = np.asarray(r)
-        ax.plot(np.append(r[:, 0], r[0, 0]), np.append(r[:, 1], r[0, 1]), lw=1.2, color=sequence(j, len(circles)),
-                label=f"$P$ = {key}")
+        ax.plot(
+            np.append(r[:, 0], r[0, 0]),
+            np.append(r[:, 1], r[0, 1]),
+            lw=1.2,
+            color=sequence(j, len(circles)),
+            label=f"$P$ = {key}",
+        )
     ax.set_xlabel("$x_i$")
     ax.set_ylabel("$y_i$")
     ax.set_aspect("equal", adjustable="datalim")
@@ -161,7 +167,9 @@ def draw_profiles(axes, v: View) -> None:
     ax.set_title(f"{v.panel.id}: profiles{v.tag}", fontsize=9)
     if states and len(axes) > 1:
         key = list(states)[-1]
-        membrane_3d(axes[1], np.asarray(states[key]), axes=True, color=sequence(len(states) - 1, len(states)))
+        membrane_3d(
+            axes[1], v.model.chains(np.asarray(states[key]))[0], axes=True, color=sequence(len(states) - 1, len(states))
+        )
         axes[1].set_title(f"{v.panel.id}: the membrane at {label(v.panel.parameter)} = {key}", fontsize=9)
 
 
@@ -384,7 +392,7 @@ def _thin_ticks(ax, renderer) -> bool:
     crowded = {axis for axis, bb in boxes.items() if _clash(bb)}
     axes_ = list(boxes)
     for i, a in enumerate(axes_):
-        for b in axes_[i + 1:]:
+        for b in axes_[i + 1 :]:
             if any(_overlap(p, q) for p in boxes[a] for q in boxes[b]):
                 crowded.add(a if len(boxes[a]) >= len(boxes[b]) else b)
     for axis in crowded:
@@ -393,8 +401,12 @@ def _thin_ticks(ax, renderer) -> bool:
     everything = [b for bb in boxes.values() for b in bb]
     for axis in boxes:  # an axis label on top of tick labels moves away from the axis
         lab = axis.label
-        if lab.get_visible() and lab.get_text() and axis.labelpad < 24 and any(
-                _overlap(lab.get_window_extent(renderer), b) for b in everything):
+        if (
+            lab.get_visible()
+            and lab.get_text()
+            and axis.labelpad < 24
+            and any(_overlap(lab.get_window_extent(renderer), b) for b in everything)
+        ):
             axis.labelpad += 3
             moved = True
     return bool(crowded) or minor or moved
@@ -474,12 +486,22 @@ def legend_covers(ax, renderer, points: tuple[np.ndarray, np.ndarray] | None = N
     p, r = data_points(ax) if points is None else points
     b = leg.get_window_extent(renderer)
     e = r + pad
-    return int(np.count_nonzero((p[:, 0] >= b.x0 - e) & (p[:, 0] <= b.x1 + e)
-                                & (p[:, 1] >= b.y0 - e) & (p[:, 1] <= b.y1 + e)))
+    return int(
+        np.count_nonzero((p[:, 0] >= b.x0 - e) & (p[:, 0] <= b.x1 + e) & (p[:, 1] >= b.y0 - e) & (p[:, 1] <= b.y1 + e))
+    )
 
 
-LOCATIONS = ("upper right", "upper left", "lower left", "lower right", "center right", "center left",
-             "upper center", "lower center", "center")
+LOCATIONS = (
+    "upper right",
+    "upper left",
+    "lower left",
+    "lower right",
+    "center right",
+    "center left",
+    "upper center",
+    "lower center",
+    "center",
+)
 
 
 def _below(ax, renderer) -> None:
@@ -595,14 +617,25 @@ def draw_branch_point(axes, v: View) -> None:
         side, p, X, st = b.column("side"), b.column(parameter), b.column("X"), b.column("stable") == 1
         for s in (-1.0, 1.0):
             k = side == s
-            ax.plot(p[k], X[k], "-", color="tab:green", lw=1.0 if s > 0 else 0.6,
-                    label="bifurcating branch" if s > 0 else None)
+            ax.plot(
+                p[k],
+                X[k],
+                "-",
+                color="tab:green",
+                lw=1.0 if s > 0 else 0.6,
+                label="bifurcating branch" if s > 0 else None,
+            )
         ax.plot(p[st], X[st], "o", ms=2, mfc="none", color="tab:green", ls="none", label="bifurcating, stable")
     bp = res.get(f"branch_point_{parameter}")
     if bp is not None:
         tag = res.get("bifurcation") or ""
-        ax.plot([bp], [res["branch_point_X"]], "k*", ms=9,
-                label=f"branch point {bp:.8f} {_sectors_text(res.get('branch_point_sectors'))} {tag}")
+        ax.plot(
+            [bp],
+            [res["branch_point_X"]],
+            "k*",
+            ms=9,
+            label=f"branch point {bp:.8f} {_sectors_text(res.get('branch_point_sectors'))} {tag}",
+        )
     for f in res.get("symmetric_folds", []):
         ax.plot([f[parameter]], [f["X"]], "ks", ms=4, mfc="none")
     ax.set_xlabel(label(parameter))
@@ -630,16 +663,32 @@ def draw_fold_curve(axes, v: View) -> None:
         ax.plot(t.column(p2), t.column(p1), "-", color="tab:blue", lw=1.2, label="fold (continued)")
     g = v.table("fold_curve_grid")
     if g is not None:
-        ax.plot(g.column(p2), g.column("grid"), "D", ms=4, mfc="none", color="k", ls="none",
-                label="one-parameter folds (grid)")
+        ax.plot(
+            g.column(p2),
+            g.column("grid"),
+            "D",
+            ms=4,
+            mfc="none",
+            color="k",
+            ls="none",
+            label="one-parameter folds (grid)",
+        )
     b = v.table("branch_point_curve")
     if b is not None:
-        ax.plot(b.column(p2), b.column(p1), "--", color="tab:red", lw=1.0,
-                label="branch point (full-space stability lost)")
+        ax.plot(
+            b.column(p2), b.column(p1), "--", color="tab:red", lw=1.0, label="branch point (full-space stability lost)"
+        )
     c = v.table("branch_point_check")
     if c is not None:
-        ax.plot(c.column(p2), c.column("located"), "x", ms=5, color="tab:red", ls="none",
-                label="one-parameter branch points")
+        ax.plot(
+            c.column(p2),
+            c.column("located"),
+            "x",
+            ms=5,
+            color="tab:red",
+            ls="none",
+            label="one-parameter branch points",
+        )
     cusp = res.get(f"cusp_{p2}")
     if cusp is not None:
         ax.plot([cusp], [res[f"cusp_{p1}"]], "k*", ms=9, label=f"fold meets contact: {label(p2)} = {cusp:.6f}")
@@ -659,8 +708,13 @@ def draw_mode_spectrum(axes, v: View) -> None:
     q = t.column("q")
     tension = t.column("static_tension")
     ax.loglog(q, t.column("bending_measured"), "D", ms=3, mfc="none", label="measured (static)")
-    ax.loglog(q, t.column("bending_theory"), "k-", lw=0.8,
-              label=f"lattice theory, $\\kappa$ = {v.results.get('kappa_eff_theory', float('nan')):.4g}")
+    ax.loglog(
+        q,
+        t.column("bending_theory"),
+        "k-",
+        lw=0.8,
+        label=f"lattice theory, $\\kappa$ = {v.results.get('kappa_eff_theory', float('nan')):.4g}",
+    )
     ax.loglog(q, t.column("static_continuum") - tension, "k--", lw=0.8, label="continuum ring")
     fq = v.results.get("fit_q")
     if fq:

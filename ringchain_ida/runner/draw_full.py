@@ -16,8 +16,11 @@ from .draw import BROKEN, View, label
 
 def _loop(ax, v: View, prefix: str, title: str) -> None:
     parameter = v.panel.parameter
-    styles = {f"{prefix}_up": ("D", "tab:blue", "up"), f"{prefix}_down": ("+", "tab:red", "down"),
-              f"{prefix}_aborted": ("x", "gray", "aborted")}
+    styles = {
+        f"{prefix}_up": ("D", "tab:blue", "up"),
+        f"{prefix}_down": ("+", "tab:red", "down"),
+        f"{prefix}_aborted": ("x", "gray", "aborted"),
+    }
     for name, (mk, col, lab) in styles.items():
         t = v.table(name)
         if t is None:
@@ -28,8 +31,15 @@ def _loop(ax, v: View, prefix: str, title: str) -> None:
         if unstable.any() and prefix == "symmetric":
             ax.plot(p[unstable], X[unstable], **BROKEN, label="unstable in the full space" if lab == "up" else None)
         if prefix == "full" and (held == 1).any():
-            ax.plot(p[held == 1], X[held == 1], "s", ms=4, mfc="none", color="tab:purple",
-                    label="held at a neck" if lab == "up" else None)
+            ax.plot(
+                p[held == 1],
+                X[held == 1],
+                "s",
+                ms=4,
+                mfc="none",
+                color="tab:purple",
+                label="held at a neck" if lab == "up" else None,
+            )
     ax.set_xlabel(label(parameter))
     ax.set_ylabel("$X$ (particle $i = 1$)")
     ax.legend(fontsize=7)
@@ -54,8 +64,12 @@ def draw_full_space(axes, v: View) -> None:
     for d in landing:
         r = np.asarray(d["r"])
         x, y = v.model.profile_2d(r)
-        line, = a3.plot(np.append(x, x[0]), np.append(y, y[0]), lw=1.1,
-                        label=f"{d['leg']} {d['kind']} at {label(parameter)} = {d[parameter]:g}")
+        (line,) = a3.plot(
+            np.append(x, x[0]),
+            np.append(y, y[0]),
+            lw=1.1,
+            label=f"{d['leg']} {d['kind']} at {label(parameter)} = {d[parameter]:g}",
+        )
         for yn in d.get("necks", []):
             a3.plot([0.0], [yn], "o", ms=4, mfc="none", color=line.get_color())
     a3.set_xlabel(v.model.profile_xlabel)
@@ -66,5 +80,4 @@ def draw_full_space(axes, v: View) -> None:
     if landing:
         d = landing[0]
         membrane_3d(a4, np.asarray(d["r"]), axes=True)
-        a4.set_title(f"{v.panel.id}: {d['leg']} {d['kind']} at {label(parameter)} = {d[parameter]:g}, 3D",
-                     fontsize=8)
+        a4.set_title(f"{v.panel.id}: {d['leg']} {d['kind']} at {label(parameter)} = {d[parameter]:g}, 3D", fontsize=8)

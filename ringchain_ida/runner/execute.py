@@ -25,8 +25,9 @@ def solver_options(config: Config) -> SolverOptions:
     return SolverOptions(**config.solver.model_dump())
 
 
-def run_panel(config: Config, panel, solver: SteadySolver, progress=no_progress,
-              executor: Executor | None = None) -> ExperimentResult:
+def run_panel(
+    config: Config, panel, solver: SteadySolver, progress=no_progress, executor: Executor | None = None
+) -> ExperimentResult:
     """One panel's study (``KINDS[panel.kind].run``)."""
     ctx = RunContext(panel_model(config, panel), solver, solver.options.symmetry, progress, executor)
     return KINDS[panel.kind].run(panel, ctx)

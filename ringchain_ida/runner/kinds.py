@@ -65,8 +65,9 @@ def _simple(fn: Callable, projections: tuple[str | None, ...] = ()) -> Callable[
 def _draw_movie(fig, specs, view: draw.View, outdir: Path, config) -> list[Path]:
     from .movie import draw_panel
 
-    return draw_panel(fig, list(specs), view.panel, view.data, outdir, dpi=config.output.dpi,
-                      title=config.title or config.name)
+    return draw_panel(
+        fig, list(specs), view.panel, view.data, outdir, dpi=config.output.dpi, title=config.title or config.name
+    )
 
 
 def _movie_axes(panel) -> int:
@@ -108,47 +109,99 @@ def _radius(p, c: RunContext) -> ExperimentResult:
 
 def _profiles(p, c: RunContext) -> ExperimentResult:
     a = absolute(p, c)
-    return studies.profiles(c.model, p.parameter, a["values"], c.solver, c.symmetry, step=a["step"],
-                            scale=a["scale"])
+    return studies.profiles(c.model, p.parameter, a["values"], c.solver, c.symmetry, step=a["step"], scale=a["scale"])
 
 
 def _sweep(p, c: RunContext) -> ExperimentResult:
     a = absolute(p, c)
-    return studies.sweep_study(c.model, p.parameter, a["start"], a["stop"], a["step"], a["back_to"],
-                               *_sweep_unknowns(p, c), with_stability=p.stability, progress=c.progress,
-                               scale=a["scale"],
-                               perturb=None if p.seed is None else Perturbation(p.seed, p.amplitude))
+    return studies.sweep_study(
+        c.model,
+        p.parameter,
+        a["start"],
+        a["stop"],
+        a["step"],
+        a["back_to"],
+        *_sweep_unknowns(p, c),
+        with_stability=p.stability,
+        progress=c.progress,
+        scale=a["scale"],
+        perturb=None if p.seed is None else Perturbation(p.seed, p.amplitude),
+    )
 
 
 def _fixed_x(p, c: RunContext) -> ExperimentResult:
     a = absolute(p, c)
-    return studies.fixed_x_study(c.model, p.parameter, a["curves"], p.X_min, p.X_max, p.X_points, c.solver,
-                                 c.symmetry, fold=p.fold, p_max=a["p_max"], release=p.release, progress=c.progress,
-                                 X_unit="absolute" if p.units == "absolute" else "X0", scale=a["scale"])
+    return studies.fixed_x_study(
+        c.model,
+        p.parameter,
+        a["curves"],
+        p.X_min,
+        p.X_max,
+        p.X_points,
+        c.solver,
+        c.symmetry,
+        fold=p.fold,
+        p_max=a["p_max"],
+        release=p.release,
+        progress=c.progress,
+        X_unit="absolute" if p.units == "absolute" else "X0",
+        scale=a["scale"],
+    )
 
 
 def _critical(p, c: RunContext) -> ExperimentResult:
     a = absolute(p, c)
     # p_max in the unit of each row's own model (its force scale for F): the rows differ in P, K' or N
-    return studies.critical_study(c.model, p.parameter, a["values"], p.driven, c.solver, c.symmetry,
-                                  progress=c.progress, X_points=p.X_points, p_max=p.p_max,
-                                  p_max_natural=p.units != "absolute", refine_closing=p.refine_closing,
-                                  executor=c.executor)
+    return studies.critical_study(
+        c.model,
+        p.parameter,
+        a["values"],
+        p.driven,
+        c.solver,
+        c.symmetry,
+        progress=c.progress,
+        X_points=p.X_points,
+        p_max=p.p_max,
+        p_max_natural=p.units != "absolute",
+        refine_closing=p.refine_closing,
+        executor=c.executor,
+    )
 
 
 def _movie(p, c: RunContext) -> ExperimentResult:
     a = absolute(p, c)
-    return dynamics.movie_study(c.model, p.parameter, a["from_value"], a["to_value"], c.solver, c.symmetry,
-                                frames=p.frames, spacing=p.spacing, t_max=p.t_max, ramp_step=a["ramp_step"],
-                                trajectory_symmetry=p.symmetry, perturbation=p.perturbation,
-                                amplitude=p.amplitude, seed=p.seed, mode_sector=p.mode_sector)
+    return dynamics.movie_study(
+        c.model,
+        p.parameter,
+        a["from_value"],
+        a["to_value"],
+        c.solver,
+        c.symmetry,
+        frames=p.frames,
+        spacing=p.spacing,
+        t_max=p.t_max,
+        ramp_step=a["ramp_step"],
+        trajectory_symmetry=p.symmetry,
+        perturbation=p.perturbation,
+        amplitude=p.amplitude,
+        seed=p.seed,
+        mode_sector=p.mode_sector,
+    )
 
 
 def _continuation(p, c: RunContext) -> ExperimentResult:
     a = absolute(p, c)
-    return studies.continuation_study(c.model, p.parameter, c.solver, c.symmetry, p_max=a["p_max"],
-                                      ds_max=p.ds_max, full_space=p.full_space, compare_at=a["compare_at"],
-                                      scale=a["scale"])
+    return studies.continuation_study(
+        c.model,
+        p.parameter,
+        c.solver,
+        c.symmetry,
+        p_max=a["p_max"],
+        ds_max=p.ds_max,
+        full_space=p.full_space,
+        compare_at=a["compare_at"],
+        scale=a["scale"],
+    )
 
 
 def _sweep_unknowns(panel, ctx: RunContext) -> tuple[SteadySolver, str]:
@@ -172,31 +225,74 @@ KINDS: dict[str, PanelKind] = {
     "fixed_x": PanelKind(schema.FixedXPanel, _fixed_x, lambda p: 2 if p.curves else 1, _simple(draw.draw_fixed_x)),
     "critical_vs": PanelKind(schema.CriticalPanel, _critical, lambda p: 1, _simple(draw.draw_critical)),
     "movie": PanelKind(schema.MoviePanel, _movie, _movie_axes, _draw_movie),
-    "continuation": PanelKind(schema.ContinuationPanel, _continuation, lambda p: 1,
-                              _simple(draw.draw_continuation)),
+    "continuation": PanelKind(schema.ContinuationPanel, _continuation, lambda p: 1, _simple(draw.draw_continuation)),
     "full_space": PanelKind(
         schema.FullSpacePanel,
-        lambda p, c: full_space.full_space_study(c.model, p.parameter, p.start, p.stop, p.step, p.back_to, c.solver,
-                                                 c.symmetry, seed=p.seed, amplitude=p.amplitude, rates_at=p.rates_at,
-                                                 with_stability=p.stability, progress=c.progress),
-        lambda p: 4, _draw_full_space),
+        lambda p, c: full_space.full_space_study(
+            c.model,
+            p.parameter,
+            p.start,
+            p.stop,
+            p.step,
+            p.back_to,
+            c.solver,
+            c.symmetry,
+            seed=p.seed,
+            amplitude=p.amplitude,
+            rates_at=p.rates_at,
+            with_stability=p.stability,
+            progress=c.progress,
+        ),
+        lambda p: 4,
+        _draw_full_space,
+    ),
     "branch_point": PanelKind(
         schema.BranchPointPanel,
         lambda p, c: bifurcations.branch_point_study(
-            c.model, p.parameter, c.solver, c.symmetry, p_max=p.p_max, ds_max=p.ds_max, full_space=p.full_space,
-            sectors=p.sectors, switch_branches=p.switch, switch_sectors=p.switch_sectors,
-            switch_steps=p.switch_steps, switch_ds_max=p.switch_ds_max, stop_at_return=p.stop_at_return,
-            confirm_tol=p.confirm_tol),
-        lambda p: 2, _simple(draw.draw_branch_point)),
+            c.model,
+            p.parameter,
+            c.solver,
+            c.symmetry,
+            p_max=p.p_max,
+            ds_max=p.ds_max,
+            full_space=p.full_space,
+            sectors=p.sectors,
+            switch_branches=p.switch,
+            switch_sectors=p.switch_sectors,
+            switch_steps=p.switch_steps,
+            switch_ds_max=p.switch_ds_max,
+            stop_at_return=p.stop_at_return,
+            confirm_tol=p.confirm_tol,
+        ),
+        lambda p: 2,
+        _simple(draw.draw_branch_point),
+    ),
     "fold_curve": PanelKind(
         schema.FoldCurvePanel,
         lambda p, c: bifurcations.fold_curve_study(
-            c.model, p.parameter, p.second, p.range, c.solver, c.symmetry, p_max=p.p_max, grid=p.grid,
-            ds=p.ds, ds_max=p.ds_max, max_steps=p.max_steps, X_points=p.X_points, branch_point=p.branch_point,
-            branch_point_check=p.branch_point_check, progress=c.progress),
-        lambda p: 1, _simple(draw.draw_fold_curve)),
+            c.model,
+            p.parameter,
+            p.second,
+            p.range,
+            c.solver,
+            c.symmetry,
+            p_max=p.p_max,
+            grid=p.grid,
+            ds=p.ds,
+            ds_max=p.ds_max,
+            max_steps=p.max_steps,
+            X_points=p.X_points,
+            branch_point=p.branch_point,
+            branch_point_check=p.branch_point_check,
+            progress=c.progress,
+        ),
+        lambda p: 1,
+        _simple(draw.draw_fold_curve),
+    ),
     "mode_spectrum": PanelKind(
         schema.ModeSpectrumPanel,
         lambda p, c: spectra.mode_spectrum(c.model, p.q_min, p.q_max, p.fit_q_min, p.fit_q_max),
-        lambda p: 2, _simple(draw.draw_mode_spectrum)),
+        lambda p: 2,
+        _simple(draw.draw_mode_spectrum),
+    ),
 }

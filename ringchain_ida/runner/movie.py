@@ -67,9 +67,20 @@ def extent(states: np.ndarray) -> tuple[float, float, float]:
     return max(rho, 1e-9), float(s[..., 1].min()), float(s[..., 1].max())
 
 
-def membrane_3d(ax, r: np.ndarray, *, limits: tuple[float, float, float] | None = None, color: str = "tab:blue",
-                chain_color: str = "k", meridians: int = 6, n_theta: int = 36, n_meridian: int = 101,
-                alpha: float = 0.25, setup: bool = True, axes: bool = False) -> list:
+def membrane_3d(
+    ax,
+    r: np.ndarray,
+    *,
+    limits: tuple[float, float, float] | None = None,
+    color: str = "tab:blue",
+    chain_color: str = "k",
+    meridians: int = 6,
+    n_theta: int = 36,
+    n_meridian: int = 101,
+    alpha: float = 0.25,
+    setup: bool = True,
+    axes: bool = False,
+) -> list:
     """Draw the membrane of state ``r`` on the 3D axes ``ax``: surface of revolution, chain, meridians.
 
     ``setup`` sets the limits, aspect and view (skip it when redrawing a movie frame); ``axes``
@@ -88,8 +99,14 @@ def membrane_3d(ax, r: np.ndarray, *, limits: tuple[float, float, float] | None 
     for k in range(1, meridians):  # the chain rotated about y: meridians (planar) or twisted lines
         a = 2.0 * np.pi * k / meridians
         c, s = np.cos(a), np.sin(a)
-        out += ax.plot(c * closed[:, 0] + s * closed[:, 2], -s * closed[:, 0] + c * closed[:, 2], closed[:, 1],
-                       lw=0.6, color="midnightblue", alpha=0.35)
+        out += ax.plot(
+            c * closed[:, 0] + s * closed[:, 2],
+            -s * closed[:, 0] + c * closed[:, 2],
+            closed[:, 1],
+            lw=0.6,
+            color="midnightblue",
+            alpha=0.35,
+        )
     out += ax.plot(closed[:, 0], closed[:, 2], closed[:, 1], lw=1.4, color=chain_color)
     N = r.shape[0]
     out += ax.plot(r[[0, N // 2], 0], r[[0, N // 2], 2], r[[0, N // 2], 1], **BAND)
@@ -125,15 +142,23 @@ def setup_3d(ax, limits: tuple[float, float, float], *, axes: bool = False) -> N
         ax.set_axis_off()
 
 
-def profile_2d(ax, r: np.ndarray, model, *, limits: tuple[float, float, float] | None = None,
-               ref: np.ndarray | None = None, setup: bool = True, **kw: Any) -> list:
+def profile_2d(
+    ax,
+    r: np.ndarray,
+    model,
+    *,
+    limits: tuple[float, float, float] | None = None,
+    ref: np.ndarray | None = None,
+    setup: bool = True,
+    **kw: Any,
+) -> list:
     """The 2D profile of ``r`` (and of ``ref``, faint, when ``setup``), with fixed limits if given."""
     out = []
     if ref is not None and setup:
         out += ax.plot(*signed_profile(ref, model), lw=0.8, ls="--", color="0.6")
     xs, ys = signed_profile(r, model)
     out += ax.plot(xs, ys, **{"lw": 1.3, "color": "tab:blue", **kw})
-    N = np.asarray(r).shape[0]
+    N = xs.size - 1  # the closed curve of the drawn chain
     out += ax.plot(xs[[0, N // 2]], ys[[0, N // 2]], **BAND)
     if setup:
         if limits is not None:
@@ -173,12 +198,17 @@ def _what(data: dict[str, Any]) -> str:
 def write_npz(path: Path, data: dict[str, Any]) -> Path:
     """The trajectory as NPZ (see the module docstring for the arrays)."""
     with open(path, "wb") as f:
-        np.savez_compressed(f, t=np.asarray(data["times"], float), r=np.asarray(data["states"], float),
-                            held=np.asarray(data["held"], bool), trace=np.asarray(data["trace"], float),
-                            parameter=np.asarray(str(data.get("parameter", ""))),
-                            from_value=np.asarray(float(data.get("from_value", np.nan))),
-                            to_value=np.asarray(float(data.get("to_value", np.nan))),
-                            kind=np.asarray(str(data["model"].kind)))
+        np.savez_compressed(
+            f,
+            t=np.asarray(data["times"], float),
+            r=np.asarray(data["states"], float),
+            held=np.asarray(data["held"], bool),
+            trace=np.asarray(data["trace"], float),
+            parameter=np.asarray(str(data.get("parameter", ""))),
+            from_value=np.asarray(float(data.get("from_value", np.nan))),
+            to_value=np.asarray(float(data.get("to_value", np.nan))),
+            kind=np.asarray(str(data["model"].kind)),
+        )
     return path
 
 
@@ -202,7 +232,7 @@ def animation_figure(data: dict[str, Any], *, title: str = "", dpi: int = 80):
         drawn = profile_2d(a1, states[k], model, limits=lim, ref=states[0], setup=first)
         if first:
             drawn = drawn[1:]  # keep the reference profile
-        drawn += membrane_3d(a2, states[k], limits=lim, setup=first)
+        drawn += membrane_3d(a2, model.chains(states[k])[0], limits=lim, setup=first)
         head.set_text(f"{title}  {_what(data)}:  {_label(data, k)}")
         if first:
             draw.finish(fig, layout=False)
@@ -211,12 +241,16 @@ def animation_figure(data: dict[str, Any], *, title: str = "", dpi: int = 80):
     return fig, show
 
 
-def write_animation(path: Path, data: dict[str, Any], *, fps: int = 12, dpi: int = 80, title: str = "",
-                    writer: str = "pillow") -> Path:
+def write_animation(
+    path: Path, data: dict[str, Any], *, fps: int = 12, dpi: int = 80, title: str = "", writer: str = "pillow"
+) -> Path:
     """The frames as an animation: profile (left) and 3D membrane (right) at each output time."""
     fig, show = animation_figure(data, title=title, dpi=dpi)
-    w = PillowWriter(fps=fps) if writer == "pillow" else FFMpegWriter(fps=fps, codec="libx264",
-                                                                      extra_args=["-pix_fmt", "yuv420p"])
+    w = (
+        PillowWriter(fps=fps)
+        if writer == "pillow"
+        else FFMpegWriter(fps=fps, codec="libx264", extra_args=["-pix_fmt", "yuv420p"])
+    )
     with w.saving(fig, str(path), dpi):
         for k in range(np.asarray(data["states"]).shape[0]):
             show(k)
@@ -234,7 +268,7 @@ def strip_figure(data: dict[str, Any], *, snapshots: int = 6, dpi: int = 120, ti
     fig = plt.figure(figsize=(2.4 * n, 5.2), dpi=dpi)
     for j, k in enumerate(idx):
         a = fig.add_subplot(2, n, j + 1, projection="3d")
-        membrane_3d(a, states[k], limits=lim)
+        membrane_3d(a, model.chains(states[k])[0], limits=lim)
         a.set_title(_label(data, k), fontsize=7)
         b = fig.add_subplot(2, n, n + j + 1)
         profile_2d(b, states[k], model, limits=lim, ref=states[0])
@@ -269,18 +303,32 @@ def ffmpeg_available() -> bool:
     return exe is not None
 
 
-def write_movie(outdir: Path, panel_id: str, data: dict[str, Any], *, fps: int = 12, snapshots: int = 6,
-                dpi: int = 120, title: str = "", mp4: bool | None = None) -> list[Path]:
+def write_movie(
+    outdir: Path,
+    panel_id: str,
+    data: dict[str, Any],
+    *,
+    fps: int = 12,
+    snapshots: int = 6,
+    dpi: int = 120,
+    title: str = "",
+    mp4: bool | None = None,
+) -> list[Path]:
     """All files of one movie panel into ``outdir``; returns their paths."""
     outdir = Path(outdir)
     if "states" not in data or len(data["states"]) == 0:
         return []
-    paths = [write_npz(outdir / f"{panel_id}_trajectory.npz", data),
-             write_strip(outdir / f"{panel_id}_strip.png", data, snapshots=snapshots, dpi=dpi, title=title),
-             write_animation(outdir / f"{panel_id}.gif", data, fps=fps, dpi=min(dpi, 80), title=panel_id)]
+    paths = [
+        write_npz(outdir / f"{panel_id}_trajectory.npz", data),
+        write_strip(outdir / f"{panel_id}_strip.png", data, snapshots=snapshots, dpi=dpi, title=title),
+        write_animation(outdir / f"{panel_id}.gif", data, fps=fps, dpi=min(dpi, 80), title=panel_id),
+    ]
     if ffmpeg_available() if mp4 is None else mp4:
-        paths.append(write_animation(outdir / f"{panel_id}.mp4", data, fps=fps, dpi=min(dpi, 100), title=panel_id,
-                                     writer="ffmpeg"))
+        paths.append(
+            write_animation(
+                outdir / f"{panel_id}.mp4", data, fps=fps, dpi=min(dpi, 100), title=panel_id, writer="ffmpeg"
+            )
+        )
     return paths
 
 
@@ -291,8 +339,9 @@ def write_movie(outdir: Path, panel_id: str, data: dict[str, Any], *, fps: int =
 N_AXES = 3
 
 
-def draw_panel(fig, specs: Sequence, panel, data: dict[str, Any], outdir: Path, *, dpi: int = 120,
-               title: str = "") -> list[Path]:
+def draw_panel(
+    fig, specs: Sequence, panel, data: dict[str, Any], outdir: Path, *, dpi: int = 120, title: str = ""
+) -> list[Path]:
     """The movie panel in the figure (X(t), snapshot profiles, final 3D view); writes the movie files."""
     a1, a2 = fig.add_subplot(specs[0]), fig.add_subplot(specs[1])
     a3 = fig.add_subplot(specs[2], projection="3d")
@@ -313,8 +362,17 @@ def draw_panel(fig, specs: Sequence, panel, data: dict[str, Any], outdir: Path, 
     top = float(max(fX.max(), tr[:, 1].max() if tr.size else 0.0))
     for e in data.get("events", []):
         a1.axvline(e["t"], **EVENT)
-        a1.annotate(e["kind"], (e["t"], 0.5 * top), fontsize=7, rotation=90, ha="right", va="center",
-                    xytext=(-2, 0), textcoords="offset points", color="0.35")
+        a1.annotate(
+            e["kind"],
+            (e["t"], 0.5 * top),
+            fontsize=7,
+            rotation=90,
+            ha="right",
+            va="center",
+            xytext=(-2, 0),
+            textcoords="offset points",
+            color="0.35",
+        )
     a1.set_xlabel("$t$")
     a1.set_ylabel("$X$")
     a1.set_title(f"{panel.id}: neck radius, {_what(data)}", fontsize=9)
@@ -326,7 +384,14 @@ def draw_panel(fig, specs: Sequence, panel, data: dict[str, Any], outdir: Path, 
         a1.plot([times[k]], [fX[k]], **SNAPSHOT, color=col, label="snapshots" if j == 0 else "_", zorder=4)
     draw.legend(a1)
     a2.set_title(f"{panel.id}: snapshots (circled in X(t))", fontsize=9)
-    membrane_3d(a3, states[-1], limits=lim, color=sequence(len(idx) - 1, len(idx)))
+    membrane_3d(a3, model.chains(states[-1])[0], limits=lim, color=sequence(len(idx) - 1, len(idx)))
     a3.set_title(f"{panel.id}: final state, 3D", fontsize=9)
-    return write_movie(outdir, panel.id, data, fps=getattr(panel, "fps", 12),
-                       snapshots=getattr(panel, "snapshots", 6), dpi=dpi, title=title)
+    return write_movie(
+        outdir,
+        panel.id,
+        data,
+        fps=getattr(panel, "fps", 12),
+        snapshots=getattr(panel, "snapshots", 6),
+        dpi=dpi,
+        title=title,
+    )

@@ -40,7 +40,7 @@ def grid_slots(fig, n: int, max_columns: int = MAX_COLUMNS) -> list:
         return []
     width = math.lcm(*counts)
     gs = fig.add_gridspec(len(counts), width)
-    return [gs[row, j * width // c:(j + 1) * width // c] for row, c in enumerate(counts) for j in range(c)]
+    return [gs[row, j * width // c : (j + 1) * width // c] for row, c in enumerate(counts) for j in range(c)]
 
 
 def figure(config: Config, result: ExperimentResult, outdir: Path):

@@ -48,7 +48,8 @@ UNITS_DOC = (
     "K 2 pi R / N (~ N P / (2 pi), Eq. 5; the fold is ~1.06 of it at K' = 0), phi0 in rad, P in the model's P, "
     "K' in K, X (fixed_x X_min/X_max) in X0, the neck radius of the unforced state; N is a count in every unit. "
     "absolute: the model's own units. fold: values of F or phi0 as multiples of the exact fold of the panel's "
-    "model (located by a fixed-X scan confirmed by continuation first; movie, profiles, sweep, continuation only)")
+    "model (located by a fixed-X scan confirmed by continuation first; movie, profiles, sweep, continuation only)"
+)
 
 
 def _real(v: float) -> float:
@@ -88,13 +89,17 @@ class ModelSection(Strict):
         values = self.model_dump(exclude={"kind"})
         P, N, phi0 = values.get("P"), values.get("N"), values.get("phi0")
         if P is not None and P <= 0:
-            raise ValueError(f"P must be positive, got {P:g}: the circle radius R = P / (4 K sin^2(pi/N)) is the "
-                             "model's length scale; at P <= 0 the chain shrinks to a point (no finite steady state)")
+            raise ValueError(
+                f"P must be positive, got {P:g}: the circle radius R = P / (4 K sin^2(pi/N)) is the "
+                "model's length scale; at P <= 0 the chain shrinks to a point (no finite steady state)"
+            )
         if N is not None and N > MAX_N:
             raise ValueError(f"N = {N} is more than {MAX_N:.0e} particles (~1.5 kB each): a typo?")
         if phi0 is not None and abs(phi0) > MAX_PHI0:
-            raise ValueError(f"phi0 = {phi0:g} is more than 4 pi = {MAX_PHI0:.4f} in size (two turns of each "
-                             "end): phi0 is in radians (degrees?)")
+            raise ValueError(
+                f"phi0 = {phi0:g} is more than 4 pi = {MAX_PHI0:.4f} in size (two turns of each "
+                "end): phi0 is in radians (degrees?)"
+            )
         try:
             self.build()
         except ParameterError as exc:
@@ -110,8 +115,7 @@ def _section(cls: type[Model]) -> type[ModelSection]:
         default = f.default if f.default is not dataclasses.MISSING else 1000 if f.name == "N" else ...
         hint = Real if hints[f.name] is float else hints[f.name]  # every number finite and bounded
         spec[f.name] = (hint, Field(default, description=cls.FIELD_DOCS.get(f.name, "")))
-    return create_model(f"{cls.__name__}Section", __base__=ModelSection, __doc__=(cls.__doc__ or "").strip(),
-                        **spec)
+    return create_model(f"{cls.__name__}Section", __base__=ModelSection, __doc__=(cls.__doc__ or "").strip(), **spec)
 
 
 MODEL_SECTIONS: dict[str, type[ModelSection]] = {kind: _section(cls) for kind, cls in MODELS.items()}
@@ -220,9 +224,12 @@ NATURAL_OVERRIDES = {"P": "P", "K_prime": "K"}
 class PanelBase(Strict):
     id: str = Field(..., description="panel name, used in file names and plot titles")
     key: str | None = Field(None, description="nest this panel's results under this key")
-    model: dict[str, Any] = Field(default_factory=dict, description="model parameters that differ in this panel "
-                                  "(in natural units P is a multiple of the config's P and K_prime of its K; the "
-                                  "others are absolute)")
+    model: dict[str, Any] = Field(
+        default_factory=dict,
+        description="model parameters that differ in this panel "
+        "(in natural units P is a multiple of the config's P and K_prime of its K; the "
+        "others are absolute)",
+    )
     units: Units | None = Field(None, description=UNITS_DOC)
 
     SCALED: ClassVar[dict[str, str]] = {}
@@ -255,10 +262,13 @@ class RadiusPanel(PanelBase):
     """Fig. 1: circle radius R versus P against Eq. (3)."""
 
     kind: Literal["radius_vs_P"]
-    P: list[Real] = Field(..., min_length=1, description="pressures P to relax the circle at (natural units: "
-                           "multiples of the model's P); the results are keyed by these values")
+    P: list[Real] = Field(
+        ...,
+        min_length=1,
+        description="pressures P to relax the circle at (natural units: "
+        "multiples of the model's P); the results are keyed by these values",
+    )
     SCALED: ClassVar[dict[str, str]] = {"P": "P"}
-
 
     @field_validator("P")
     @classmethod
@@ -275,10 +285,12 @@ class ProfilesPanel(PanelBase):
 
     kind: Literal["profiles"]
     parameter: Literal["F", "phi0", "P", "K_prime"]
-    values: list[Real] = Field(..., min_length=1, description="parameter values (in the panel's units); the "
-                                "results are keyed by these values")
-    step: Real = Field(0.05, gt=0, description="step of the quasi-static continuation between the values "
-                        "(in the panel's units)")
+    values: list[Real] = Field(
+        ..., min_length=1, description="parameter values (in the panel's units); the results are keyed by these values"
+    )
+    step: Real = Field(
+        0.05, gt=0, description="step of the quasi-static continuation between the values (in the panel's units)"
+    )
     SCALED: ClassVar[dict[str, str]] = {"values": "parameter", "step": "parameter"}
 
     @field_validator("values")
@@ -308,22 +320,35 @@ class SweepPanel(PanelBase):
 
     kind: Literal["sweep"]
     parameter: Literal["F", "phi0"]
-    start: Real = Field(..., description="first value (in the panel's units); start below the fold, on the "
-                         "open branch (natural units: F = 0.94 is below the fold at every N for K' = 0)")
+    start: Real = Field(
+        ...,
+        description="first value (in the panel's units); start below the fold, on the "
+        "open branch (natural units: F = 0.94 is below the fold at every N for K' = 0)",
+    )
     stop: Real = Field(..., description="last value of the up leg (in the panel's units)")
-    step: Real = Field(..., description="signed step (in the panel's units); its sign must lead from start to "
-                        "stop; X_up/X_down are keyed by the grid values in these units")
+    step: Real = Field(
+        ...,
+        description="signed step (in the panel's units); its sign must lead from start to "
+        "stop; X_up/X_down are keyed by the grid values in these units",
+    )
     back_to: Real | None = Field(None, description="if set, sweep back from stop to here (a hysteresis loop)")
     stability: bool = Field(False, description="label each point by the leading eigenvalues (symmetric and full space)")
-    SCALED: ClassVar[dict[str, str]] = {"start": "parameter", "stop": "parameter", "step": "parameter",
-                                        "back_to": "parameter"}
-    seed: int | None = Field(None, description="if set, start every relaxation from the previous state plus a "
-                             "reproducible random displacement (this seed) of the unknowns, so that an instability "
-                             "is followed as the dynamics would follow it")
+    SCALED: ClassVar[dict[str, str]] = {
+        "start": "parameter",
+        "stop": "parameter",
+        "step": "parameter",
+        "back_to": "parameter",
+    }
+    seed: int | None = Field(
+        None,
+        description="if set, start every relaxation from the previous state plus a "
+        "reproducible random displacement (this seed) of the unknowns, so that an instability "
+        "is followed as the dynamics would follow it",
+    )
     amplitude: Real = Field(1e-4, gt=0, lt=1, description="size of that displacement [length scale R]")
     symmetry: Literal["quarter", "half", "none"] | None = Field(
-        None, description="the unknowns of this panel (default: solver.symmetry); none: the full space")
-
+        None, description="the unknowns of this panel (default: solver.symmetry); none: the full space"
+    )
 
     @model_validator(mode="after")
     def _steps(self) -> SweepPanel:
@@ -339,22 +364,38 @@ class FixedXPanel(PanelBase):
 
     kind: Literal["fixed_x"]
     parameter: Literal["F", "phi0"]
-    curves: list[Real] = Field(default_factory=list, description="parameter values of the v(X) curves (in the "
-                                "panel's units; zeros.<value> in the results)")
-    X_min: Real | None = Field(None, gt=0, description="smallest X of the scans: a fraction of X0, the neck radius "
-                                "of the unforced state (natural units), or a length (absolute); default 0.005 X0")
-    X_max: Real | None = Field(None, gt=0, description="largest X of the scans (as X_min); default 0.98 X0. The "
-                                "scan extends towards X0 or X = 0, or refines, until the fold is bracketed")
+    curves: list[Real] = Field(
+        default_factory=list,
+        description="parameter values of the v(X) curves (in the panel's units; zeros.<value> in the results)",
+    )
+    X_min: Real | None = Field(
+        None,
+        gt=0,
+        description="smallest X of the scans: a fraction of X0, the neck radius "
+        "of the unforced state (natural units), or a length (absolute); default 0.005 X0",
+    )
+    X_max: Real | None = Field(
+        None,
+        gt=0,
+        description="largest X of the scans (as X_min); default 0.98 X0. The "
+        "scan extends towards X0 or X = 0, or refines, until the fold is bracketed",
+    )
     X_points: int = Field(41, ge=3, le=2000)
-    p_max: Real | None = Field(None, gt=0, description="largest parameter value searched for stationary states, "
-                                "in the panel's units (default: pi for phi0, 4 x force scale for F)")
-    fold: bool = Field(True, description="locate the fold (maximum of the parameter along the branch) exactly: "
-                       "accepted only if bracketed by converged branch points on both sides and confirmed by a "
-                       "continuation to 1e-6 relative (fold_confirmed_by); a disagreement fails the run")
+    p_max: Real | None = Field(
+        None,
+        gt=0,
+        description="largest parameter value searched for stationary states, "
+        "in the panel's units (default: pi for phi0, 4 x force scale for F)",
+    )
+    fold: bool = Field(
+        True,
+        description="locate the fold (maximum of the parameter along the branch) exactly: "
+        "accepted only if bracketed by converged branch points on both sides and confirmed by a "
+        "continuation to 1e-6 relative (fold_confirmed_by); a disagreement fails the run",
+    )
     release: bool = Field(True, description="locate the exact release threshold of the held (split/necked) state")
 
     SCALED: ClassVar[dict[str, str]] = {"curves": "parameter", "p_max": "parameter"}
-
 
     @model_validator(mode="after")
     def _range(self) -> FixedXPanel:
@@ -369,17 +410,29 @@ class CriticalPanel(PanelBase):
 
     kind: Literal["critical_vs"]
     parameter: Literal["P", "K_prime", "N", "h", "K_h", "kappa"]
-    values: list[Real] = Field(..., min_length=1, description="values of the parameter (natural units: P in the "
-                                "model's P, K' in K; N always a count)")
+    values: list[Real] = Field(
+        ...,
+        min_length=1,
+        description="values of the parameter (natural units: P in the model's P, K' in K; N always a count)",
+    )
     driven: Literal["F", "phi0"] = Field("F", description="the parameter whose critical values are found")
-    X_points: int = Field(40, ge=5, le=2000, description="points of each fixed-X branch scan (0.005 X0 .. 0.98 X0, "
-                          "extended until the fold is bracketed)")
-    p_max: Real | None = Field(None, gt=0, description="largest value of the driven parameter searched "
-                                "(in the panel's units, of each row's model)")
+    X_points: int = Field(
+        40,
+        ge=5,
+        le=2000,
+        description="points of each fixed-X branch scan (0.005 X0 .. 0.98 X0, extended until the fold is bracketed)",
+    )
+    p_max: Real | None = Field(
+        None,
+        gt=0,
+        description="largest value of the driven parameter searched (in the panel's units, of each row's model)",
+    )
     SCALED: ClassVar[dict[str, str]] = {"values": "parameter", "p_max": "driven"}
-    refine_closing: bool = Field(False, description="locate where the hysteresis closes by bisection in K' "
-                                 "(or h, K_h, kappa: the bending parameters; then also its kappa_eff, cusp_kappa)")
-
+    refine_closing: bool = Field(
+        False,
+        description="locate where the hysteresis closes by bisection in K' "
+        "(or h, K_h, kappa: the bending parameters; then also its kappa_eff, cusp_kappa)",
+    )
 
     def varied_parameters(self) -> set[str]:
         return {self.parameter, self.driven}
@@ -409,31 +462,40 @@ class MoviePanel(PanelBase):
 
     kind: Literal["movie"]
     parameter: Literal["F", "phi0"]
-    from_value: Real = Field(..., description="parameter value of the initial steady state (in the panel's "
-                              "units; units: fold puts it relative to the exact fold at any N)")
+    from_value: Real = Field(
+        ...,
+        description="parameter value of the initial steady state (in the panel's "
+        "units; units: fold puts it relative to the exact fold at any N)",
+    )
     to_value: Real = Field(..., description="parameter value the state relaxes at (in the panel's units)")
     frames: int = Field(60, ge=2, le=2000, description="number of recorded frames (output times)")
     t_max: Real | None = Field(None, gt=0, description="stop at this time (default: when steady) [time]")
     spacing: Literal["linear", "geometric", "motion"] = Field(
-        "linear", description="frame times: linear in t, geometric in t, or equal steps of the path length "
-        "travelled by the membrane (motion)")
-    ramp_step: Real = Field(0.05, gt=0, description="step of the quasi-static ramp from 0 to from_value "
-                             "(in the panel's units)")
+        "linear",
+        description="frame times: linear in t, geometric in t, or equal steps of the path length "
+        "travelled by the membrane (motion)",
+    )
+    ramp_step: Real = Field(
+        0.05, gt=0, description="step of the quasi-static ramp from 0 to from_value (in the panel's units)"
+    )
     snapshots: int = Field(6, ge=1, le=24, description="snapshots in the PNG strip")
     fps: int = Field(12, ge=1, le=60, description="frames per second of the animation")
-    SCALED: ClassVar[dict[str, str]] = {"from_value": "parameter", "to_value": "parameter",
-                                        "ramp_step": "parameter"}
+    SCALED: ClassVar[dict[str, str]] = {"from_value": "parameter", "to_value": "parameter", "ramp_step": "parameter"}
     symmetry: Literal["quarter", "half", "none"] | None = Field(
-        None, description="unknowns of the trajectory (default: those of the start state, solver.symmetry); "
-        "none: the full space")
+        None,
+        description="unknowns of the trajectory (default: those of the start state, solver.symmetry); "
+        "none: the full space",
+    )
     perturbation: Literal["none", "mode", "random"] = Field(
-        "none", description="start from the steady state displaced along its leading full-space eigenmode (mode) "
-        "or randomly (random, seed), by amplitude; the growth rate is then measured")
+        "none",
+        description="start from the steady state displaced along its leading full-space eigenmode (mode) "
+        "or randomly (random, seed), by amplitude; the growth rate is then measured",
+    )
     amplitude: Real = Field(1e-3, gt=0, lt=1, description="size of the displacement (max |dr_i|) [length scale R]")
     seed: int = Field(1, description="seed of a random perturbation")
     mode_sector: tuple[int, int] | None = Field(
-        None, description="symmetry sector (chi1, chi2) of the eigenmode (default: the leading one)")
-
+        None, description="symmetry sector (chi1, chi2) of the eigenmode (default: the leading one)"
+    )
 
     @model_validator(mode="after")
     def _values(self) -> MoviePanel:
@@ -446,13 +508,19 @@ class ContinuationPanel(PanelBase):
 
     kind: Literal["continuation"]
     parameter: Literal["F", "phi0"]
-    p_max: Real | None = Field(None, gt=0, description="end of the continuation range, in the panel's units "
-                                "(default: pi for phi0, 4 x force scale for F)")
+    p_max: Real | None = Field(
+        None,
+        gt=0,
+        description="end of the continuation range, in the panel's units (default: pi for phi0, 4 x force scale for F)",
+    )
     ds_max: Real = Field(0.05, gt=0, le=1, description="largest arclength step")
     full_space: bool = Field(False, description="also label each point in the full space (slower)")
-    compare_at: list[Real] = Field(default_factory=list, description="parameter values (in the panel's units) at "
-                                    "which X on the open branch is reported (X_at.<value>, X_unstable_at.<value>: "
-                                    "cross-checks against sweeps)")
+    compare_at: list[Real] = Field(
+        default_factory=list,
+        description="parameter values (in the panel's units) at "
+        "which X on the open branch is reported (X_at.<value>, X_unstable_at.<value>: "
+        "cross-checks against sweeps)",
+    )
     SCALED: ClassVar[dict[str, str]] = {"p_max": "parameter", "compare_at": "parameter"}
 
     @model_validator(mode="after")
@@ -473,22 +541,31 @@ class BranchPointPanel(PanelBase):
 
     kind: Literal["branch_point"]
     parameter: Literal["F", "phi0"]
-    p_max: float | None = Field(None, gt=0, description="end of the continuation range (default: pi for phi0, "
-                                "4 x force scale for F)")
+    p_max: float | None = Field(
+        None, gt=0, description="end of the continuation range (default: pi for phi0, 4 x force scale for F)"
+    )
     ds_max: float = Field(0.05, gt=0, le=1, description="largest arclength step of the symmetric branch")
     full_space: bool = Field(False, description="also label the symmetric branch in the full space (slower)")
     sectors: list[tuple[Literal[-1, 1], Literal[-1, 1]]] | None = Field(
-        None, description="sectors (chi1, chi2) scanned (default: every non-symmetric sector)")
+        None, description="sectors (chi1, chi2) scanned (default: every non-symmetric sector)"
+    )
     switch: bool = Field(True, description="switch onto the bifurcating branch at the first branch point")
     switch_sectors: Literal["first", "all"] = Field(
-        "first", description="switch along the first vanishing sector's mode, or along each of them")
-    switch_steps: int = Field(80, ge=1, le=5000, description="largest number of steps of each half of the "
-                              "bifurcating branch")
+        "first", description="switch along the first vanishing sector's mode, or along each of them"
+    )
+    switch_steps: int = Field(
+        80, ge=1, le=5000, description="largest number of steps of each half of the bifurcating branch"
+    )
     switch_ds_max: float = Field(0.05, gt=0, le=1, description="largest arclength step of the bifurcating branch")
-    stop_at_return: bool = Field(True, description="end a half where it comes back through the branch point "
-                                 "(a closed loop)")
-    confirm_tol: float = Field(1e-6, gt=0, le=1e-2, description="the extended system and the leading eigenvalue "
-                               "must agree to this x the parameter's scale")
+    stop_at_return: bool = Field(
+        True, description="end a half where it comes back through the branch point (a closed loop)"
+    )
+    confirm_tol: float = Field(
+        1e-6,
+        gt=0,
+        le=1e-2,
+        description="the extended system and the leading eigenvalue must agree to this x the parameter's scale",
+    )
 
 
 class FoldCurvePanel(PanelBase):
@@ -505,25 +582,39 @@ class FoldCurvePanel(PanelBase):
     kind: Literal["fold_curve"]
     parameter: Literal["F", "phi0"]
     second: Literal["K_prime", "P"] = Field("K_prime", description="the second parameter")
-    range: tuple[float, float] = Field(..., description="the second parameter's range: the curve starts at "
-                                       "the first value")
-    p_max: float | None = Field(None, gt=0, description="largest value of the parameter on the curve (default: "
-                                "pi for phi0, 4 x force scale for F)")
-    grid: list[float] = Field(default_factory=list, description="second-parameter values at which the curve is "
-                              "compared with one-parameter folds")
+    range: tuple[float, float] = Field(
+        ..., description="the second parameter's range: the curve starts at the first value"
+    )
+    p_max: float | None = Field(
+        None,
+        gt=0,
+        description="largest value of the parameter on the curve (default: pi for phi0, 4 x force scale for F)",
+    )
+    grid: list[float] = Field(
+        default_factory=list,
+        description="second-parameter values at which the curve is compared with one-parameter folds",
+    )
     X_points: int = Field(40, ge=5, le=2000, description="points of each grid fold's fixed-X scan")
     ds: float = Field(0.05, gt=0, le=1, description="first arclength step of the curve")
     ds_max: float = Field(0.2, gt=0, le=2, description="largest arclength step of the curve")
     max_steps: int = Field(400, ge=1, le=20000, description="largest number of curve steps")
     branch_point: bool = Field(False, description="also continue the first branch point in the second parameter")
-    branch_point_check: list[float] = Field(default_factory=list, description="second-parameter values at which "
-                                            "the branch-point curve is compared with one-parameter branch points")
-
+    branch_point_check: list[float] = Field(
+        default_factory=list,
+        description="second-parameter values at which "
+        "the branch-point curve is compared with one-parameter branch points",
+    )
 
     @model_validator(mode="after")
     def _range(self) -> FoldCurvePanel:
-        _check_values(self.second, {**_listed("range", list(self.range)), **_listed("grid", self.grid),
-                                    **_listed("branch_point_check", self.branch_point_check)})
+        _check_values(
+            self.second,
+            {
+                **_listed("range", list(self.range)),
+                **_listed("grid", self.grid),
+                **_listed("branch_point_check", self.branch_point_check),
+            },
+        )
         lo, hi = self.range
         if not lo < hi:
             raise ValueError(f"range: the second value must exceed the first, got {list(self.range)}")
@@ -551,10 +642,11 @@ class FullSpacePanel(PanelBase):
     back_to: Real | None = Field(None, description="if set, sweep back from stop to here (a hysteresis loop)")
     seed: int = Field(1, description="seed of the perturbations of the full-space loop")
     amplitude: Real = Field(1e-4, gt=0, lt=1, description="size of the perturbations [length scale R]")
-    rates_at: list[Real] = Field(default_factory=list, description="values at which the leading full-space "
-                                  "eigenvalue of the symmetric open branch is reported")
+    rates_at: list[Real] = Field(
+        default_factory=list,
+        description="values at which the leading full-space eigenvalue of the symmetric open branch is reported",
+    )
     stability: bool = Field(True, description="label every point by its leading eigenvalues")
-
 
     @model_validator(mode="after")
     def _steps(self) -> FullSpacePanel:
@@ -586,9 +678,19 @@ class ModeSpectrumPanel(PanelBase):
         return self
 
 
-PANELS: tuple[type[PanelBase], ...] = (RadiusPanel, ProfilesPanel, SweepPanel, FixedXPanel, CriticalPanel,
-                                        MoviePanel, ContinuationPanel, BranchPointPanel, FoldCurvePanel,
-                                        FullSpacePanel, ModeSpectrumPanel)
+PANELS: tuple[type[PanelBase], ...] = (
+    RadiusPanel,
+    ProfilesPanel,
+    SweepPanel,
+    FixedXPanel,
+    CriticalPanel,
+    MoviePanel,
+    ContinuationPanel,
+    BranchPointPanel,
+    FoldCurvePanel,
+    FullSpacePanel,
+    ModeSpectrumPanel,
+)
 """Every panel schema; ``kinds.KINDS`` pairs each with its study and drawing (a test checks they match)."""
 Panel = Annotated[typing.Union[PANELS], Field(discriminator="kind")]  # noqa: UP007
 
@@ -606,16 +708,21 @@ class Expect(Strict):
     source: str = Field(..., min_length=1, description="where the value comes from (paper sentence, figure, theory)")
     tol_reason: str = Field("", description="why this tolerance")
     deviation: str | None = Field(
-        None, description="a known deviation from the paper: the reason; reported, not failed")
+        None, description="a known deviation from the paper: the reason; reported, not failed"
+    )
     tol_unit: Literal["F", "phi0", "P", "K", "K_prime", "length"] | None = Field(
-        None, description="tol is in the natural unit of this parameter of the config's model (F: the force scale "
+        None,
+        description="tol is in the natural unit of this parameter of the config's model (F: the force scale "
         "K 2 pi R / N), e.g. one sweep step in natural units, or (length) in the model's length scale R of Eq. (3); "
-        "null: tol is absolute")
+        "null: tol is absolute",
+    )
     applies_at: dict[str, Real] | None = Field(
-        None, description="the model parameters (or ratios 'a/b' of two) at which the reference value holds, e.g. "
+        None,
+        description="the model parameters (or ratios 'a/b' of two) at which the reference value holds, e.g. "
         "a paper's F: {N: 1000, P: 0.01, K_prime/K: 0} (F scales with P at fixed N and K'/K, whatever K); a length: "
         "{N: 1000, P/K: 0.00015625, K_prime/K: 0}; an angle: {N: 1000, K_prime/K: 1}. Where the config's model "
-        "differs the check is 'not applicable' (reported, not failed)")
+        "differs the check is 'not applicable' (reported, not failed)",
+    )
 
     @field_validator("applies_at")
     @classmethod
@@ -623,8 +730,9 @@ class Expect(Strict):
         for k in v or {}:
             for part in k.split("/"):
                 if part not in MODEL_KEYS or k.count("/") > 1:
-                    raise ValueError(f"{k!r}: a model parameter or a ratio a/b of two "
-                                     f"(allowed: {', '.join(MODEL_KEYS)})")
+                    raise ValueError(
+                        f"{k!r}: a model parameter or a ratio a/b of two (allowed: {', '.join(MODEL_KEYS)})"
+                    )
         return v
 
 
@@ -637,8 +745,10 @@ class Config(Strict):
     name: str = Field(..., description="results folder name: results/<name>/")
     title: str = Field("", description="what this config reproduces")
     units: Literal["natural", "absolute"] = Field(
-        "natural", description="default units of every panel's parameter values (a panel's `units` overrides it): "
-        "natural (the same config describes the same physics at any N, P, K, K') or absolute")
+        "natural",
+        description="default units of every panel's parameter values (a panel's `units` overrides it): "
+        "natural (the same config describes the same physics at any N, P, K, K') or absolute",
+    )
     model: ModelUnion = Field(default_factory=lambda: MODEL_SECTIONS["planar"]())
     solver: SolverSection = Field(default_factory=SolverSection)
     panels: list[Panel] = Field(..., min_length=1)
@@ -695,10 +805,14 @@ class Config(Strict):
         for i, p in enumerate(self.panels):
             if p.units is None:
                 p.units = self.units
-            if p.units == "fold" and (p.kind not in ("movie", "profiles", "sweep", "continuation")
-                                      or getattr(p, "parameter", None) not in ("F", "phi0")):
-                raise ValueError(f"panels[{i}].units: 'fold' needs a movie, profiles, sweep or continuation "
-                                 f"panel of F or phi0 (got a {p.kind} panel)")
+            if p.units == "fold" and (
+                p.kind not in ("movie", "profiles", "sweep", "continuation")
+                or getattr(p, "parameter", None) not in ("F", "phi0")
+            ):
+                raise ValueError(
+                    f"panels[{i}].units: 'fold' needs a movie, profiles, sweep or continuation "
+                    f"panel of F or phi0 (got a {p.kind} panel)"
+                )
         return self
 
     @model_validator(mode="after")

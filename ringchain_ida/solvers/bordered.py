@@ -152,8 +152,9 @@ class BorderedSystem:
         x = lu.solve(np.append(v_y, v_p))
         return x[:-1], float(x[-1])
 
-    def solve(self, c_y: np.ndarray, c_p: float, v_y: np.ndarray, v_p: float,
-              refine: int = 0) -> tuple[np.ndarray, float]:
+    def solve(
+        self, c_y: np.ndarray, c_p: float, v_y: np.ndarray, v_p: float, refine: int = 0
+    ) -> tuple[np.ndarray, float]:
         """M^{-1} (v_y, v_p) by block elimination (one band solve), ``refine`` refinement steps."""
         if not self.banded:
             return self._fallback(c_y, c_p, v_y, v_p)
@@ -180,9 +181,21 @@ class BorderedCorrector:
     objects live on ``self``; reuse one corrector for a whole branch.
     """
 
-    def __init__(self, G: GFun, J: JFun, n: int, Gp: GFun | None = None, *,
-                 y_scale: float | np.ndarray = 1.0, p_scale: float = 1.0, f_scale: float = 1.0,
-                 ftol: float = 1e-10, max_iters: int = 10, maxl: int = 5, eta: float = 1e-8) -> None:
+    def __init__(
+        self,
+        G: GFun,
+        J: JFun,
+        n: int,
+        Gp: GFun | None = None,
+        *,
+        y_scale: float | np.ndarray = 1.0,
+        p_scale: float = 1.0,
+        f_scale: float = 1.0,
+        ftol: float = 1e-10,
+        max_iters: int = 10,
+        maxl: int = 5,
+        eta: float = 1e-8,
+    ) -> None:
         self.G, self.J, self.n = G, J, int(n)
         self.Gp = Gp or finite_difference_Gp(G, scale=p_scale)
         self.ftol, self.f_scale = ftol, float(f_scale)
@@ -190,8 +203,18 @@ class BorderedCorrector:
         self.p_scale = float(p_scale)
         self.wy2 = 1.0 / (self.y_scale**2 * max(self.n, 1))  # w_y^2
         self.wp2 = 1.0 / self.p_scale**2
-        self.counts = {"G": 0, "J": 0, "Gp": 0, "psetup": 0, "psolve": 0, "jtimes": 0, "solves": 0,
-                       "newton_iters": 0, "lin_iters": 0, "fallback_lu": 0}
+        self.counts = {
+            "G": 0,
+            "J": 0,
+            "Gp": 0,
+            "psetup": 0,
+            "psolve": 0,
+            "jtimes": 0,
+            "solves": 0,
+            "newton_iters": 0,
+            "lin_iters": 0,
+            "fallback_lu": 0,
+        }
         flag, self.ctx = core.SUNContext_Create(core.SUN_COMM_NULL)
         if flag:
             raise SolverError(STAGE, flag, "SUNContext_Create failed")
@@ -313,8 +336,9 @@ class BorderedCorrector:
         self._setup(np.append(np.asarray(y, float), p))
         return self._sys
 
-    def tangent(self, y: np.ndarray, p: float, t_prev: tuple[np.ndarray, float] | None = None,
-                direction: int = 1) -> tuple[np.ndarray, float]:
+    def tangent(
+        self, y: np.ndarray, p: float, t_prev: tuple[np.ndarray, float] | None = None, direction: int = 1
+    ) -> tuple[np.ndarray, float]:
         """The unit tangent at the solution (y, p): null vector of [J G_p].
 
         With ``t_prev`` it solves [[J, G_p], [c(t_prev)]] t = (0, 1), so <t_prev, t> > 0;
@@ -329,8 +353,16 @@ class BorderedCorrector:
         return t_y / nrm, t_p / nrm
 
     # --- the Newton solve -----------------------------------------------------------
-    def solve(self, y_pred: np.ndarray, p_pred: float, t_y: np.ndarray, t_p: float,
-              y0: np.ndarray | None = None, p0: float | None = None, polish: int = 0) -> CorrectorResult:
+    def solve(
+        self,
+        y_pred: np.ndarray,
+        p_pred: float,
+        t_y: np.ndarray,
+        t_p: float,
+        y0: np.ndarray | None = None,
+        p0: float | None = None,
+        polish: int = 0,
+    ) -> CorrectorResult:
         """Newton from (y0, p0) (default: the predictor) on G = 0 and <t, z - z_pred> = 0.
 
         ``polish`` extra Newton steps after KINSOL's convergence (each kept only if it lowers
@@ -365,8 +397,12 @@ class BorderedCorrector:
         res = float(np.max(np.abs(g)) / self.f_scale) if g.size else 0.0
         arc = abs(self.c_y @ (y - y_pred) + self.c_p * (p - p_pred))
         if not np.isfinite(res) or res > 10.0 * self.ftol or arc > 10.0 * self.ftol:
-            raise SolverError(STAGE, flag, f"{kinsol.KINGetReturnFlagName(flag)}: residual {res:.2e}"
-                              f" (asked {self.ftol:.0e}), arclength row {arc:.1e}")
+            raise SolverError(
+                STAGE,
+                flag,
+                f"{kinsol.KINGetReturnFlagName(flag)}: residual {res:.2e}"
+                f" (asked {self.ftol:.0e}), arclength row {arc:.1e}",
+            )
         for _ in range(polish):
             sysm = self.system(y, p)
             h_arc = self.c_y @ (y - y_pred) + self.c_p * (p - p_pred)
@@ -377,8 +413,7 @@ class BorderedCorrector:
             if not res2 < res:
                 break
             y, p, g, res = y2, p2, g2, res2
-        return CorrectorResult(y, p, res, iters, {"lin_iters": lin, "flag": flag,
-                                                  "wall": time.perf_counter() - wall0})
+        return CorrectorResult(y, p, res, iters, {"lin_iters": lin, "flag": flag, "wall": time.perf_counter() - wall0})
 
     def solve_at(self, y0: np.ndarray, p: float) -> CorrectorResult:
         """Newton in y at fixed p (the bordered row t = (0, 1)): polish a starting point."""

@@ -177,9 +177,9 @@ class Tracker:
         hit = np.zeros(self.n, bool)
         if fired is not None:
             hit[np.asarray(fired, int)] = True
-        g_hit, rel_hit = hit[: self.n_gap], hit[self.n_gap: self.n_gap + n_rel]
-        link_hit = hit[self.n_gap + n_rel: self.n_gap + n_rel + n_link]
-        slide_hit = hit[self.n_gap + n_rel + n_link:].reshape(-1, 2)
+        g_hit, rel_hit = hit[: self.n_gap], hit[self.n_gap : self.n_gap + n_rel]
+        link_hit = hit[self.n_gap + n_rel : self.n_gap + n_rel + n_link]
+        slide_hit = hit[self.n_gap + n_rel + n_link :].reshape(-1, 2)
         # ends of holds first: a hold pushed off is released, a sliding one at an end passes on
         if rel_hit.any() or (rel.size and rel.max() > 0):
             h = self.static[int(np.argmax(np.where(rel_hit, np.inf, rel)))]

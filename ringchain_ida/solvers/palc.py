@@ -95,8 +95,7 @@ class Branch:
         out = []
         for k in range(1, st.size):
             if np.isfinite(st[k - 1]) and np.isfinite(st[k]) and st[k] != st[k - 1]:
-                out.append({"index": k - 1, "p_from": self.p[k - 1], "p_to": self.p[k],
-                            "to_stable": bool(st[k])})
+                out.append({"index": k - 1, "p_from": self.p[k - 1], "p_to": self.p[k], "to_stable": bool(st[k])})
         return out
 
 
@@ -113,8 +112,16 @@ def _is_stable(label: Any) -> float:
 class Arc:
     """Points on the arc from (y, p) along the unit tangent t: z(s) on <t, z - (z + s t)> = 0."""
 
-    def __init__(self, corr: BorderedCorrector, y: np.ndarray, p: float, t: tuple[np.ndarray, float],
-                 y_end: np.ndarray | None = None, p_end: float | None = None, s_end: float | None = None) -> None:
+    def __init__(
+        self,
+        corr: BorderedCorrector,
+        y: np.ndarray,
+        p: float,
+        t: tuple[np.ndarray, float],
+        y_end: np.ndarray | None = None,
+        p_end: float | None = None,
+        s_end: float | None = None,
+    ) -> None:
         self.corr, self.y, self.p, self.t = corr, y, p, t
         self.y_end, self.p_end, self.s_end = y_end, p_end, s_end
         self._cache: dict[float, tuple] = {}
@@ -154,8 +161,9 @@ def root(f: Callable[[float], float], a: float, b: float, fa: float, fb: float, 
     return float(brentq(f, a, b, xtol=xtol, rtol=4 * np.finfo(float).eps, maxiter=200))
 
 
-def initial_tangent(corr: BorderedCorrector, y: np.ndarray, p: float, direction: int,
-                    tangent0: tuple[np.ndarray, float] | None) -> tuple[np.ndarray, float]:
+def initial_tangent(
+    corr: BorderedCorrector, y: np.ndarray, p: float, direction: int, tangent0: tuple[np.ndarray, float] | None
+) -> tuple[np.ndarray, float]:
     """The unit tangent at the start: oriented by ``direction`` (sign of dp/ds) or along ``tangent0``."""
     if tangent0 is None:
         t = corr.tangent(y, p, direction=1)
@@ -171,8 +179,9 @@ def range_events(p_range: tuple[float, float]) -> list[Event]:
     return [Event("p_min", lambda y, p: p - lo, True, -1), Event("p_max", lambda y, p: hi - p, True, -1)]
 
 
-def locate_events(evs: Sequence[Event], arc: Arc, h: float, g_prev: list[float], g_new: list[float],
-                  s_tol: float) -> tuple[list[tuple[float, int]], float, int | None]:
+def locate_events(
+    evs: Sequence[Event], arc: Arc, h: float, g_prev: list[float], g_new: list[float], s_tol: float
+) -> tuple[list[tuple[float, int]], float, int | None]:
     """Zeros of the event functions on the step [0, h] of ``arc``: (s, index) sorted, and where it ends.
 
     The step ends at the first terminal event (its s and index), else at h (index None).
@@ -227,8 +236,9 @@ class _BranchRecorder:
         br.labels.append(self.stability(y, p) if self.stability is not None else None)
 
     def hit(self, kind: str, y: np.ndarray, p: float, t: tuple, s: float, value: float) -> Hit:
-        return Hit(kind, float(p), y.copy(), float(self.obs(y, p)), len(self.br.p) - 1, float(s), float(t[1]),
-                   float(value))
+        return Hit(
+            kind, float(p), y.copy(), float(self.obs(y, p)), len(self.br.p) - 1, float(s), float(t[1]), float(value)
+        )
 
 
 def pseudo_arclength(
@@ -272,8 +282,9 @@ def pseudo_arclength(
     """
     wall0 = time.perf_counter()
     y0 = np.asarray(y0, float)
-    corr = corrector or BorderedCorrector(G, J, y0.size, Gp, y_scale=y_scale, p_scale=p_scale,
-                                          f_scale=f_scale, ftol=ftol, max_iters=max_iters)
+    corr = corrector or BorderedCorrector(
+        G, J, y0.size, Gp, y_scale=y_scale, p_scale=p_scale, f_scale=f_scale, ftol=ftol, max_iters=max_iters
+    )
     lo, hi = p_range
     evs = list(events or []) + range_events(p_range)
     br = Branch()
@@ -321,8 +332,9 @@ def pseudo_arclength(
             for s_e, k in found:
                 if s_e <= s_end:
                     y_e, p_e = arc.point(s_e)
-                    new_hits.append(rec.hit(evs[k].name, y_e, p_e, arc.tangent(s_e), s_total + s_e,
-                                            evs[k].fn(y_e, p_e)))
+                    new_hits.append(
+                        rec.hit(evs[k].name, y_e, p_e, arc.tangent(s_e), s_total + s_e, evs[k].fn(y_e, p_e))
+                    )
         except SolverError as exc:
             last_error = f"{where}{exc}"
             rejected += 1
@@ -344,6 +356,11 @@ def pseudo_arclength(
             break
         h = adapt_step(h, res.iters, ds_min, ds_max)
     br.tangent = t
-    br.stats = {"steps": steps, "rejected": rejected, "wall": time.perf_counter() - wall0,
-                "last_error": last_error, **{f"corrector_{k}": v for k, v in corr.counts.items()}}
+    br.stats = {
+        "steps": steps,
+        "rejected": rejected,
+        "wall": time.perf_counter() - wall0,
+        "last_error": last_error,
+        **{f"corrector_{k}": v for k, v in corr.counts.items()},
+    }
     return br

@@ -28,8 +28,15 @@ class PolishResult:
 class NewtonPolisher:
     """A reusable KINSOL setup for one ``Problem`` (all SUNDIALS objects kept alive)."""
 
-    def __init__(self, problem: Problem, *, ftol: float = 1e-10, max_iters: int = 50,
-                 line_search: bool = True, extra_step: bool = True) -> None:
+    def __init__(
+        self,
+        problem: Problem,
+        *,
+        ftol: float = 1e-10,
+        max_iters: int = 50,
+        line_search: bool = True,
+        extra_step: bool = True,
+    ) -> None:
         self.problem = problem
         self.ftol = ftol
         self.max_iters = max_iters
@@ -98,8 +105,10 @@ class NewtonPolisher:
     def retarget(self, problem: Problem) -> bool:
         """Point this polisher at another problem with the same unknowns; False if it can't."""
         a, b = self.problem.pattern, problem.pattern
-        if a.shape != b.shape or a.nnz != b.nnz or not (
-            np.array_equal(a.indptr, b.indptr) and np.array_equal(a.indices, b.indices)
+        if (
+            a.shape != b.shape
+            or a.nnz != b.nnz
+            or not (np.array_equal(a.indptr, b.indptr) and np.array_equal(a.indices, b.indices))
         ):
             return False
         self.problem = problem
@@ -123,11 +132,19 @@ class NewtonPolisher:
         else:
             res = problem.residual(y)
         _, iters = kinsol.KINGetNumNonlinSolvIters(self.mem)
-        stats = {"newton_iters": int(iters), "nfev": self.nfev - nf0, "njev": self.njev - nj0,
-                 "flag": int(flag), "wall": time.perf_counter() - wall0}
+        stats = {
+            "newton_iters": int(iters),
+            "nfev": self.nfev - nf0,
+            "njev": self.njev - nj0,
+            "flag": int(flag),
+            "wall": time.perf_counter() - wall0,
+        }
         if flag < 0 or res > 10.0 * self.ftol:
-            raise SolverError("polish (KINSOL)", int(flag), kinsol.KINGetReturnFlagName(flag)
-                              + f": residual {res:.2e} x force scale, asked {self.ftol:.0e}")
+            raise SolverError(
+                "polish (KINSOL)",
+                int(flag),
+                kinsol.KINGetReturnFlagName(flag) + f": residual {res:.2e} x force scale, asked {self.ftol:.0e}",
+            )
         if self.extra_step and iters > 0 and res > 1e-13:
             y, res = self._one_more_step(y, res)
             stats["newton_iters"] += 1
@@ -151,4 +168,3 @@ class NewtonPolisher:
         y2 = core.N_VGetArrayPointer(self.u).copy()
         res2 = self.problem.residual(y2)
         return (y2, res2) if res2 < res else (y, res)
-

@@ -147,6 +147,12 @@ def relax(
             break
         if steps >= max_steps:
             raise SolverError("relax (CVODE)", None, f"no steady state after {steps} steps (t = {t:.3g})")
-    stats = {"steps": steps, "nfev": int(out.nfev), "njev": int(out.njev), "residual_checks": checks,
-             "t": t, "wall": time.perf_counter() - wall0}
+    stats = {
+        "steps": steps,
+        "nfev": int(out.nfev),
+        "njev": int(out.njev),
+        "residual_checks": checks,
+        "t": t,
+        "wall": time.perf_counter() - wall0,
+    }
     return RelaxResult(np.array(y, float), t, problem.residual(y), status, stats)

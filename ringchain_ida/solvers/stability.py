@@ -75,9 +75,13 @@ class Stability:
         return int(np.sum(np.abs(self.eigenvalues) <= 1e-9 * self.rate_scale))
 
     def summary(self) -> dict:
-        out = {"stable": self.stable, "leading_eigenvalue": self.leading.real,
-               "leading_imag": self.leading.imag, "zero_modes": self.zero_modes,
-               "marginal": self.marginal}
+        out = {
+            "stable": self.stable,
+            "leading_eigenvalue": self.leading.real,
+            "leading_imag": self.leading.imag,
+            "zero_modes": self.zero_modes,
+            "marginal": self.marginal,
+        }
         if self.sector is not None:
             out["leading_sector"] = list(self.sector)
             out["leading_sectors"] = [list(x) for x in self.sectors]
@@ -163,8 +167,9 @@ WARM_TOL_REST = 1e-4  # ... of the other kept pairs (they only order the spectru
 #                       accurate than their residuals: Rayleigh-Ritz errors are quadratic in the residual)
 
 
-def _warm_eigs(J: sp.csc_matrix, sigma: float, basis: np.ndarray, kk: int, scale: float
-               ) -> tuple[np.ndarray, np.ndarray] | None:
+def _warm_eigs(
+    J: sp.csc_matrix, sigma: float, basis: np.ndarray, kk: int, scale: float
+) -> tuple[np.ndarray, np.ndarray] | None:
     """The kk eigenvalues of J nearest sigma by subspace iteration on (J - sigma)^-1 from ``basis``.
 
     Returns (eigenvalues, new orthonormal basis) or None when not converged to WARM_TOL.
@@ -187,8 +192,9 @@ def _warm_eigs(J: sp.csc_matrix, sigma: float, basis: np.ndarray, kk: int, scale
     return None
 
 
-def stability(problem: Problem, r: np.ndarray, k: int = LEADING_K, v0: np.ndarray | None = None,
-              warm: Stability | None = None) -> Stability:
+def stability(
+    problem: Problem, r: np.ndarray, k: int = LEADING_K, v0: np.ndarray | None = None, warm: Stability | None = None
+) -> Stability:
     """The k leading eigenvalues of the Jacobian at the steady state r, zero modes removed.
 
     ``warm``: a nearby state's result in the same unknowns (see the module docstring); ``v0``
@@ -198,8 +204,9 @@ def stability(problem: Problem, r: np.ndarray, k: int = LEADING_K, v0: np.ndarra
     n = J.shape[0]
     scale = problem.model.rate_scale
     jnorm = float(abs(J).sum(axis=0).max())
-    zero = [name for name, v in rigid_modes(problem, r).items()
-            if np.linalg.norm(J @ v) <= 1e-9 * jnorm * np.linalg.norm(v)]
+    zero = [
+        name for name, v in rigid_modes(problem, r).items() if np.linalg.norm(J @ v) <= 1e-9 * jnorm * np.linalg.norm(v)
+    ]
     kk = min(k + len(zero), n - 2)
     start = modes = None
     method = "dense"
@@ -213,8 +220,11 @@ def stability(problem: Problem, r: np.ndarray, k: int = LEADING_K, v0: np.ndarra
             method = "warm"
         else:
             if v0 is None or v0.shape != (n,):
-                v0 = warm.start if warm is not None and warm.start is not None and warm.start.shape == (n,) \
+                v0 = (
+                    warm.start
+                    if warm is not None and warm.start is not None and warm.start.shape == (n,)
                     else _fixed_start(n)
+                )
             m = min(kk + MARGIN if n <= WARM_MAX_N else kk, n - 2)  # spares for warm starts (not at huge n)
             opinv = ShiftInvert(J, sigma).operator()
             vals, vecs = spla.eigs(J, k=m, sigma=sigma, which="LM", tol=1e-10, maxiter=5000, v0=v0, OPinv=opinv)
@@ -240,10 +250,13 @@ def _fixed_start(n: int) -> np.ndarray:
 TIE = 1e-8  # sectors whose leading rates differ by less than TIE x |rate| (+ 1e-10 rate_scale) are tied
 
 
-
-
-def full_space_stability(problem: Problem, r: np.ndarray, k: int = LEADING_K,
-                         symmetric: Stability | None = None, warm: Stability | None = None) -> Stability:
+def full_space_stability(
+    problem: Problem,
+    r: np.ndarray,
+    k: int = LEADING_K,
+    symmetric: Stability | None = None,
+    warm: Stability | None = None,
+) -> Stability:
     """Stability in the full space of a mirror-symmetric state r, sector by sector.
 
     At a state invariant under S1 and S2 the full-space Jacobian is block diagonal in the
@@ -260,8 +273,12 @@ def full_space_stability(problem: Problem, r: np.ndarray, k: int = LEADING_K,
         if sec == (1, 1) and symmetric is not None and c.sector == (1, 1):
             st = symmetric
         else:
-            st = stability(Problem(problem.model, c.with_(sector=sec)), r, k,
-                           warm=warm.per_sector.get(sec) if warm is not None else None)
+            st = stability(
+                Problem(problem.model, c.with_(sector=sec)),
+                r,
+                k,
+                warm=warm.per_sector.get(sec) if warm is not None else None,
+            )
         per[sec] = st
         vals.append(st.eigenvalues)
         zero += [f"{z} {sec}" for z in st.zero_modes] if sec != (1, 1) else st.zero_modes
@@ -325,13 +342,13 @@ def _parity(perm: np.ndarray) -> int:
 class Label:
     """The stability verdict of a steady state: symmetric unknowns and (optionally) the full space.
 
-    ``stable_full`` / ``leading_full`` are None when the full space was not asked for; the
-    symmetric spectrum is part of the full one, so the full label is never better.
-    ``sectors`` lists every symmetry sector tied for the leading full-space rate.
-    ``dets``: sign(det J) of each sector computed (only labels with no exact zero mode and rates off zero carry
-over, ``decided``); ``inferred``: the verdict was carried over from the
-    previous point of a branch because no determinant changed sign (``label``), its rates not computed
-    (``leading`` NaN, reported as null).
+        ``stable_full`` / ``leading_full`` are None when the full space was not asked for; the
+        symmetric spectrum is part of the full one, so the full label is never better.
+        ``sectors`` lists every symmetry sector tied for the leading full-space rate.
+        ``dets``: sign(det J) of each sector computed (only labels with no exact zero mode and rates off zero carry
+    over, ``decided``); ``inferred``: the verdict was carried over from the
+        previous point of a branch because no determinant changed sign (``label``), its rates not computed
+        (``leading`` NaN, reported as null).
     """
 
     stable: bool
@@ -368,9 +385,17 @@ def _dets(problem: Problem, r: np.ndarray, full_space: bool) -> tuple[tuple[tupl
     return tuple(out)
 
 
-def label(problem: Problem, r: np.ndarray, *, full_space: bool = False, symmetric: Stability | None = None,
-          v0: np.ndarray | None = None, k: int = LEADING_K, warm: Label | None = None,
-          track: bool = True) -> Label:
+def label(
+    problem: Problem,
+    r: np.ndarray,
+    *,
+    full_space: bool = False,
+    symmetric: Stability | None = None,
+    v0: np.ndarray | None = None,
+    k: int = LEADING_K,
+    warm: Label | None = None,
+    track: bool = True,
+) -> Label:
     """The one stability label: ``stability`` in ``problem``'s unknowns, then sector by sector.
 
     ``symmetric``: the result in ``problem``'s unknowns if already computed; ``warm``: the label of a
@@ -390,18 +415,45 @@ def label(problem: Problem, r: np.ndarray, *, full_space: bool = False, symmetri
             dets = _dets(problem, r, full_space)
             if dets == warm.dets and all(sgn != 0 for _, sgn in dets):
                 nan = float("nan")
-                return Label(warm.stable, nan, warm.stable_full, None if warm.stable_full is None else nan, (),
-                             warm.symmetric, warm.full, dets, warm.inferred + 1, True)
+                return Label(
+                    warm.stable,
+                    nan,
+                    warm.stable_full,
+                    None if warm.stable_full is None else nan,
+                    (),
+                    warm.symmetric,
+                    warm.full,
+                    dets,
+                    warm.inferred + 1,
+                    True,
+                )
     dets = _dets(problem, r, full_space) if track else ()
     sym = symmetric or stability(problem, r, k, v0, warm=warm.symmetric if warm is not None else None)
     margin = DECIDED * problem.model.rate_scale
     if not full_space:
-        return Label(sym.stable, sym.leading.real, symmetric=sym, dets=dets,
-                     decided=abs(sym.leading.real) > margin and not sym.zero_modes)
+        return Label(
+            sym.stable,
+            sym.leading.real,
+            symmetric=sym,
+            dets=dets,
+            decided=abs(sym.leading.real) > margin and not sym.zero_modes,
+        )
     full = full_space_stability(problem, r, k, symmetric=sym, warm=warm.full if warm is not None else None)
     lead = max(full.leading.real, sym.leading.real)
     # an exact zero mode makes its sector's det sign round-off: no verdict can be carried over then
-    decided = abs(sym.leading.real) > margin and not full.zero_modes and all(
-        abs(st.leading.real) > margin for st in full.per_sector.values() if st.eigenvalues.size)
-    return Label(sym.stable, sym.leading.real, bool(full.stable and sym.stable), lead,
-                 tuple(full.sectors), symmetric=sym, full=full, dets=dets, decided=decided)
+    decided = (
+        abs(sym.leading.real) > margin
+        and not full.zero_modes
+        and all(abs(st.leading.real) > margin for st in full.per_sector.values() if st.eigenvalues.size)
+    )
+    return Label(
+        sym.stable,
+        sym.leading.real,
+        bool(full.stable and sym.stable),
+        lead,
+        tuple(full.sectors),
+        symmetric=sym,
+        full=full,
+        dets=dets,
+        decided=decided,
+    )

@@ -64,8 +64,7 @@ class SteadyState:
 
     def stats(self) -> dict:
         """Summed stage statistics (steps, evaluations, Newton iterations, wall time)."""
-        out = {"relax_steps": 0, "relax_nfev": 0, "relax_njev": 0, "newton_iters": 0,
-               "switches": 0, "wall": self.wall}
+        out = {"relax_steps": 0, "relax_nfev": 0, "relax_njev": 0, "newton_iters": 0, "switches": 0, "wall": self.wall}
         for s in self.stages:
             if s["stage"] == "relax":
                 out["relax_steps"] += s.get("steps", 0)
@@ -109,8 +108,13 @@ class SteadySolver:
         t0 = time.perf_counter()
         problem = Problem(model, constraints)
         pr = self._polisher(problem).solve(problem.free(r0))
-        return SteadyState(_recentred(problem, problem.full(pr.y), r0), problem, pr.residual,
-                           [{"stage": "polish", **pr.stats}], time.perf_counter() - t0)
+        return SteadyState(
+            _recentred(problem, problem.full(pr.y), r0),
+            problem,
+            pr.residual,
+            [{"stage": "polish", **pr.stats}],
+            time.perf_counter() - t0,
+        )
 
     def solve(self, model: Model, r0: np.ndarray, constraints: Constraints | None = None) -> SteadyState:
         """The steady state the dynamics reach from r0 (see the module docstring).
@@ -132,8 +136,9 @@ class SteadySolver:
                 stages.append({"stage": "relax", "status": rr.status, "tol": tol[0], **rr.stats})
                 r = problem.full(rr.y)
                 if rr.status == "t_max":
-                    raise SolverError("relax (CVODE)", None,
-                                      f"not steady by t = {rr.t:.3g} (residual {rr.residual:.2e})")
+                    raise SolverError(
+                        "relax (CVODE)", None, f"not steady by t = {rr.t:.3g} (residual {rr.residual:.2e})"
+                    )
                 if isinstance(rr.status, contacts.Switch):
                     stages.append({"stage": rr.status.kind, "t": rr.t})
                     return rr.status, r
@@ -152,8 +157,11 @@ class SteadySolver:
                     if sw is not None:
                         stages.append({"stage": sw.kind, "t": None})
                         return sw, cand
-                raise SolverError("steady state", None, f"relaxation stalls at a {verdict} state "
-                                                        f"(residual {rr.residual:.1e} x force scale)")
+                raise SolverError(
+                    "steady state",
+                    None,
+                    f"relaxation stalls at a {verdict} state (residual {rr.residual:.1e} x force scale)",
+                )
 
         _, problem, r = contacts.follow(model, r0, constraints or Constraints(), run, max_switches=o.max_switches)
         if problem.constraints.contacts:  # the holds' memory (the side each came from) at the final state
@@ -220,14 +228,22 @@ def _translation_modes(problem: Problem, r: np.ndarray) -> list[int]:
     if cand:
         J = problem.jac_matrix_at(r)
         jnorm = float(abs(J).sum(axis=0).max())
-        out = ["xyz".index(name[-1]) for name, v in cand.items()
-               if np.linalg.norm(J @ v) <= 1e-9 * jnorm * np.linalg.norm(v)]
+        out = [
+            "xyz".index(name[-1])
+            for name, v in cand.items()
+            if np.linalg.norm(J @ v) <= 1e-9 * jnorm * np.linalg.norm(v)
+        ]
     problem._translations = out  # type: ignore[attr-defined]
     return out
 
 
-def steady_state(model: Model, initial: np.ndarray | None = None, constraints: Constraints | None = None,
-                 options: SolverOptions | None = None, **overrides) -> SteadyState:
+def steady_state(
+    model: Model,
+    initial: np.ndarray | None = None,
+    constraints: Constraints | None = None,
+    options: SolverOptions | None = None,
+    **overrides,
+) -> SteadyState:
     """The steady state the dynamics reach from ``initial`` (default: ``model.initial_state()``).
 
     Relaxation by CVODE (with the contact rule), then a KINSOL Newton polish to
