@@ -2,7 +2,6 @@ name: twist_full_space
 title: "The twisted spheroid (K' = K) without imposed symmetry: the loop of Fig. 6c beside the same loop in the full 3N unknowns"
 model: {N: 1000, K: 64, P: 0.01, K_prime: 64, twist: true}
 panels:
-  # The panel list is the place to extend: e.g. a bifurcation panel (branch point, bifurcating branch).
   - id: loops
     kind: full_space
     parameter: phi0
@@ -13,7 +12,26 @@ panels:
     seed: 1
     amplitude: 1.0e-4
     rates_at: [1.85, 1.9]
+  - id: branch_point        # the symmetry-breaking branch point of the open branch and the branch it starts
+    kind: branch_point
+    parameter: phi0
+    p_max: 3.14159265
 expect:
+  - quantity: branch_point_phi0
+    value: full_space_onset_phi0
+    tol: 0.01
+    source: "the branch point (extended system, confirmed by the sector eigenvalue's sign change along the continuation) is where the sweep's full-space labels turn unstable"
+    tol_reason: "the onset is interpolated between sweep points 0.01 apart"
+  - quantity: branch_point_confirmed_by.difference
+    value: 0.0
+    tol: 1.0e-6
+    source: "the extended system against Brent on the sector's leading eigenvalue along the branch"
+    tol_reason: "the issue's 1e-6; both are exact to ~1e-10"
+  - quantity: branch_point_degenerate
+    value: 1
+    tol: 0
+    source: "sectors (-1, 1) and (-1, -1) are isospectral on the twisted branch: both vanish at the point"
+    tol_reason: "a flag"
   - quantity: symmetric_loop.upper_critical_phi0
     value: 2.07
     tol: 0.01
