@@ -142,7 +142,7 @@ def test_base_is_valid_and_every_float_field_is_covered():
         "panels[5].t_max",
         "panels[6].compare_at[0]",
     } <= names
-    assert len(FLOATS) == 32  # a new float field is covered automatically; this counts them
+    assert len(FLOATS) == 33  # a new float field is covered automatically; this counts them
 
 
 @pytest.mark.parametrize(
