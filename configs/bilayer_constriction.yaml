@@ -48,14 +48,29 @@ panels:
     values: [0.0, 0.0024930989018939137, 0.0056095197727928535, 0.015582104354892587, 0.03054079225312022,
              0.062328102461367066, 0.12216316901248088, 0.24931240984546826]
     refine_closing: true
-  - id: thin
-    key: thin
-    kind: critical_vs
-    # the thin limit h -> 0 (h / R = 0.0125 .. 0.1, h = 2 a .. 16 a) at K_h = K / 4
-    model: {K_h: 8}
-    parameter: h
-    driven: F
-    values: [0.049473, 0.098947, 0.197894, 0.395787]
+  # The thin limit h -> 0 (h / R = 0.0125 .. 0.1, h = 2 a .. 16 a) at K_h = K / 4, by continuation: at this soft
+  # coupling the fixed-X scan's root in F per X can land on a coexisting state (h = 0.025 R: 1.7027 at
+  # X = 0.51 beside the continued branch's fold 1.6997 at X = 0.37); at K_h = K both methods agree to 1e-12.
+  - id: thin_0125
+    key: thin_0125
+    kind: continuation
+    model: {K_h: 8, h: 0.049473}
+    parameter: F
+  - id: thin_025
+    key: thin_025
+    kind: continuation
+    model: {K_h: 8, h: 0.098947}
+    parameter: F
+  - id: thin_05
+    key: thin_05
+    kind: continuation
+    model: {K_h: 8, h: 0.197894}
+    parameter: F
+  - id: thin_1
+    key: thin_1
+    kind: continuation
+    model: {K_h: 8, h: 0.395787}
+    parameter: F
   - id: profiles
     key: profiles
     kind: profiles
@@ -100,7 +115,7 @@ expect:
     relation: greater
     tol: 0.02
     source: "bending makes the splitting harder: the single chain (2K, no bending) folds at 1.6891858"
-    tol_reason: "more than the thin limit's other corrections (thin.critical_vs_h: 1.4e-4 at h = 2a)"
+    tol_reason: "more than the thin limit's other corrections (thin_0125: 1.4e-4 at h = 2a)"
   - quantity: hysteresis_width
     value: chain.critical_vs_kappa.0.width
     relation: less
@@ -131,12 +146,12 @@ expect:
     tol: 0
     source: "as above"
     tol_reason: "the bracket's upper end"
-  - quantity: thin.critical_vs_h.0.upper
+  - quantity: thin_0125.fold_F
     value: 1.6891858
     tol: 0.001
     source: "thin limit: h = 0.0125 R (2 a), K_h = K/4: the single chain with 2K (N = 1000, K = 64, P = 0.01) folds at 1.6891858"
     tol_reason: "measured -1.4e-4; below h ~ 2 a the rungs at the forced site compress by ~a and the lattice takes over"
-  - quantity: thin.critical_vs_h.0.lower
+  - quantity: thin_0125.release_F
     value: 1.6139
     tol: 0.004
     source: "thin limit of the release: the chain's 1.6015285 plus the thickness's contact offset s h/2 (the inner leaflets touch when the mid-surface is at X = h/2; s = 0.502 the chain's dF*/dX at X = 0, h/2 = 0.0247)"

@@ -169,3 +169,70 @@ def test_panel_may_switch_the_model_kind():
                  panels=[dict(id="p", kind="mode_spectrum", model=dict(kind="planar", K=64.0, kappa=1e-4))])
     m = cfg.panel_model(cfg.panels[0])
     assert m.kind == "planar" and m.N == 64 and m.K == 64.0 and m.kappa == 1e-4
+
+
+# --- the thin limit and the equivalent single chain (N = 200) ----------------------------------
+
+
+N_THIN = 200
+R_THIN = 0.01 / (4 * 64 * np.sin(np.pi / N_THIN) ** 2)  # the single chain's (K = 64) = the bilayer's mid radius
+
+
+@pytest.fixture(scope="module")
+def thin_rows(solver):
+    """Bilayer (K = 32 per leaflet, K_h = 8) at h = 0.1 R and 0.07 R, the single chain with 2K and with the
+    equivalent bending term kappa = kappa_eff, and that chain's p*(X = h/2) (the contact of the mid-surface)."""
+    from ringchain_ida.experiments.studies import critical_point
+
+    out = {"chain": critical_point(ring_chain(N=N_THIN, K=64.0, P=0.01), "K_prime", 0.0, "F", solver, "quarter")}
+    for hr in (0.1, 0.07):
+        b = make_model("bilayer", N=N_THIN, K=32.0, P=0.01, K_h=8.0, h=hr * R_THIN)
+        c = ring_chain(N=N_THIN, K=64.0, P=0.01, kappa=b.kappa_eff)
+        r0, cc = start_state(c, solver, "quarter")
+        out[hr] = {"bilayer": critical_point(b, "h", b.h, "F", solver, "quarter"),
+                   "chain": critical_point(c, "kappa", c.kappa, "F", solver, "quarter"),
+                   "p_half": FixedXScanner(c, "F", cc, solver, r0).p_star(b.h / 2, (0.0, 2.0))}
+    return out
+
+
+def test_thin_limit_approaches_the_single_chain(thin_rows):
+    """h -> 0 (kappa_eff / (T R^2) = 0.0025 -> 0.0012): the bilayer's fold and release approach the single chain's
+    with 2K (0.343188, 0.328205).  At N = 200 the neck at the fold is 3 bonds wide (X = 0.1 R), so h cannot go
+    below ~2 a = 0.06 R here: the fold is within 4 % at h = 0.07 R (measured 3.2 %, 5.1 % at 0.1 R); N = 1000 in
+    configs/bilayer_constriction.yaml (thin) reaches 1.4e-4 at h = 0.0125 R.  The release carries the
+    thickness's first-order offset (the inner leaflets touch when the mid-surface is at X = h/2)."""
+    ch = thin_rows["chain"]
+    assert ch["upper"] == pytest.approx(0.3431877, rel=1e-6) and ch["lower"] == pytest.approx(0.3282052, rel=1e-6)
+    dev = {hr: thin_rows[hr]["bilayer"]["upper"] / ch["upper"] - 1 for hr in (0.1, 0.07)}
+    assert 0 < dev[0.07] < dev[0.1] and dev[0.07] < 0.04
+    rel = {hr: thin_rows[hr]["bilayer"]["lower"] / ch["lower"] - 1 for hr in (0.1, 0.07)}
+    assert 0 < rel[0.07] < rel[0.1] and rel[0.07] < 0.04
+
+
+def test_bilayer_against_the_chain_with_the_equivalent_bending(thin_rows):
+    """The bilayer and the single chain with kappa = kappa_eff (2K per site): the folds within 1.5 % (measured
+    1.1 % and 1.0 %), the bilayer's higher (predicted: its diagonals stiffen the bonds by K_h a^2/(K d0^2) and its
+    kappa scales as the stretch a/a0, the chain's fixed-a0 term as (a/a0)^3, in the contracted states); the
+    bilayer's release equals the chain's stationary F at the mid-surface's contact X = h/2 within 0.5 %
+    (measured 0.24 % and 0.15 %), not the chain's own release (7 %: the thickness's contact offset)."""
+    for hr in (0.1, 0.07):
+        row = thin_rows[hr]
+        assert 0 < row["bilayer"]["upper"] / row["chain"]["upper"] - 1 < 0.015
+        assert abs(row["bilayer"]["lower"] / row["p_half"] - 1) < 0.005
+        assert row["bilayer"]["lower"] / row["chain"]["lower"] - 1 > 0.04
+
+
+def test_bilayer_band_in_the_solvers():
+    """The band the solvers use (``DofMap.bandwidths``) for the bilayer's free unknowns, symmetry 'none': 11 in the
+    planar problem (x, y per site: 2 x 5 + 1), 17 with z (twist: 3 x 5 + 2), the farthest partner 5 sites away in
+    the interleaved order; the single chain's are 5 and 8 (14 in 3D with the bending stencil)."""
+    from ringchain_ida.model.problem import Constraints, Problem
+
+    bil = make_model("bilayer", N=64, K=1.0, P=0.5, K_h=1.3, h=0.3)
+    r = bil.initial_state()
+    assert Problem(bil, Constraints(symmetry="none")).dofs.bandwidths() == (11, 11)
+    tw = bil.with_(twist=True)
+    assert Problem(tw, Constraints(symmetry="none", clamp_ref=r)).dofs.bandwidths() == (17, 17)
+    assert Problem(ring_chain(N=64, K=1.0, P=0.5), Constraints(symmetry="none")).dofs.bandwidths() == (5, 5)
+    bent = ring_chain(N=64, K=1.0, P=0.5, kappa=0.01, twist=True)
+    assert Problem(bent, Constraints(symmetry="none", clamp_ref=bent.initial_state())).dofs.bandwidths() == (14, 14)
