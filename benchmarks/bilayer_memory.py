@@ -15,6 +15,7 @@ and reports
 
     python benchmarks/bilayer_memory.py                 # N = 10000 and 100000, about 5 minutes
     python benchmarks/bilayer_memory.py --N 2000 4000   # other sizes
+    python benchmarks/bilayer_memory.py --quick         # N = 400, 800
 """
 
 from __future__ import annotations
@@ -74,8 +75,11 @@ def run_child(N: int) -> dict:
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--N", type=int, nargs="+", default=[10_000, 100_000])
+    ap.add_argument("--quick", action="store_true", help="N = 400 and 800 (a few seconds; for the tests)")
     ap.add_argument("--child", type=int, help=argparse.SUPPRESS)
     a = ap.parse_args(argv)
+    if a.quick:
+        a.N = [400, 800]
     if a.child is not None:
         print(json.dumps(child(a.child)))
         return 0

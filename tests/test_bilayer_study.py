@@ -236,3 +236,16 @@ def test_bilayer_band_in_the_solvers():
     assert Problem(ring_chain(N=64, K=1.0, P=0.5), Constraints(symmetry="none")).dofs.bandwidths() == (5, 5)
     bent = ring_chain(N=64, K=1.0, P=0.5, kappa=0.01, twist=True)
     assert Problem(bent, Constraints(symmetry="none", clamp_ref=bent.initial_state())).dofs.bandwidths() == (14, 14)
+
+
+def test_bilayer_memory_benchmark_runs_quick():
+    """``benchmarks/bilayer_memory.py --quick`` (N = 400, 800) runs and prints its table (no sizes checked)."""
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parent.parent
+    res = subprocess.run([sys.executable, str(root / "benchmarks" / "bilayer_memory.py"), "--quick"],
+                         capture_output=True, text=True, timeout=120, cwd=root)
+    assert res.returncode == 0, res.stderr[-3000:]
+    assert "tracemalloc peak" in res.stdout and "ratios N 800 / 400" in res.stdout
