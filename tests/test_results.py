@@ -105,7 +105,7 @@ def test_write_results_contents(tmp_path):
     assert s["files"] == ["radius.csv", "demo.png"]
     # resolved config: defaults filled in
     assert s["config"]["model"] == {"N": 64, "K": 64.0, "P": 0.01, "K_prime": 0.0, "F": 0.0,
-                                    "phi0": 0.0, "kind": "planar", "clamp_rule": "symmetric"}
+                                    "phi0": 0.0, "kind": "planar", "clamp_rule": "symmetric", "kappa": 0.0}
     assert s["config"]["solver"]["symmetry"] == "quarter" and s["config"]["output"]["dpi"] == 120
     assert s["results"]["radius"]["R"] == [1.0, 2.0]
     assert s["results"]["bad"] is None and s["results"]["big"] == "inf"
