@@ -11,12 +11,19 @@ import time
 from collections.abc import Callable
 from importlib.metadata import version
 
-import numpy as np
-
 # Single thread, as in the issue: SUNDIALS' SuperLU_MT (CVODE 'sparse') is built with OpenMP and
-# otherwise runs on both cores.  This must happen before SUNDIALS is loaded, so every benchmark
-# imports this module before ringchain_ida, sksundae or sundials4py (which it imports lazily).
+# otherwise runs on both cores, and multi-threaded OpenBLAS on a loaded machine makes the eigen-solves'
+# small QR/eig calls 10-50x slower (measured: numpy qr of 750 x 14 blocks 0.4 ms -> 21 ms).  Both are
+# read when the libraries load, so every benchmark imports this module before numpy, scipy,
+# ringchain_ida, sksundae or sundials4py (``import _common`` sorts first among the third-party imports).
 os.environ.setdefault("OMP_NUM_THREADS", "1")
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+import numpy as np  # noqa: E402
+
+# The calibration workload's time on this machine when quiet (the minimum of 200 runs, see
+# ``calibrate``); calibration now / this = how loaded the machine is (1 = quiet, 2 = half a core).
+CALIBRATION_QUIET = 0.0145
 
 
 def machine() -> dict[str, str]:
@@ -45,10 +52,16 @@ def package_state() -> str:
     """The git commit of the package measured, and its uncommitted changed files (if any)."""
     root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
     try:
-        head = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=root, capture_output=True,
-                              text=True, timeout=10).stdout.strip()
-        dirty = subprocess.run(["git", "status", "--porcelain", "--", "ringchain_ida"], cwd=root,
-                               capture_output=True, text=True, timeout=10).stdout.split("\n")
+        head = subprocess.run(
+            ["git", "rev-parse", "--short", "HEAD"], cwd=root, capture_output=True, text=True, timeout=10
+        ).stdout.strip()
+        dirty = subprocess.run(
+            ["git", "status", "--porcelain", "--", "ringchain_ida"],
+            cwd=root,
+            capture_output=True,
+            text=True,
+            timeout=10,
+        ).stdout.split("\n")
     except (OSError, subprocess.SubprocessError):
         return "unknown"
     changed = [line[3:] for line in dirty if line.strip()]
@@ -58,13 +71,16 @@ def package_state() -> str:
 def machine_line() -> str:
     """The machine and the package state as two lines (printed above every table)."""
     m = machine()
-    return (f"machine: nproc={m['nproc']}, {m['cpu']}, Python {m['python']}, numpy {m['numpy']}, "
-            f"scipy {m['scipy']}, scikit-sundae {m['scikit-sundae']}, sundials4py {m['sundials4py']}\n"
-            f"package: ringchain_ida at git {package_state()}")
+    return (
+        f"machine: nproc={m['nproc']}, {m['cpu']}, Python {m['python']}, numpy {m['numpy']}, "
+        f"scipy {m['scipy']}, scikit-sundae {m['scikit-sundae']}, sundials4py {m['sundials4py']}\n"
+        f"package: ringchain_ida at git {package_state()}"
+    )
 
 
-def interleaved(cases: dict[str, Callable[[], object]], rounds: int,
-                number: dict[str, int] | None = None) -> dict[str, list[float]]:
+def interleaved(
+    cases: dict[str, Callable[[], object]], rounds: int, number: dict[str, int] | None = None
+) -> dict[str, list[float]]:
     """Time every case once per round, cases interleaved (order rotated each round).
 
     ``number[name]`` calls are made per timing for very fast cases; the time per call
@@ -75,7 +91,7 @@ def interleaved(cases: dict[str, Callable[[], object]], rounds: int,
     times: dict[str, list[float]] = {k: [] for k in names}
     for r in range(rounds):
         gc.collect()
-        for k in names[r % len(names):] + names[: r % len(names)]:
+        for k in names[r % len(names) :] + names[: r % len(names)]:
             fn, m = cases[k], number.get(k, 1)
             t0 = time.perf_counter()
             for _ in range(m):
@@ -125,6 +141,28 @@ def nearby_states(N: int, P: float, K: float = 64.0, F0: float = 0.98, F1: float
     except Exception:  # noqa: BLE001 - fall back to the full pipeline
         r0 = SteadySolver().solve(m0, r_circle).r
     return m1, m0, r0, r_circle
+
+
+def _calibration_work() -> float:
+    """A fixed CPU workload independent of the package: numpy sorts and a Python loop (~20 ms)."""
+    rng = np.random.default_rng(1)
+    x = rng.standard_normal(100_000)
+    acc = 0.0
+    for _ in range(5):
+        acc += float(np.sort(x)[50_000])
+    for i in range(100_000):
+        acc += i * 1e-9
+    return acc
+
+
+def calibrate(repeats: int = 5) -> float:
+    """Median wall time of the calibration workload (s): a yardstick for the machine's load right now."""
+    ts = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        _calibration_work()
+        ts.append(time.perf_counter() - t0)
+    return statistics.median(ts)
 
 
 class Clock:

@@ -1,4 +1,4 @@
-"""Benchmark 1 (issue 6): one steady state from a nearby state, against the floor and the baselines.
+"""Benchmark 1 (issues 6, Performance II): one steady state from a nearby state, against the floor and the baselines.
 
 The F = 1.0 steady state at N = 1000, K = 64, P = 0.01 (planar) is computed from the
 F = 0.98 steady state and from the circle, on the symmetric unknowns (quarter) and,
@@ -7,6 +7,8 @@ because of the zero modes).  Every relaxation stops at the same criterion,
 max|dy/dt| <= 1e-7 x force_scale.  All cases are timed interleaved in one process;
 the table shows medians.  The floor is one SUNDIALS band LU + solve of the n x n
 Jacobian (SUNLinSol_Band, SUNLinSolSetup + SUNLinSolSolve) times Newton's iterations.
+Targets (Performance II): Newton <= 3 x the floor; CVODE relaxation >= 10 x scipy's BDF at the
+same stopping criterion.
 
     python benchmarks/steady_state.py            # N = 1000, about 1.5 minutes
     python benchmarks/steady_state.py --quick    # tiny, for the test suite
@@ -21,10 +23,10 @@ import time
 from collections import defaultdict
 from collections.abc import Callable
 
+import _common  # noqa: F401 - first: single-thread BLAS and OpenMP before numpy loads
 import numpy as np
 import scipy.sparse.linalg as spla
 from _common import Clock, fmt_time, interleaved, machine_line, med, nearby_states, table
-from profile_kernels import FastProblem, LeanPolisher
 from scipy.integrate import solve_ivp
 from sundials4py import core, kinsol
 
@@ -33,6 +35,7 @@ from ringchain_ida.solvers.polish import NewtonPolisher
 from ringchain_ida.solvers.relax import relax
 
 STEADY_TOL = 1e-7  # max|dy/dt| / force_scale, the relaxation criterion of every method
+TARGETS: dict[str, tuple[float, float, float, bool]] = {}  # name -> (measured, baseline, ratio, met), for targets.py
 
 
 # --- the floor: one band LU + solve ------------------------------------------------
@@ -135,7 +138,8 @@ def newton_split(problem: Problem, y0: np.ndarray, rounds: int) -> dict[str, flo
         parts["band fill + glue of jacfn"].append(fill)
         parts["residual checks (outside KINSOL)"].append(tp.t["residual"])
         parts["SUNDIALS (KINSOL, band LU) + other glue"].append(
-            total - tp.t["rhs"] - tp.t["jac_callback"] - tp.t["residual"])
+            total - tp.t["rhs"] - tp.t["jac_callback"] - tp.t["residual"]
+        )
     return {k: med(v) for k, v in parts.items()}
 
 
@@ -149,9 +153,16 @@ def scipy_bdf(problem: Problem, y0: np.ndarray, rtol: float = 1e-8):
 
     steady.terminal = True
     steady.direction = -1
-    return solve_ivp(lambda t, y: problem.rhs(y), (0.0, 1e12), y0, method="BDF",
-                     jac=lambda t, y: problem.jac_matrix(y), rtol=rtol,
-                     atol=rtol * problem.model.circle_radius, events=steady)
+    return solve_ivp(
+        lambda t, y: problem.rhs(y),
+        (0.0, 1e12),
+        y0,
+        method="BDF",
+        jac=lambda t, y: problem.jac_matrix(y),
+        rtol=rtol,
+        atol=rtol * problem.model.circle_radius,
+        events=steady,
+    )
 
 
 def lambda_max(problem: Problem, ys: list[np.ndarray]) -> float:
@@ -162,8 +173,7 @@ def lambda_max(problem: Problem, ys: list[np.ndarray]) -> float:
         if J.shape[0] <= 200:
             lam = np.linalg.eigvals(J.toarray())
         else:
-            lam = spla.eigs(J, k=1, which="LM", ncv=min(40, J.shape[0] - 1), tol=1e-8,
-                            return_eigenvectors=False)
+            lam = spla.eigs(J, k=1, which="LM", ncv=min(40, J.shape[0] - 1), tol=1e-8, return_eigenvectors=False)
         out = max(out, float(np.max(np.abs(lam))))
     return out
 
@@ -203,25 +213,32 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--P", type=float, default=None, help="default 10/N (= 0.01 at N = 1000)")
     ap.add_argument("--rounds", type=int, default=11, help="interleaved repeats")
     ap.add_argument("--euler-block", type=int, default=2000, help="Euler steps per timed block")
-    ap.add_argument("--no-euler-full", action="store_true",
-                    help="do not run the headline Euler baseline to the end (extrapolate only)")
+    ap.add_argument(
+        "--no-euler-full",
+        action="store_true",
+        help="do not run the headline Euler baseline to the end (extrapolate only)",
+    )
+    ap.add_argument("--no-euler", action="store_true", help="Euler: 50-step blocks, extrapolated only")
+    ap.add_argument("--no-split", action="store_true", help="skip Newton's time split")
     ap.add_argument("--quick", action="store_true", help="tiny size for the test suite")
     a = ap.parse_args(argv)
     if a.quick:
         a.N, a.rounds, a.euler_block = 64, 2, 200
+    if a.no_euler:
+        a.euler_block, a.no_euler_full = 50, True
     N = a.N
     P = a.P if a.P is not None else 10.0 / N
     clock = Clock()
     print(machine_line())
     m1, _, r098, rcirc = nearby_states(N, P)
-    print(f"N = {N}, K = {m1.K}, P = {P:g}, F: 0.98 -> {m1.F}; criterion max|dy/dt| <= "
-          f"{STEADY_TOL:g} x force_scale ({m1.force_scale:.4g}); {a.rounds} interleaved rounds\n")
+    print(
+        f"N = {N}, K = {m1.K}, P = {P:g}, F: 0.98 -> {m1.F}; criterion max|dy/dt| <= "
+        f"{STEADY_TOL:g} x force_scale ({m1.force_scale:.4g}); {a.rounds} interleaved rounds\n"
+    )
 
     problems = {"quarter": Problem(m1), "none": Problem(m1, Constraints(symmetry="none"))}
     starts = {"F=0.98": r098, "circle": rcirc}
     polisher = NewtonPolisher(problems["quarter"])
-    fq = FastProblem(m1)
-    fast = (fq, LeanPolisher(fq))
     cases: dict[str, Callable[[], object]] = {}
     info: dict[str, dict] = {}
     lus: dict[str, BandLU] = {}
@@ -238,34 +255,17 @@ def main(argv: list[str] | None = None) -> int:
                 cases[key + "|newton"] = lambda y0=y0: polisher.solve(y0)
                 cases[key + "|newton+setup"] = lambda p=p, y0=y0: NewtonPolisher(p).solve(y0)
                 cases[key + "|pipeline"] = lambda r=starts[s]: SteadySolver().solve(m1, r)
-                cases[key + "|pipeline relax_tol=1e-3"] = (
-                    lambda r=starts[s]: SteadySolver(relax_tol=1e-3).solve(m1, r))
                 st = SteadySolver().solve(m1, starts[s]).stats()
                 info[key + "|pipeline"] = {"steps": st["relax_steps"], "iters": st["newton_iters"]}
-                st = SteadySolver(relax_tol=1e-3).solve(m1, starts[s]).stats()
-                info[key + "|pipeline relax_tol=1e-3"] = {"steps": st["relax_steps"],
-                                                          "iters": st["newton_iters"]}
-                # Proposals (benchmarks/profile_kernels.py): local kernels + lean polisher, and
-                # the pipeline emulated as relax(tol=1e-3) + Newton on those kernels.
-                fp, lean = fast[0], fast[1]
-                cases[key + "|newton local+lean"] = lambda y0=y0, lean=lean: lean.solve(y0)
-                info[key + "|newton local+lean"] = {"iters": lean.solve(y0).stats["newton_iters"]}
-
-                def proposed(y0=y0, fp=fp, lean=lean):
-                    return lean.solve(relax(fp, y0, tol=1e-3, t_max=1e9).y)
-
-                cases[key + "|proposed pipeline"] = proposed
-                info[key + "|proposed pipeline"] = {
-                    "steps": relax(fp, y0, tol=1e-3, t_max=1e9).stats["steps"],
-                    "iters": proposed().stats["newton_iters"]}
                 lus[key] = BandLU(p, y0)
                 cases[key + "|floor"] = lus[key].lu_solve
             for ls in ("sparse", "band"):
                 rr = relax(p, y0, tol=STEADY_TOL, linsolver=ls, t_max=1e9)
                 assert rr.status == "steady", rr.status
                 info[f"{key}|cvode {ls}"] = {"steps": rr.stats["steps"], "t": rr.t}
-                cases[f"{key}|cvode {ls}"] = (
-                    lambda p=p, y0=y0, ls=ls: relax(p, y0, tol=STEADY_TOL, linsolver=ls, t_max=1e9))
+                cases[f"{key}|cvode {ls}"] = lambda p=p, y0=y0, ls=ls: relax(
+                    p, y0, tol=STEADY_TOL, linsolver=ls, t_max=1e9
+                )
             sol = scipy_bdf(p, y0)
             assert sol.status == 1, sol.message
             t_ev = float(sol.t_events[0][0])
@@ -275,7 +275,7 @@ def main(argv: list[str] | None = None) -> int:
             info[f"{key}|euler"] = {"steps_est": est}
             cases[f"{key}|euler block"] = euler_block(p, y0, dts[sym], min(a.euler_block, est))
     number = {k: 200 for k in cases if k.endswith("|floor")}
-    number.update({k: 5 for k in cases if k.rsplit("|", 1)[1] in ("newton", "newton+setup", "newton local+lean")})
+    number.update({k: 5 for k in cases if k.rsplit("|", 1)[1] in ("newton", "newton+setup")})
     times = interleaved(cases, a.rounds, number)
     T = {k: med(v) for k, v in times.items()}
     for k, lu in lus.items():
@@ -287,8 +287,9 @@ def main(argv: list[str] | None = None) -> int:
         if a.no_euler_full:
             break
         t0 = time.perf_counter()
-        steps, res = euler(problems["quarter"], problems["quarter"].free(r098), dts["quarter"],
-                           10 * info[key + "|euler"]["steps_est"])
+        steps, res = euler(
+            problems["quarter"], problems["quarter"].free(r098), dts["quarter"], 10 * info[key + "|euler"]["steps_est"]
+        )
         euler_once[key] = (time.perf_counter() - t0, steps, res)
     for key in [f"{s}|{t}" for s in problems for t in starts]:
         blk = min(a.euler_block, info[key + "|euler"]["steps_est"])
@@ -303,43 +304,60 @@ def main(argv: list[str] | None = None) -> int:
         for s in starts:
             key = f"{sym}|{s}"
             ref_new = T.get(f"quarter|{s}|newton")
-            methods = (["newton", "newton+setup", "pipeline", "newton local+lean", "pipeline relax_tol=1e-3",
-                        "proposed pipeline"] if sym == "quarter"
-                       else []) + ["cvode sparse", "cvode band", "scipy BDF", "euler"]
+            methods = (["newton", "newton+setup", "pipeline"] if sym == "quarter" else []) + [
+                "cvode sparse",
+                "cvode band",
+                "scipy BDF",
+                "euler",
+            ]
             for m in methods:
                 k = f"{key}|{m}"
                 d = info.get(k, {})
-                work = (f"{d['iters']} Newton it." if "iters" in d and "steps" not in d else
-                        f"{d['steps']} steps + {d['iters']} Newton it." if "iters" in d else
-                        f"{d['steps']} steps" if "steps" in d else "")
-                label = {"newton": "KINSOL Newton (reused polisher)",
-                         "newton+setup": "KINSOL Newton incl. NewtonPolisher()",
-                         "pipeline": "SteadySolver().solve (CVODE + KINSOL)",
-                         "pipeline relax_tol=1e-3": "SteadySolver(relax_tol=1e-3) [proposal]",
-                         "newton local+lean": "Newton, local kernels + lean polisher [proposal]",
-                         "proposed pipeline": "relax(tol=1e-3) + Newton, local kernels [proposal]",
-                         "cvode sparse": "CVODE relax, sparse (analytic J)",
-                         "cvode band": "CVODE relax, band (DQ J)",
-                         "scipy BDF": "scipy solve_ivp BDF, sparse J, event",
-                         "euler": "explicit Euler, dt = 0.9 x 2/abs(lam_max)"}[m]
+                work = (
+                    f"{d['iters']} Newton it."
+                    if "iters" in d and "steps" not in d
+                    else f"{d['steps']} steps + {d['iters']} Newton it."
+                    if "iters" in d
+                    else f"{d['steps']} steps"
+                    if "steps" in d
+                    else ""
+                )
+                label = {
+                    "newton": "KINSOL Newton (reused polisher)",
+                    "newton+setup": "KINSOL Newton incl. NewtonPolisher()",
+                    "pipeline": "SteadySolver().solve (CVODE + KINSOL)",
+                    "cvode sparse": "CVODE relax, sparse (analytic J)",
+                    "cvode band": "CVODE relax, band (DQ J)",
+                    "scipy BDF": "scipy solve_ivp BDF, sparse J, event",
+                    "euler": "explicit Euler, dt = 0.9 x 2/abs(lam_max)",
+                }[m]
                 if m == "euler":
                     e = info[k]
                     work = f"{e['steps_est']} steps (est.), {e['per_step'] * 1e6:.0f} us/step"
                     label += " (extrapolated)"
-                rows.append([f"{sym} (n={n})", s, label, fmt_time(T[k]), work,
-                             f"{T[k] / ref_new:.3g}" if ref_new else ""])
+                rows.append(
+                    [f"{sym} (n={n})", s, label, fmt_time(T[k]), work, f"{T[k] / ref_new:.3g}" if ref_new else ""]
+                )
             if sym == "quarter":
                 it = info[key + "|newton"]["iters"]
-                rows.append([f"{sym} (n={n})", s, f"floor: band LU+solve x {it} Newton it.",
-                             fmt_time(T[key + "|floor"] * it),
-                             f"{T[key + '|floor'] * 1e6:.1f} us per LU+solve",
-                             f"{T[key + '|floor'] * it / ref_new:.3g}"])
+                rows.append(
+                    [
+                        f"{sym} (n={n})",
+                        s,
+                        f"floor: band LU+solve x {it} Newton it.",
+                        fmt_time(T[key + "|floor"] * it),
+                        f"{T[key + '|floor'] * 1e6:.1f} us per LU+solve",
+                        f"{T[key + '|floor'] * it / ref_new:.3g}",
+                    ]
+                )
     print(table(["unknowns", "start", "method", "median", "work", "/ Newton"], rows))
     for key, (tw, steps, res) in euler_once.items():
         est = info[key + "|euler"]["steps_est"]
-        print(f"\nEuler {key.replace('|', ', ')} run once to the end: {tw:.1f} s, {steps} steps "
-              f"(estimate t_event/dt = {est}, ratio {steps / est:.3f}), final residual {res:.2e}; "
-              f"extrapolated {T[key + '|euler']:.1f} s")
+        print(
+            f"\nEuler {key.replace('|', ', ')} run once to the end: {tw:.1f} s, {steps} steps "
+            f"(estimate t_event/dt = {est}, ratio {steps / est:.3f}), final residual {res:.2e}; "
+            f"extrapolated {T[key + '|euler']:.1f} s"
+        )
 
     # --- ratios and targets ---------------------------------------------------------
     print("\nRatios (same run):")
@@ -350,28 +368,29 @@ def main(argv: list[str] | None = None) -> int:
         fl = T[q + "|floor"] * it
         e_key = q + "|euler"
         e_time = euler_once[q][0] if q in euler_once else T[e_key]
-        for ours, name in ((q + "|newton", "Newton"), (q + "|newton local+lean", "Newton local+lean [prop.]")):
-            r = T[ours] / fl
-            tr.append([s, f"{name} / floor", f"{r:.1f}", "<= 2", "met" if r <= 2 else "NOT met"])
-        for ours, name in ((q + "|newton", "Newton"), (q + "|pipeline", "pipeline"),
-                           (q + "|cvode sparse", "CVODE sparse"),
-                           (q + "|newton local+lean", "Newton local+lean [prop.]"),
-                           (q + "|proposed pipeline", "proposed pipeline")):
+        r = T[q + "|newton"] / fl
+        TARGETS[f"newton/floor {s}"] = (T[q + "|newton"], fl, r, r <= 3)
+        tr.append([s, "Newton / floor", f"{r:.1f}", "<= 3", "met" if r <= 3 else "NOT met"])
+        for ls in ("sparse", "band"):
+            r = T[q + "|scipy BDF"] / T[q + f"|cvode {ls}"]
+            if ls == "sparse":
+                TARGETS[f"BDF/CVODE {s}"] = (T[q + "|cvode sparse"], T[q + "|scipy BDF"], r, r >= 10)
+            tr.append([s, f"scipy BDF / CVODE relax ({ls})", f"{r:.3g}", ">= 10", "met" if r >= 10 else "NOT met"])
+        for ours, name in ((q + "|newton", "Newton"), (q + "|pipeline", "pipeline")):
             r = T[q + "|scipy BDF"] / T[ours]
-            tr.append([s, f"scipy BDF / {name}", f"{r:.3g}", ">= 50", "met" if r >= 50 else "NOT met"])
-        for ours, name in ((q + "|newton", "Newton"), (q + "|pipeline", "pipeline"),
-                           (q + "|proposed pipeline", "proposed pipeline")):
+            tr.append([s, f"scipy BDF / {name}", f"{r:.3g}", "", ""])
+        for ours, name in ((q + "|newton", "Newton"), (q + "|pipeline", "pipeline")):
             r = e_time / T[ours]
-            tr.append([s, f"Euler / {name}", f"{r:.3g}", ">= 10000", "met" if r >= 1e4 else "NOT met"])
+            tr.append([s, f"Euler / {name}", f"{r:.3g}", "", ""])
         f_ = f"none|{s}"
-        tr.append([s, "full ring: scipy BDF / CVODE sparse",
-                   f"{T[f_ + '|scipy BDF'] / T[f_ + '|cvode sparse']:.3g}", "", ""])
-        tr.append([s, "full ring: Euler / CVODE sparse",
-                   f"{T[f_ + '|euler'] / T[f_ + '|cvode sparse']:.3g}", "", ""])
+        tr.append(
+            [s, "full ring: scipy BDF / CVODE sparse", f"{T[f_ + '|scipy BDF'] / T[f_ + '|cvode sparse']:.3g}", "", ""]
+        )
+        tr.append([s, "full ring: Euler / CVODE sparse", f"{T[f_ + '|euler'] / T[f_ + '|cvode sparse']:.3g}", "", ""])
     print(table(["start", "ratio", "value", "target", ""], tr))
 
     print("\nNewton time split (quarter, medians; Python callbacks timed inside KINSOL):")
-    for s in starts:
+    for s in [] if a.no_split else starts:
         y0 = problems["quarter"].free(starts[s])
         sp_ = newton_split(problems["quarter"], y0, max(a.rounds, 5) * 3)
         tot = sp_["total"]

@@ -5,6 +5,7 @@ title: "Bilayer: ring constriction with bending. Fold and release F versus kappa
 # kappa_eff / (T R^2) = (h / 2R)^2 with T = 2 K a the membrane tension: the values of h below span
 # kappa_eff / (T R^2) = 1e-4 .. 0.04.
 model: {kind: bilayer, N: 1000, K: 32, P: 0.01, K_h: 32, h: 0.197894}
+units: absolute   # the values below are in the model's own units
 panels:
   - id: exact
     kind: fixed_x

@@ -3,6 +3,7 @@ title: "Bilayer: the circle's shape modes q = 2..20, static stiffness and relaxa
 # The study's reference bilayer: N = 1000, K = 32 per leaflet (2K = 64 per site, the paper's K), P = 0.01,
 # h = 0.05 R (R = 3.95787 the mid radius, = the paper's circle), K_h = K.  kappa_eff = K a h^2 / 2 = 0.0155821.
 model: {kind: bilayer, N: 1000, K: 32, P: 0.01, K_h: 32, h: 0.197894}
+units: absolute   # the values below are in the model's own units
 panels:
   - id: bilayer
     kind: mode_spectrum

@@ -3,6 +3,7 @@ title: "Bilayer: necking by twist (K' = K) with bending. Fold and release angles
 # N = 1000, K = K' = 32 per leaflet (2K = 2K' = 64 per site: the paper's K' = K of Figs. 6, 7), P = 0.01,
 # K_h = K, twist (Eq. 8 on both leaflets, both leaflets clamped, Eq. 7).  kappa_eff / (T R^2) = (h / 2R)^2.
 model: {kind: bilayer, N: 1000, K: 32, P: 0.01, K_prime: 32, K_h: 32, h: 0.197894, twist: true}
+units: absolute   # the values below are in the model's own units
 panels:
   - id: necking
     kind: critical_vs

@@ -18,8 +18,9 @@ class Table:
     units: list[str]
     rows: list[list[float]] = field(default_factory=list)
 
-    def add(self, *values: float) -> None:
-        self.rows.append([float(v) for v in values])
+    def add(self, *values: float | None) -> None:
+        """One row; None (a value not computed) is stored as NaN."""
+        self.rows.append([float("nan") if v is None else float(v) for v in values])
 
     def extend(self, rows: np.ndarray) -> None:
         """Add many rows at once (an array of shape (n, len(columns)))."""
@@ -87,3 +88,19 @@ class Progress(Protocol):
 def no_progress(items: Iterable, total: int | None = None, desc: str = "") -> Iterable:
     return items
 
+
+NULLS = "nulls"
+"""The key of the dict {result path: reason} next to results that could not be computed."""
+
+
+def set_null(results: dict[str, Any], key: str, reason: str) -> None:
+    """``results[key] = None`` with its ``reason`` in ``results["nulls"]`` (the one null mechanism).
+
+    ``key`` may be a dotted path below ``results`` (``critical_vs_P.3.upper``): the value there is
+    set by the caller; only the reason is recorded under that path.  A quantity that could not be
+    computed is never a number: it is null, and its reason says why (``runner.checks.nulls``
+    lists them, a check against one fails, ``run`` names each on stderr).
+    """
+    if "." not in key:
+        results[key] = None
+    results.setdefault(NULLS, {})[key] = reason

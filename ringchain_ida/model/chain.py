@@ -7,7 +7,7 @@ is row N/2.  Particle m sits at angle theta_m = 2 pi m / N on the initial circle
 
 The stencil is m, m + 1, m - 1 (mod N): the Jacobian is cyclic block-tridiagonal and
 banded in the interleaved order 1, N, 2, N-1, ...  A subclass supplies the vector e
-of the pressure term (``normal_field``) and its own pins (``_model_pins``).
+of the pressure term (``TWISTED_PRESSURE``: e_z or e_t) and its own pins (``_model_pins``).
 
 Optional bending (``kappa`` > 0, not in the paper; docs/bilayer.md section 2): the discrete
 curvature energy (kappa/2) sum |r_{m+1} - 2 r_m + r_{m-1}|^2 / a0^3 of ``bending``, with a0 the
@@ -26,14 +26,34 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from . import bending, geometry, theory
+from . import bending, geometry, kernels, theory
 from .base import Model, ParameterError
+
+_NO_SIGN = np.ones(1)
+
+
+@functools.lru_cache(maxsize=64)
+def kernels_sign(N: int) -> np.ndarray:
+    """s_i of Eq. (8): + for i <= N/4 and i >= 3N/4 + 1, - for N/4 + 1 <= i <= 3N/4 (m = i - 1).
+
+    In the z = 0 plane this makes e_t = e_z on both halves, so Eq. (8) reduces to Eq. (1) there.
+    """
+    m = np.arange(N)
+    s = np.where((4 * m < N) | (4 * m >= 3 * N), 1.0, -1.0)
+    s.flags.writeable = False  # cached
+    return s
+
 
 SYMMETRIES = ("quarter", "half", "s2", "s12", "none")
 
 # The distinct sectors (chi1, chi2) of each symmetry: the characters of S1 and S2 that its elements see.
-SECTORS = {"quarter": [(1, 1), (-1, 1), (1, -1), (-1, -1)], "half": [(1, 1), (-1, 1)], "s2": [(1, 1), (1, -1)],
-           "s12": [(1, 1), (-1, 1)], "none": [(1, 1)]}
+SECTORS = {
+    "quarter": [(1, 1), (-1, 1), (1, -1), (-1, -1)],
+    "half": [(1, 1), (-1, 1)],
+    "s2": [(1, 1), (1, -1)],
+    "s12": [(1, 1), (-1, 1)],
+    "none": [(1, 1)],
+}
 
 
 def interleaved_position(N: int) -> np.ndarray:
@@ -75,18 +95,6 @@ def mirror_group(N: int, symmetry: str) -> tuple[np.ndarray, list[tuple[np.ndarr
     raise ParameterError(f"symmetry must be one of {SYMMETRIES}, got {symmetry!r}")
 
 
-def _cross_matrix(a: np.ndarray) -> np.ndarray:
-    """[a]_x per row: [a]_x b = a x b; a has shape (n, 3), result (n, 3, 3)."""
-    c = np.zeros(a.shape[:-1] + (3, 3))
-    c[..., 0, 1] = -a[..., 2]
-    c[..., 0, 2] = a[..., 1]
-    c[..., 1, 0] = a[..., 2]
-    c[..., 1, 2] = -a[..., 0]
-    c[..., 2, 0] = -a[..., 1]
-    c[..., 2, 1] = a[..., 0]
-    return c
-
-
 @dataclass(frozen=True)
 class RingChain(Model):
     """The ring chain: N particles, springs K, pressure P, squeeze K'' and constriction F.
@@ -110,9 +118,9 @@ class RingChain(Model):
         "F": "ring-constriction force F on i = 1, N/2+1, Eq. (4) (>= 0)",
         "phi0": "twist angle phi0 of the clamped end regions, Eq. (7) (twist model) [rad]",
         "clamp_rule": "Eq. (7)'s clamp bounds: on i-1, centred (symmetric); or on i in integer arithmetic "
-                      "(integer: off-centre by one particle, needs solver.symmetry: none)",
+        "(integer: off-centre by one particle, needs solver.symmetry: none)",
         "kappa": "bending modulus: (kappa/2) sum |r_{i+1} - 2 r_i + r_{i-1}|^2 / a0^3, a0 = 2 R0 sin(pi/N) the bond "
-                 "of the circle of Eq. (3); not in the paper (>= 0; 0: no bending) [force length^2]",
+        "of the circle of Eq. (3); not in the paper (>= 0; 0: no bending) [force length^2]",
     }
 
     N: int
@@ -225,15 +233,27 @@ class RingChain(Model):
         return [0, self.N // 2]
 
     def pins(self, constraints: Any) -> tuple[np.ndarray, np.ndarray]:
-        """Frozen coordinates: the model's own (``_model_pins``), the contact hold, fixed X."""
+        """Frozen coordinates: the model's own (``_model_pins``), the contact holds, fixed X.
+
+        The pair hold puts both forced particles on the axis, x = 0 (and z = 0), where the
+        mirror symmetries make that their meeting point; where they do not (symmetry "half"
+        or "none") the pair is glued instead (``shares``).  A site contact holds its particle
+        (and its mirror images) at x = z = 0 with y free.
+        """
         N = self.N
         mask = np.zeros((N, 3), bool)
         vals = np.zeros((N, 3))
         self._model_pins(constraints, mask, vals)
         pair = self.pair
-        if constraints.hold:  # the pair on the axis: x = 0 (and z = 0)
+        if constraints.hold and not self._pair_glued(constraints):  # the pair on the axis: x = 0 (and z = 0)
             mask[pair, 0] = True
             mask[pair, 2] = True
+        sites = [c.sites[0] for c in getattr(constraints, "contacts", ()) if c.kind == "site"]
+        if sites:
+            _, group = self.symmetry_group(constraints.symmetry)
+            images = np.unique([g[0][m] for g in group for m in sites])
+            mask[images, 0] = True
+            mask[images, 2] = True
         if constraints.fixed_X is not None:  # x_1 = -x_{N/2+1} = X, y = z = 0
             mask[pair] = True
             vals[pair] = 0.0
@@ -243,47 +263,40 @@ class RingChain(Model):
     @abstractmethod
     def _model_pins(self, constraints: Any, mask: np.ndarray, vals: np.ndarray) -> None: ...
 
+    def _pair_glued(self, constraints: Any) -> bool:
+        """The pair hold glues the pair (shared coordinates) rather than pinning it at x = 0: when
+        no mirror maps one forced particle onto the other (symmetry "half" or "none")."""
+        return False
+
+    def bond_length(self) -> float:
+        """The bond length 2 R sin(pi/N) of the circle of Eq. (3)."""
+        return 2.0 * self.length_scale * math.sin(math.pi / self.N)
+
     # --- the force field ----------------------------------------------------------------
-    @abstractmethod
-    def normal_field(self, r: np.ndarray, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
-        """The vector e of the pressure term at ``rows`` and de/dr_i (None if constant)."""
+    TWISTED_PRESSURE: ClassVar[bool] = False  # e = e_t of Eq. (8) (True) or e_z of Eq. (1) (False)
 
-    def _rows(self, rows: np.ndarray | None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        N = self.N
-        m = np.arange(N) if rows is None else np.asarray(rows)
-        return m, (m + 1) % N, (m - 1) % N
-
-    @staticmethod
-    def _tangents(r: np.ndarray, m: np.ndarray, mp: np.ndarray, mm: np.ndarray):
-        """d_i = r_{i+1} - r_{i-1}, |d_i| and the unit vector u_i = d_i / |d_i| at particles m."""
-        d = r[mp] - r[mm]
-        nd = np.sqrt(np.einsum("ij,ij->i", d, d))
-        return d, nd, d / nd[:, None]
+    def _kernel_args(self, rows: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
+        m = np.arange(self.N) if rows is None else np.asarray(rows, dtype=np.int64)
+        sign = kernels_sign(self.N) if self.TWISTED_PRESSURE else _NO_SIGN
+        return m, sign
 
     def forces(self, r: np.ndarray, rows: np.ndarray | None = None) -> np.ndarray:
         """dr_i/dt, Eqs. (1), (4), (6), (8), at every particle (or at particles ``rows``).
 
-        K (r_{i+1} - 2 r_i + r_{i-1}) + P u_i x e_i - K'' (x_i, 0, z_i) -/+ F e_x (i = 1, N/2+1).
-        Clamps and contact holds are constraints on the unknowns, not forces.
+        K (r_{i+1} - 2 r_i + r_{i-1}) + P u_i x e_i - K'' (x_i, 0, z_i) -/+ F e_x (i = 1, N/2+1)
+        (``kernels.chain_forces``).  Clamps and contact holds are constraints on the unknowns, not forces.
         """
-        N = self.N
-        m, mp, mm = self._rows(rows)
-        rm = r[m]
-        f = self.K * (r[mp] - 2.0 * rm + r[mm])
-        if self.P:
-            _, _, u = self._tangents(r, m, mp, mm)
-            e, _ = self.normal_field(r, m)
-            # u x e with e = (e_x, 0, e_z), written out (np.cross costs more than the arithmetic)
-            P = self.P
-            f[:, 0] += P * u[:, 1] * e[:, 2]
-            f[:, 1] += P * (u[:, 2] * e[:, 0] - u[:, 0] * e[:, 2])
-            f[:, 2] -= P * u[:, 1] * e[:, 0]
-        if self.K2:
-            f[:, 0] -= self.K2 * rm[:, 0]
-            f[:, 2] -= self.K2 * rm[:, 2]
-        if self.F:
-            f[m == 0, 0] -= self.F
-            f[m == N // 2, 0] += self.F
+        m, sign = self._kernel_args(rows)
+        f = kernels.chain_forces(
+            np.ascontiguousarray(r, dtype=float),
+            m,
+            float(self.K),
+            float(self.P),
+            self.K2,
+            float(self.F),
+            self.TWISTED_PRESSURE,
+            sign,
+        )
         if self.kappa:
             f += bending.bending_forces(r, self.kappa, self.bond_ref, m)
         return f
@@ -292,33 +305,16 @@ class RingChain(Model):
         """The analytic Jacobian of ``forces``: blocks B (3, n, 3, 3) for the stencil m, m+1, m-1.
 
         With u = d/|d| and g = u x e: dg/dd = -[e]_x (I - u u^T) / |d| = -([e]_x - (e x u) u^T) / |d|,
-        and where e depends on r_m (twist), dg/dr_m = [u]_x de/dr_m.
+        and where e depends on r_m (twist), dg/dr_m = [u]_x de/dr_m (``kernels.chain_blocks``).
         """
-        m, mp, mm = self._rows(rows)
-        B = np.zeros((3, m.size, 3, 3))
-        for b, val in ((0, -2.0 * self.K), (1, self.K), (2, self.K)):
-            B[b, :, 0, 0] = B[b, :, 1, 1] = B[b, :, 2, 2] = val
-        if self.P:
-            _, nd, u = self._tangents(r, m, mp, mm)
-            e, de = self.normal_field(r, m)
-            ex, ez = e[:, 0], e[:, 2]
-            w = np.stack([-ez * u[:, 1], ez * u[:, 0] - ex * u[:, 2], ex * u[:, 1]], axis=1)  # e x u (e_y = 0)
-            dg = -w[:, :, None] * u[:, None, :]
-            dg[:, 0, 1] -= ez
-            dg[:, 1, 0] += ez
-            dg[:, 1, 2] -= ex
-            dg[:, 2, 1] += ex
-            dg *= (-self.P / nd)[:, None, None]
-            B[1] += dg
-            B[2] -= dg
-            if de is not None:
-                B[0] += self.P * np.einsum("nij,njk->nik", _cross_matrix(u), de)
-        if self.K2:
-            B[0, :, 0, 0] -= self.K2
-            B[0, :, 2, 2] -= self.K2
+        m, sign = self._kernel_args(rows)
+        B = kernels.chain_blocks(
+            np.ascontiguousarray(r, dtype=float), m, float(self.K), float(self.P), self.K2, self.TWISTED_PRESSURE, sign
+        )
         if self.kappa:  # slots m, m+1, m-1 as above, then m+2, m-2
-            B = np.concatenate([B, np.zeros((2,) + B.shape[1:])]) + bending.bending_blocks(r, self.kappa,
-                                                                                          self.bond_ref, m)
+            B = np.concatenate([B, np.zeros((2,) + B.shape[1:])]) + bending.bending_blocks(
+                r, self.kappa, self.bond_ref, m
+            )
         return B
 
     def dG_dp(self, name: str, r: np.ndarray) -> np.ndarray | None:
@@ -329,13 +325,27 @@ class RingChain(Model):
         d[0, 0], d[self.N // 2, 0] = -1.0, 1.0
         return d
 
-    UNITS: ClassVar[dict[str, str]] = {"F": "force", "phi0": "rad", "P": "force", "K_prime": "force/length",
-                                       "K": "force/length", "N": "1", "kappa": "force length^2"}
+    UNITS: ClassVar[dict[str, str]] = {
+        "F": "force",
+        "phi0": "rad",
+        "P": "force",
+        "K_prime": "force/length",
+        "K": "force/length",
+        "N": "1",
+        "kappa": "force length^2",
+    }
 
     def parameter_scale(self, name: str) -> float:
         """The natural unit of a parameter: F in the force scale, phi0 in rad, P in itself, K' in K."""
-        return {"F": self.force_scale, "phi0": 1.0, "P": max(self.P, 1e-12), "K_prime": self.K,
-                "K": self.K, "N": float(self.N), "kappa": self.bending_scale}[name]
+        return {
+            "F": self.force_scale,
+            "phi0": 1.0,
+            "P": max(self.P, 1e-12),
+            "K_prime": self.K,
+            "K": self.K,
+            "N": float(self.N),
+            "kappa": self.bending_scale,
+        }[name]
 
     @property
     def bending_scale(self) -> float:
@@ -368,8 +378,9 @@ class RingChain(Model):
         """The planar, unforced chain whose steady state (the spheroid) every experiment starts from."""
         from .planar import PlanarChain
 
-        return PlanarChain(N=self.N, K=self.K, P=self.P, K_prime=self.K_prime, clamp_rule=self.clamp_rule,
-                           kappa=self.kappa)
+        return PlanarChain(
+            N=self.N, K=self.K, P=self.P, K_prime=self.K_prime, clamp_rule=self.clamp_rule, kappa=self.kappa
+        )
 
     def neck_radius(self, r: np.ndarray) -> float:
         """X = sqrt(x_1^2 + z_1^2), the distance of particle i = 1 from the y axis."""
@@ -382,6 +393,19 @@ class RingChain(Model):
     def pair_force(self, r: np.ndarray) -> float:
         """f_x on particle i = 1 (Eq. 4): v = dx_1/dt of Figs. 3, 6b; the release force when held."""
         return float(self.forces(r, np.array([0]))[0, 0])
+
+    def neck_positions(self, r: np.ndarray, constraints: Any) -> list[float]:
+        """y of every hold in ``constraints`` (the pair: y_1; a site: its y; a bond: y at its contact point)."""
+        out = [float(r[0, 1])] if constraints.hold else []
+        for c in getattr(constraints, "contacts", ()):
+            if c.kind == "site":
+                out.append(float(r[c.sites[0], 1]))
+            else:
+                a, b = c.sites
+                pa, d = r[a, [0, 2]], r[b, [0, 2]] - r[a, [0, 2]]
+                s = float(np.clip(-(pa @ d) / max(float(d @ d), 1e-300), 0.0, 1.0))
+                out.append(float((1.0 - s) * r[a, 1] + s * r[b, 1]))
+        return sorted(out, reverse=True)
 
     def contact_gap(self, r: np.ndarray) -> float:
         """(x_1 - x_{N/2+1}) / 2: the hold starts when it falls to 0 (x_1 = X in symmetric states)."""
@@ -402,9 +426,11 @@ class RingChain(Model):
         if parameter == "F":
             out = {"theory_NP_2pi": theory.remerging_force_continuum(self.N, self.P)}
             if self.K2 == 0.0 and self.kappa == 0.0:
-                out.update(release_theory=theory.release_force_estimate(self.N, self.P),
-                           remerging_eq5=theory.remerging_force_eq5(self.N, self.P),
-                           remerging_continuum=theory.remerging_force_continuum(self.N, self.P))
+                out.update(
+                    release_theory=theory.release_force_estimate(self.N, self.P),
+                    remerging_eq5=theory.remerging_force_eq5(self.N, self.P),
+                    remerging_continuum=theory.remerging_force_continuum(self.N, self.P),
+                )
             return out
         if parameter == "phi0" and held is not None:
             x2, y2 = float(held[1, 0]), float(held[1, 1])
@@ -431,10 +457,12 @@ class RingChain(Model):
             return -(J[..., 0, 0] - J[..., 0, 1] * J[..., 1, 0] / J[..., 1, 1])
 
         J0 = bending.ring_mode_matrix(self.N, self.K, q)
-        return {"static": static(bending.ring_mode_matrix(self.N, self.K, q, kappa, a)),
-                "static_tension": static(J0),
-                "static_continuum": self.K * a * a * (q * q - 1) / R**2 + kappa * a * (q * q - 1) * (q * q - 3) / R**4,
-                "rate_tension": np.linalg.eigvals(J0).real.max(axis=-1)}
+        return {
+            "static": static(bending.ring_mode_matrix(self.N, self.K, q, kappa, a)),
+            "static_tension": static(J0),
+            "static_continuum": self.K * a * a * (q * q - 1) / R**2 + kappa * a * (q * q - 1) * (q * q - 3) / R**4,
+            "rate_tension": np.linalg.eigvals(J0).real.max(axis=-1),
+        }
 
     def profile_2d(self, r: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The closed curve drawn for a state: (x_i, y_i) (planar) or (+/- r_i, y_i) (twist)."""

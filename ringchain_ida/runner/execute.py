@@ -6,6 +6,7 @@ import time
 from concurrent.futures import Executor
 
 from ..experiments.base import ExperimentAborted, ExperimentResult, no_progress
+from ..experiments.sweep import LegAborted, leg_table
 from ..model.base import Model
 from ..solvers.errors import SolverError
 from ..solvers.options import SolverOptions
@@ -24,8 +25,9 @@ def solver_options(config: Config) -> SolverOptions:
     return SolverOptions(**config.solver.model_dump())
 
 
-def run_panel(config: Config, panel, solver: SteadySolver, progress=no_progress,
-              executor: Executor | None = None) -> ExperimentResult:
+def run_panel(
+    config: Config, panel, solver: SteadySolver, progress=no_progress, executor: Executor | None = None
+) -> ExperimentResult:
     """One panel's study (``KINDS[panel.kind].run``)."""
     ctx = RunContext(panel_model(config, panel), solver, solver.options.symmetry, progress, executor)
     return KINDS[panel.kind].run(panel, ctx)
@@ -46,6 +48,13 @@ def run_config(config: Config, progress=no_progress, executor: Executor | None =
         except ExperimentAborted as exc:
             _tag(exc.result, panel.id)
             total.merge(exc.result, panel.key)
+            raise ExperimentAborted(f"panel {panel.id}: {exc.reason}", total) from exc
+        except LegAborted as exc:  # a leg inside a panel (profiles' and movies' ramps): keep its points
+            pts = exc.leg.points
+            direction = "down" if len(pts) > 1 and pts[-1].value < pts[0].value else "up"
+            res = ExperimentResult(tables=[leg_table("aborted_leg", exc.leg, direction)])
+            _tag(res, panel.id)
+            total.merge(res, panel.key)
             raise ExperimentAborted(f"panel {panel.id}: {exc.reason}", total) from exc
         except (SolverError, KeyboardInterrupt) as exc:
             reason = "interrupted (Ctrl-C)" if isinstance(exc, KeyboardInterrupt) else str(exc)

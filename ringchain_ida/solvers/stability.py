@@ -45,9 +45,20 @@ class Stability:
     start: np.ndarray | None = None  # a Krylov start vector for the next, nearby state
     sector: tuple[int, int] | None = None  # the symmetry sector of the leading eigenvalue (full space)
     sectors: list[tuple[int, int]] = field(default_factory=list)  # every sector tied with the leading one
-    basis: np.ndarray | None = field(default=None, repr=False)  # orthonormal slow subspace (warm starts)
+    modes: np.ndarray | None = field(default=None, repr=False)  # the slow eigenvectors (n, m), or a real basis
     per_sector: dict = field(default_factory=dict, repr=False)  # full space: each sector's result
     method: str = "arpack"
+    _orthonormal: bool = field(default=False, repr=False)
+
+    @property
+    def basis(self) -> np.ndarray | None:
+        """An orthonormal real basis of the slow subspace (for warm starts; computed on first use)."""
+        if self.modes is None:
+            return None
+        if not self._orthonormal:
+            self.modes, _ = np.linalg.qr(self.modes)
+            self._orthonormal = True
+        return self.modes
 
     @property
     def leading(self) -> complex:
@@ -64,9 +75,13 @@ class Stability:
         return int(np.sum(np.abs(self.eigenvalues) <= 1e-9 * self.rate_scale))
 
     def summary(self) -> dict:
-        out = {"stable": self.stable, "leading_eigenvalue": self.leading.real,
-               "leading_imag": self.leading.imag, "zero_modes": self.zero_modes,
-               "marginal": self.marginal}
+        out = {
+            "stable": self.stable,
+            "leading_eigenvalue": self.leading.real,
+            "leading_imag": self.leading.imag,
+            "zero_modes": self.zero_modes,
+            "marginal": self.marginal,
+        }
         if self.sector is not None:
             out["leading_sector"] = list(self.sector)
             out["leading_sectors"] = [list(x) for x in self.sectors]
@@ -87,19 +102,64 @@ def rigid_modes(problem: Problem, r: np.ndarray) -> dict[str, np.ndarray]:
     cand["rotation_y"] = np.stack([z, zero, -x], axis=1)
     cand["rotation_x"] = np.stack([zero, -z, y], axis=1)
     out = {}
-    A = problem.dofs.A
+    dofs = problem.dofs
+    fixed = dofs.col_of < 0
     for name, v in cand.items():
+        tol = 1e-12 * (1 + np.abs(v).max())
+        flat = v.reshape(-1)
+        if fixed.any() and np.abs(flat[fixed]).max() > tol:
+            continue  # moves a pinned coordinate: not a motion of these unknowns
         vy = problem.free(v)
-        full = (A @ vy).reshape(N, 3)
-        if np.linalg.norm(vy) > 0 and np.allclose(full, v, atol=1e-12 * (1 + np.abs(v).max())):
+        full = dofs.full(vy) - dofs.b.reshape(N, 3)
+        if np.linalg.norm(vy) > 0 and np.abs(full - v).max() <= tol:
             out[name] = vy
     return out
 
+
+DENSE_MAX = 64  # unknowns up to which all eigenvalues are computed densely: O(n^3), 83 ms at n = 248
+#                (N = 496) against 3 ms for shift-invert ARPACK on the band, which was why N ~ 500 ran slower
+#                than N = 1000; at n = 64 both take ~1 ms
 
 LEADING_K = 6  # eigenvalues sought near 0: with fewer, a positive one farther from the shift than
 #               two negative ones can be missed (seen with k = 2 on the twist branch near X -> 0)
 
 
+class ShiftInvert:
+    """(J - sigma I)^-1 applied to vectors or blocks: LAPACK band LU (dgbtrf/dgbtrs) on the banded pattern.
+
+    The unknowns' order makes J banded (``DofMap.bandwidths``), so the factorisation is O(n b^2) and each
+    solve O(n b), with b ~ 10 whatever N; falls back to SuperLU when the band is wide.
+    """
+
+    def __init__(self, J: sp.csc_matrix, sigma: float) -> None:
+        n = J.shape[0]
+        self.n, self.lu, self.band = n, None, None
+        J = J.tocsc()
+        cols = np.repeat(np.arange(n), np.diff(J.indptr))
+        d = J.indices - cols
+        ml, mu = max(int(d.max()), 0), max(int(-d.min()), 0)
+        if ml + mu < n // 4:
+            ab = np.zeros((2 * ml + mu + 1, n))
+            ab[ml + mu + d, cols] = J.data
+            ab[ml + mu] -= sigma  # the diagonal
+            lub, piv, info = sla.lapack.dgbtrf(ab, ml, mu)
+            if info == 0:
+                self.band = (lub, piv, ml, mu)
+                return
+        self.lu = spla.splu((J - sigma * sp.identity(n, format="csc")).tocsc())
+
+    def solve(self, B: np.ndarray) -> np.ndarray:
+        if self.band is None:
+            return self.lu.solve(B)
+        lub, piv, ml, mu = self.band
+        x, info = sla.lapack.dgbtrs(lub, ml, mu, B, piv)
+        return x
+
+    def operator(self) -> spla.LinearOperator:
+        return spla.LinearOperator((self.n, self.n), matvec=self.solve, dtype=float)
+
+
+WARM_MAX_N = 200_000  # above this many unknowns ARPACK seeks only the kept eigenvalues (no warm-start spares)
 MARGIN = 8  # extra subspace vectors beyond the kept eigenvalues (warm starts)
 WARM_ITERS = 6
 WARM_TOL = 1e-9  # Ritz residual |J x - theta x| / |x| of the leading pair accepted, in units of rate_scale
@@ -107,8 +167,9 @@ WARM_TOL_REST = 1e-4  # ... of the other kept pairs (they only order the spectru
 #                       accurate than their residuals: Rayleigh-Ritz errors are quadratic in the residual)
 
 
-def _warm_eigs(J: sp.csc_matrix, sigma: float, basis: np.ndarray, kk: int, scale: float
-               ) -> tuple[np.ndarray, np.ndarray] | None:
+def _warm_eigs(
+    J: sp.csc_matrix, sigma: float, basis: np.ndarray, kk: int, scale: float
+) -> tuple[np.ndarray, np.ndarray] | None:
     """The kk eigenvalues of J nearest sigma by subspace iteration on (J - sigma)^-1 from ``basis``.
 
     Returns (eigenvalues, new orthonormal basis) or None when not converged to WARM_TOL.
@@ -116,7 +177,7 @@ def _warm_eigs(J: sp.csc_matrix, sigma: float, basis: np.ndarray, kk: int, scale
     n, m = basis.shape
     if m < kk + MARGIN or n != J.shape[0]:
         return None
-    lu = spla.splu((J - sigma * sp.identity(n, format="csc")).tocsc())
+    lu = ShiftInvert(J, sigma)
     Q = basis
     for _ in range(WARM_ITERS):
         Q, _ = np.linalg.qr(lu.solve(Q))
@@ -131,8 +192,9 @@ def _warm_eigs(J: sp.csc_matrix, sigma: float, basis: np.ndarray, kk: int, scale
     return None
 
 
-def stability(problem: Problem, r: np.ndarray, k: int = LEADING_K, v0: np.ndarray | None = None,
-              warm: Stability | None = None) -> Stability:
+def stability(
+    problem: Problem, r: np.ndarray, k: int = LEADING_K, v0: np.ndarray | None = None, warm: Stability | None = None
+) -> Stability:
     """The k leading eigenvalues of the Jacobian at the steady state r, zero modes removed.
 
     ``warm``: a nearby state's result in the same unknowns (see the module docstring); ``v0``
@@ -142,37 +204,42 @@ def stability(problem: Problem, r: np.ndarray, k: int = LEADING_K, v0: np.ndarra
     n = J.shape[0]
     scale = problem.model.rate_scale
     jnorm = float(abs(J).sum(axis=0).max())
-    zero = [name for name, v in rigid_modes(problem, r).items()
-            if np.linalg.norm(J @ v) <= 1e-9 * jnorm * np.linalg.norm(v)]
+    zero = [
+        name for name, v in rigid_modes(problem, r).items() if np.linalg.norm(J @ v) <= 1e-9 * jnorm * np.linalg.norm(v)
+    ]
     kk = min(k + len(zero), n - 2)
-    start = basis = None
+    start = modes = None
     method = "dense"
-    if n <= 400:
+    if n <= DENSE_MAX:
         vals = np.linalg.eigvals(J.toarray())
     else:
         sigma = 0.0137 * scale  # off every exact eigenvalue, near the slow end
         got = _warm_eigs(J, sigma, warm.basis, kk, scale) if warm is not None and warm.basis is not None else None
         if got is not None:
-            vals, basis = got
+            vals, modes = got
             method = "warm"
         else:
             if v0 is None or v0.shape != (n,):
-                v0 = warm.start if warm is not None and warm.start is not None and warm.start.shape == (n,) \
+                v0 = (
+                    warm.start
+                    if warm is not None and warm.start is not None and warm.start.shape == (n,)
                     else _fixed_start(n)
-            m = min(kk + MARGIN, n - 2)
-            vals, vecs = spla.eigs(J, k=m, sigma=sigma, which="LM", tol=1e-10, maxiter=5000, v0=v0)
-            near = np.argsort(np.abs(vals - sigma))
-            vals = vals[near[:kk]]
-            basis = sla.orth(np.column_stack([vecs.real, vecs.imag]), rcond=1e-10)  # real span of the modes
+                )
+            m = min(kk + MARGIN if n <= WARM_MAX_N else kk, n - 2)  # spares for warm starts (not at huge n)
+            opinv = ShiftInvert(J, sigma).operator()
+            vals, vecs = spla.eigs(J, k=m, sigma=sigma, which="LM", tol=1e-10, maxiter=5000, v0=v0, OPinv=opinv)
+            # the real span of the modes: the real part of each, the imaginary part once per conjugate pair
+            modes = np.column_stack([vecs.real, vecs.imag[:, vals.imag > 1e-12 * scale]])
+            vals = vals[np.argsort(np.abs(vals - sigma))[:kk]]
             method = "arpack"
-        start = np.real(basis @ np.ones(basis.shape[1]))  # a mix of the leading modes
+        start = np.real(modes @ np.ones(modes.shape[1]))  # a mix of the leading modes
     vals = np.asarray(vals, complex)
     # Remove as many eigenvalues nearest 0 as there are exact zero modes.
     if zero:
         order = np.argsort(np.abs(vals))
         vals = np.delete(vals, order[: len(zero)])
     vals = vals[np.argsort(-vals.real)][:k]
-    return Stability(vals, zero, scale, start, basis=basis, method=method)
+    return Stability(vals, zero, scale, start, modes=modes, method=method, _orthonormal=method == "warm")
 
 
 def _fixed_start(n: int) -> np.ndarray:
@@ -183,10 +250,13 @@ def _fixed_start(n: int) -> np.ndarray:
 TIE = 1e-8  # sectors whose leading rates differ by less than TIE x |rate| (+ 1e-10 rate_scale) are tied
 
 
-
-
-def full_space_stability(problem: Problem, r: np.ndarray, k: int = LEADING_K,
-                         symmetric: Stability | None = None, warm: Stability | None = None) -> Stability:
+def full_space_stability(
+    problem: Problem,
+    r: np.ndarray,
+    k: int = LEADING_K,
+    symmetric: Stability | None = None,
+    warm: Stability | None = None,
+) -> Stability:
     """Stability in the full space of a mirror-symmetric state r, sector by sector.
 
     At a state invariant under S1 and S2 the full-space Jacobian is block diagonal in the
@@ -203,8 +273,12 @@ def full_space_stability(problem: Problem, r: np.ndarray, k: int = LEADING_K,
         if sec == (1, 1) and symmetric is not None and c.sector == (1, 1):
             st = symmetric
         else:
-            st = stability(Problem(problem.model, c.with_(sector=sec)), r, k,
-                           warm=warm.per_sector.get(sec) if warm is not None else None)
+            st = stability(
+                Problem(problem.model, c.with_(sector=sec)),
+                r,
+                k,
+                warm=warm.per_sector.get(sec) if warm is not None else None,
+            )
         per[sec] = st
         vals.append(st.eigenvalues)
         zero += [f"{z} {sec}" for z in st.zero_modes] if sec != (1, 1) else st.zero_modes
@@ -221,13 +295,60 @@ def full_space_stability(problem: Problem, r: np.ndarray, k: int = LEADING_K,
     return Stability(allv, zero, scale, None, best[1], tied, per_sector=per)
 
 
+DECIDED = 1e-6
+"""A computed label may be carried over only if its leading rates are farther than DECIDED x rate_scale from 0
+(a state at a fold or a branch point is marginal: its neighbours' verdicts must be computed)."""
+
+REFRESH = 8
+"""Along a branch, the eigen-solver runs at least every REFRESH points even when no determinant changed sign."""
+
+
+def det_sign(J: sp.spmatrix) -> int:
+    """sign(det J) from its LAPACK band LU (``ShiftInvert`` at shift 0): the product of U's diagonal signs
+    times the parity of the row interchanges; 0 if J is singular to working precision."""
+    si = ShiftInvert(J.tocsc(), 0.0)
+    if si.band is None:
+        lu = si.lu
+        d = lu.U.diagonal()
+        perm = lu.perm_r
+        sign = int(np.prod(np.sign(d))) * _parity(perm) * _parity(lu.perm_c)
+        return sign
+    lub, piv, ml, mu = si.band
+    d = lub[ml + mu]
+    if not np.all(np.isfinite(d)) or np.any(d == 0.0):
+        return 0
+    swaps = int(np.count_nonzero(piv != np.arange(piv.size)))
+    return int(np.prod(np.sign(d))) * (-1 if swaps % 2 else 1)
+
+
+def _parity(perm: np.ndarray) -> int:
+    """+1 for an even permutation, -1 for an odd one."""
+    perm = np.asarray(perm)
+    seen = np.zeros(perm.size, bool)
+    sign = 1
+    for i in range(perm.size):  # cycles (only for the rare wide-band fallback)
+        if not seen[i]:
+            j, length = i, 0
+            while not seen[j]:
+                seen[j] = True
+                j = perm[j]
+                length += 1
+            if length % 2 == 0:
+                sign = -sign
+    return sign
+
+
 @dataclass(frozen=True)
 class Label:
     """The stability verdict of a steady state: symmetric unknowns and (optionally) the full space.
 
-    ``stable_full`` / ``leading_full`` are None when the full space was not asked for; the
-    symmetric spectrum is part of the full one, so the full label is never better.
-    ``sectors`` lists every symmetry sector tied for the leading full-space rate.
+        ``stable_full`` / ``leading_full`` are None when the full space was not asked for; the
+        symmetric spectrum is part of the full one, so the full label is never better.
+        ``sectors`` lists every symmetry sector tied for the leading full-space rate.
+        ``dets``: sign(det J) of each sector computed (only labels with no exact zero mode and rates off zero carry
+    over, ``decided``); ``inferred``: the verdict was carried over from the
+        previous point of a branch because no determinant changed sign (``label``), its rates not computed
+        (``leading`` NaN, reported as null).
     """
 
     stable: bool
@@ -237,6 +358,9 @@ class Label:
     sectors: tuple[tuple[int, int], ...] = ()
     symmetric: Stability | None = field(default=None, repr=False, compare=False)  # for reuse
     full: Stability | None = field(default=None, repr=False, compare=False)  # for warm starts
+    dets: tuple[tuple[tuple[int, int], int], ...] = ()
+    inferred: int = 0  # points carried over since the last eigen-solve
+    decided: bool = False  # the computed rates were clearly off zero (DECIDED): a verdict later points may inherit
 
     @property
     def start(self) -> np.ndarray | None:
@@ -244,23 +368,92 @@ class Label:
         return self.symmetric.start if self.symmetric is not None else None
 
     def as_dict(self) -> dict:
-        out = {"stable": self.stable, "leading": self.leading}
+        lead = None if self.inferred else self.leading
+        out = {"stable": self.stable, "leading": lead}
         if self.stable_full is not None:
-            out.update(stable_full=self.stable_full, leading_full=self.leading_full)
+            out.update(stable_full=self.stable_full, leading_full=None if self.inferred else self.leading_full)
         return out
 
 
-def label(problem: Problem, r: np.ndarray, *, full_space: bool = False, symmetric: Stability | None = None,
-          v0: np.ndarray | None = None, k: int = LEADING_K, warm: Label | None = None) -> Label:
+def _dets(problem: Problem, r: np.ndarray, full_space: bool) -> tuple[tuple[tuple[int, int], int], ...]:
+    c = problem.constraints
+    secs = problem.model.sectors(c.symmetry) if full_space else [c.sector]
+    out = []
+    for sec in secs:
+        pr = problem if sec == c.sector else Problem(problem.model, c.with_(sector=sec))
+        out.append((sec, det_sign(pr.jac_matrix_at(r))))
+    return tuple(out)
+
+
+def label(
+    problem: Problem,
+    r: np.ndarray,
+    *,
+    full_space: bool = False,
+    symmetric: Stability | None = None,
+    v0: np.ndarray | None = None,
+    k: int = LEADING_K,
+    warm: Label | None = None,
+    track: bool = True,
+) -> Label:
     """The one stability label: ``stability`` in ``problem``'s unknowns, then sector by sector.
 
     ``symmetric``: the result in ``problem``'s unknowns if already computed; ``warm``: the label of a
     nearby state in the same unknowns (a warm start, see the module docstring); ``v0`` an ARPACK start.
+
+    With ``warm`` and ``track``, the sign of each sector's det J is compared with the previous point's:
+    a real eigenvalue crossing zero (a fold, a symmetry-breaking pitchfork) flips it.  If none flipped,
+    the verdict is carried over (``inferred``), at the cost of one band LU per sector; the eigen-solver
+    runs where a sign changed, at least every ``REFRESH`` points, and whenever ``symmetric`` is given.
+    A complex pair crossing the imaginary axis keeps the signs: it is caught at the next refresh.
     """
+    # Only where the sectors are fully decomposed: a sector pair that is degenerate (the twist's) crosses
+    # zero together, and in unknowns that combine them the two sign flips cancel.
+    track = track and problem.constraints.symmetry == problem.model.finest_symmetry
+    if track and warm is not None and symmetric is None and warm.dets and warm.decided and warm.inferred < REFRESH:
+        if bool(warm.stable_full is not None) == full_space:
+            dets = _dets(problem, r, full_space)
+            if dets == warm.dets and all(sgn != 0 for _, sgn in dets):
+                nan = float("nan")
+                return Label(
+                    warm.stable,
+                    nan,
+                    warm.stable_full,
+                    None if warm.stable_full is None else nan,
+                    (),
+                    warm.symmetric,
+                    warm.full,
+                    dets,
+                    warm.inferred + 1,
+                    True,
+                )
+    dets = _dets(problem, r, full_space) if track else ()
     sym = symmetric or stability(problem, r, k, v0, warm=warm.symmetric if warm is not None else None)
+    margin = DECIDED * problem.model.rate_scale
     if not full_space:
-        return Label(sym.stable, sym.leading.real, symmetric=sym)
+        return Label(
+            sym.stable,
+            sym.leading.real,
+            symmetric=sym,
+            dets=dets,
+            decided=abs(sym.leading.real) > margin and not sym.zero_modes,
+        )
     full = full_space_stability(problem, r, k, symmetric=sym, warm=warm.full if warm is not None else None)
     lead = max(full.leading.real, sym.leading.real)
-    return Label(sym.stable, sym.leading.real, bool(full.stable and sym.stable), lead,
-                 tuple(full.sectors), symmetric=sym, full=full)
+    # an exact zero mode makes its sector's det sign round-off: no verdict can be carried over then
+    decided = (
+        abs(sym.leading.real) > margin
+        and not full.zero_modes
+        and all(abs(st.leading.real) > margin for st in full.per_sector.values() if st.eigenvalues.size)
+    )
+    return Label(
+        sym.stable,
+        sym.leading.real,
+        bool(full.stable and sym.stable),
+        lead,
+        tuple(full.sectors),
+        symmetric=sym,
+        full=full,
+        dets=dets,
+        decided=decided,
+    )
