@@ -187,7 +187,10 @@ R_THIN = 0.01 / (4 * 64 * np.sin(np.pi / N_THIN) ** 2)  # the single chain's (K 
 @pytest.fixture(scope="module")
 def thin_rows(solver):
     """Bilayer (K = 32 per leaflet, K_h = 8) at h = 0.1 R and 0.07 R, the single chain with 2K and with the
-    equivalent bending term kappa = kappa_eff, and that chain's p*(X = h/2) (the contact of the mid-surface)."""
+    equivalent bending term kappa = kappa_eff, and that chain's p*(X = h/2) (the contact of the mid-surface).
+
+    The bilayer's fold and release from the continuation of its branch from F = 0 (its first fold on the
+    open segment): at N = 200 the fixed-X study's fold confirmation stops short of it (a null)."""
     from ringchain_ida.experiments.studies import critical_point
 
     out = {"chain": critical_point(ring_chain(N=N_THIN, K=64.0, P=0.01), "K_prime", 0.0, "F", solver, "quarter")}
@@ -195,7 +198,9 @@ def thin_rows(solver):
         b = make_model("bilayer", N=N_THIN, K=32.0, P=0.01, K_h=8.0, h=hr * R_THIN)
         c = ring_chain(N=N_THIN, K=64.0, P=0.01, kappa=b.kappa_eff)
         r0, cc = start_state(c, solver, "quarter")
-        out[hr] = {"bilayer": critical_point(b, "h", b.h, "F", solver, "quarter"),
+        co = continuation_study(b, "F", solver, "quarter").results  # the branch from F = 0, followed
+        free = [f["F"] for f in co["summary"]["folds"] if f["segment"] == "free"]
+        out[hr] = {"bilayer": {"upper": free[0], "lower": co["release_F"]},
                    "chain": critical_point(c, "kappa", c.kappa, "F", solver, "quarter"),
                    "p_half": FixedXScanner(c, "F", cc, solver, r0).p_star(b.h / 2, (0.0, 2.0))}
     return out

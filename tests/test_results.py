@@ -121,6 +121,7 @@ def test_write_results_contents(tmp_path):
         "phi0": 0.0,
         "kind": "planar",
         "clamp_rule": "symmetric",
+        "kappa": 0.0,
     }
     assert s["config"]["solver"]["symmetry"] == "quarter" and s["config"]["output"]["dpi"] == 120
     assert s["results"]["radius"]["R"] == [1.0, 2.0]
