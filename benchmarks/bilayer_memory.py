@@ -86,17 +86,23 @@ def main(argv: list[str] | None = None) -> int:
     base = run_child(0)
     rows = [run_child(N) for N in a.N]
     print(f"imports only: ru_maxrss {base['ru_maxrss_MB']:.0f} MB")
-    print(f"{'N':>8} {'unknowns':>9} {'band':>8} {'wall [s]':>9} {'tracemalloc peak [MB]':>22} "
-          f"{'ru_maxrss [MB]':>15} {'above imports [MB]':>19} {'X/R':>7}")
+    print(
+        f"{'N':>8} {'unknowns':>9} {'band':>8} {'wall [s]':>9} {'tracemalloc peak [MB]':>22} "
+        f"{'ru_maxrss [MB]':>15} {'above imports [MB]':>19} {'X/R':>7}"
+    )
     for r in rows:
         above = r["ru_maxrss_MB"] - base["ru_maxrss_MB"]
-        print(f"{r['N']:>8} {r['n_unknowns']:>9} {str(tuple(r['bandwidths'])):>8} {r['wall_s']:>9.1f} "
-              f"{r['solve_peak_MB']:>22.1f} {r['ru_maxrss_MB']:>15.0f} {above:>19.0f} {r['X_over_R']:>7.4f}")
+        print(
+            f"{r['N']:>8} {r['n_unknowns']:>9} {str(tuple(r['bandwidths'])):>8} {r['wall_s']:>9.1f} "
+            f"{r['solve_peak_MB']:>22.1f} {r['ru_maxrss_MB']:>15.0f} {above:>19.0f} {r['X_over_R']:>7.4f}"
+        )
     if len(rows) >= 2:
         lo, hi = rows[0], rows[-1]
         a_lo, a_hi = (r["ru_maxrss_MB"] - base["ru_maxrss_MB"] for r in (lo, hi))
-        print(f"ratios N {hi['N']} / {lo['N']} = {hi['N'] / lo['N']:g}: tracemalloc peak "
-              f"{hi['solve_peak_MB'] / lo['solve_peak_MB']:.2f}, ru_maxrss above imports {a_hi / max(a_lo, 1e-9):.2f}")
+        print(
+            f"ratios N {hi['N']} / {lo['N']} = {hi['N'] / lo['N']:g}: tracemalloc peak "
+            f"{hi['solve_peak_MB'] / lo['solve_peak_MB']:.2f}, ru_maxrss above imports {a_hi / max(a_lo, 1e-9):.2f}"
+        )
     return 0
 
 

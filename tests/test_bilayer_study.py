@@ -200,9 +200,11 @@ def thin_rows(solver):
         r0, cc = start_state(c, solver, "quarter")
         co = continuation_study(b, "F", solver, "quarter").results  # the branch from F = 0, followed
         free = [f["F"] for f in co["summary"]["folds"] if f["segment"] == "free"]
-        out[hr] = {"bilayer": {"upper": free[0], "lower": co["release_F"]},
-                   "chain": critical_point(c, "kappa", c.kappa, "F", solver, "quarter"),
-                   "p_half": FixedXScanner(c, "F", cc, solver, r0).p_star(b.h / 2, (0.0, 2.0))}
+        out[hr] = {
+            "bilayer": {"upper": free[0], "lower": co["release_F"]},
+            "chain": critical_point(c, "kappa", c.kappa, "F", solver, "quarter"),
+            "p_half": FixedXScanner(c, "F", cc, solver, r0).p_star(b.h / 2, (0.0, 2.0)),
+        }
     return out
 
 
@@ -256,7 +258,12 @@ def test_bilayer_memory_benchmark_runs_quick():
     from pathlib import Path
 
     root = Path(__file__).resolve().parent.parent
-    res = subprocess.run([sys.executable, str(root / "benchmarks" / "bilayer_memory.py"), "--quick"],
-                         capture_output=True, text=True, timeout=120, cwd=root)
+    res = subprocess.run(
+        [sys.executable, str(root / "benchmarks" / "bilayer_memory.py"), "--quick"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        cwd=root,
+    )
     assert res.returncode == 0, res.stderr[-3000:]
     assert "tracemalloc peak" in res.stdout and "ratios N 800 / 400" in res.stdout
