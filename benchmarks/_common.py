@@ -175,3 +175,21 @@ class Clock:
         w = time.perf_counter() - self.wall0
         c = time.process_time() - self.cpu0
         return f"total wall {w:.1f} s, cpu/wall {c / w:.2f} (1.00 = single thread)"
+
+
+def main_for(doc: str, measure: Callable, report: Callable, rounds: int, argv: list[str] | None = None) -> int:
+    """The command line every per-target benchmark shares: --N, --rounds, --quick (N = 64, one round)."""
+    import argparse
+
+    ap = argparse.ArgumentParser(description=doc.splitlines()[0])
+    ap.add_argument("--N", type=int, default=1000)
+    ap.add_argument("--rounds", type=int, default=rounds)
+    ap.add_argument("--quick", action="store_true")
+    a = ap.parse_args(argv)
+    if a.quick:
+        a.N, a.rounds = 64, 1
+    clock = Clock()
+    print(machine_line())
+    print(report(measure(a.N, a.rounds)))
+    print(clock.line())
+    return 0

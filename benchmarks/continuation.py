@@ -18,10 +18,9 @@ the whole loop.  Target: natural / continuation >= 10.
 
 from __future__ import annotations
 
-import argparse
 import sys
 
-from _common import Clock, fmt_time, interleaved, machine_line, med, table
+from _common import fmt_time, interleaved, main_for, med, table
 
 
 def setup(N: int):
@@ -113,18 +112,7 @@ def report(res: dict) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--N", type=int, default=1000)
-    ap.add_argument("--rounds", type=int, default=3)
-    ap.add_argument("--quick", action="store_true")
-    a = ap.parse_args(argv)
-    if a.quick:
-        a.N, a.rounds = 64, 1
-    clock = Clock()
-    print(machine_line())
-    print(report(measure(a.N, a.rounds)))
-    print(clock.line())
-    return 0
+    return main_for(__doc__, measure, report, 3, argv)
 
 
 if __name__ == "__main__":

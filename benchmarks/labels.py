@@ -17,12 +17,11 @@ Target: label warm <= 1 Newton solve (per state, medians of the passes).
 
 from __future__ import annotations
 
-import argparse
 import sys
 
 import _common  # noqa: F401 - first: single-thread BLAS and OpenMP before numpy loads
 import numpy as np
-from _common import Clock, fmt_time, interleaved, machine_line, med, table
+from _common import fmt_time, interleaved, main_for, med, table
 
 
 def states(N: int, F_max: float = 1.6, dF: float = 0.02):
@@ -118,18 +117,7 @@ def report(res: dict) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--N", type=int, default=1000)
-    ap.add_argument("--rounds", type=int, default=5)
-    ap.add_argument("--quick", action="store_true")
-    a = ap.parse_args(argv)
-    if a.quick:
-        a.N, a.rounds = 64, 1
-    clock = Clock()
-    print(machine_line())
-    print(report(measure(a.N, a.rounds)))
-    print(clock.line())
-    return 0
+    return main_for(__doc__, measure, report, 5, argv)
 
 
 if __name__ == "__main__":
