@@ -54,3 +54,31 @@ def test_scheduler_without_dask_is_a_usage_error(tmp_path, capsys) -> None:
 
     assert main(["run", "configs/fig1.yaml", "--scheduler", "tcp://127.0.0.1:1", "--out", str(tmp_path)]) == 2
     assert "--executor dask" in capsys.readouterr().err
+
+
+def test_a_run_computes_each_critical_row_once(monkeypatch) -> None:
+    """Panels of one run share a critical value (``experiments.base.memo``): the fold curve's check against the
+    ``critical_vs`` grid reuses the grid's rows, also when an executor computed them; another solver recomputes."""
+    from ringchain_ida.experiments import studies
+
+    calls: list[float] = []
+    inner = studies._critical_row
+
+    def counted(m, parameter, v, *args):
+        calls.append(float(v))
+        return inner(m, parameter, v, *args)
+
+    monkeypatch.setattr(studies, "_critical_row", counted)
+    m = ring_chain(N=64, K=64, P=0.01)
+    solver = SteadySolver()
+    with ThreadPoolExecutor(max_workers=2) as ex:
+        rows = critical_study(m, "P", [0.005, 0.01], "F", solver, "quarter", X_points=12, executor=ex)
+    grid = rows.results["critical_vs_P"]
+    assert sorted(calls) == [0.005, 0.01]
+    again = studies.critical_point(m, "P", 0.01, "F", solver, "quarter", 12)
+    assert sorted(calls) == [0.005, 0.01]  # remembered, not recomputed
+    assert {k: v for k, v in again.items() if k != "nulls"} == grid[1]
+    again["upper"] = -1.0  # a caller's edit does not reach the stored row
+    assert studies.critical_point(m, "P", 0.01, "F", solver, "quarter", 12)["upper"] == grid[1]["upper"]
+    studies.critical_point(m, "P", 0.01, "F", SteadySolver(), "quarter", 12)
+    assert sorted(calls) == [0.005, 0.01, 0.01]  # a new run (solver) computes its own

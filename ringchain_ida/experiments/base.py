@@ -2,11 +2,34 @@
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+import copy
+import weakref
+from collections.abc import Callable, Hashable, Iterable
 from dataclasses import dataclass, field
 from typing import Any, Protocol
 
 import numpy as np
+
+_MEMO: weakref.WeakKeyDictionary[Any, dict[Hashable, Any]] = weakref.WeakKeyDictionary()
+
+
+def memo[T](owner: Any, key: Hashable, compute: Callable[[], T]) -> T:
+    """A deterministic sub-study's result, computed once per ``owner`` (the run's ``SteadySolver``) and copied out.
+
+    Panels of one run that need the same exact value (a ``critical_vs`` grid and the fold curve's check
+    against it) share one computation; ``key`` must hold everything the result depends on.  The cache dies
+    with the owner, so nothing outlives the run.
+    """
+    store = _MEMO.setdefault(owner, {})
+    if key not in store:
+        store[key] = compute()
+    return copy.deepcopy(store[key])
+
+
+def remember[T](owner: Any, key: Hashable, value: T) -> T:
+    """Store a result computed elsewhere (e.g. by a worker process) under ``key`` for ``memo``."""
+    _MEMO.setdefault(owner, {})[key] = copy.deepcopy(value)
+    return value
 
 
 @dataclass

@@ -18,7 +18,7 @@ from ..model import geometry, theory
 from ..model.base import Model
 from ..model.problem import Constraints
 from ..solvers.steady import SteadySolver, SteadyState
-from .base import ExperimentAborted, ExperimentResult, Table, no_progress, set_null
+from .base import ExperimentAborted, ExperimentResult, Table, memo, no_progress, remember, set_null
 from .fixed_x import STATIONARY_TOL, FixedXScanner, FoldDisagreement, FoldSearch, bracket_fold, confirm_fold
 from .states import start_state
 from .sweep import LegAborted, Perturbation, critical_from_legs, grid, instability_onset, leg_table, run_leg
@@ -465,9 +465,31 @@ def critical_point(
     row's model.  The row's ``nulls`` holds the reason of each null entry; a fold that its
     confirming continuation contradicts raises ``FoldDisagreement`` (picklable, for process pools).
     """
+    m, p_abs, key = _critical_key(model, parameter, v, driven, symmetry, X_points, p_max, p_max_natural)
+    return memo(solver, key, lambda: _critical_row(m, parameter, v, driven, solver, symmetry, X_points, p_abs))
+
+
+def _critical_key(
+    model: Model,
+    parameter: str,
+    v: float,
+    driven: str,
+    symmetry: str,
+    X_points: int,
+    p_max: float | None,
+    p_max_natural: bool,
+) -> tuple[Model, float | None, tuple]:
+    """The row's model, its absolute ``p_max`` and the key of its result (the same row in any panel)."""
     m = model.with_(**{parameter: int(round(v)) if parameter == "N" else float(v)})
     if p_max is not None and p_max_natural:
         p_max = p_max * m.parameter_scale(driven)
+    p_abs = None if p_max is None else float(p_max)
+    return m, p_abs, ("critical_point", m, parameter, float(v), driven, symmetry, int(X_points), p_abs)
+
+
+def _critical_row(
+    m: Model, parameter: str, v: float, driven: str, solver: SteadySolver, symmetry: str, X_points: int, p_max
+) -> dict:
     r = _fixed_x(
         ExperimentResult(),
         m,
@@ -619,8 +641,10 @@ def critical_study(
                 )
                 for v in values
             ]
-            for f in progress(futures, total=len(futures), desc=f"critical vs {parameter}"):
-                rows.append(f.result())
+            done = progress(futures, total=len(futures), desc=f"critical vs {parameter}")
+            for v, f in zip(values, done, strict=True):
+                key = _critical_key(model, parameter, v, driven, symmetry, X_points, p_max, p_max_natural)[2]
+                rows.append(remember(solver, key, f.result()))
     except FoldDisagreement as exc:
         at = values[len(rows)] if len(rows) < len(values) else values[-1]
         out.results = {f"critical_vs_{parameter}": [{k: v for k, v in r.items() if k != "nulls"} for r in rows]}

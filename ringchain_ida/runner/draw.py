@@ -579,7 +579,7 @@ def finish(fig, *, layout: bool = True, rounds: int = 8) -> None:
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore", UserWarning)
                 fig.tight_layout()
-        fig.canvas.draw()
+        fig.draw_without_rendering()  # the layout (tick positions, text extents) without rasterising
         renderer = fig.canvas.get_renderer()
         changed = _fit_suptitle(fig, renderer)
         for ax in fig.axes:
