@@ -59,6 +59,16 @@ def test_gallery_result_is_current(summary: Path):
     )
 
 
+@pytest.mark.parametrize("summary", SUMMARIES, ids=[s.parent.name for s in SUMMARIES])
+def test_every_gallery_null_has_its_reason(summary: Path):
+    """A quantity not computed is null *with its reason* (``experiments.base.set_null``), in every shipped result."""
+    from ringchain_ida.runner.checks import NO_REASON, nulls
+
+    results = json.loads(summary.read_text(encoding="utf-8"))["results"]
+    bare = [path for path, why in nulls(results) if why == NO_REASON]
+    assert not bare, f"results/{summary.parent.name}: null without a reason at {bare[:5]}"
+
+
 def test_source_hash_follows_code_and_config(tmp_path):
     cfg = tmp_path / "c.yaml"
     cfg.write_text("name: a\n")

@@ -56,7 +56,7 @@ from ..solvers.palc import Event, pseudo_arclength
 from ..solvers.stability import label as stability_label
 from ..solvers.stability import rigid_modes, stability
 from ..solvers.steady import SteadySolver
-from .base import ExperimentResult, Table, no_progress
+from .base import ExperimentResult, Table, no_progress, set_null
 from .continuation import Continuation, ModelFamily, Segment, continue_model
 from .states import start_state
 
@@ -990,18 +990,33 @@ def fold_curve_study(
             }
         )
     else:
-        res[f"cusp_{second}"] = None
+        set_null(
+            res, f"cusp_{second}", f"the fold curve reached no contact boundary (X = 0): {c_.status.name}, {c_.message}"
+        )
     if grid:
         gt = Table("fold_curve_grid", [second, "curve", "grid", "difference"], [u2, u1, u1, u1])
         rows, diffs, consistent = [], [], True
-        for v in progress(list(grid), total=len(grid), desc="fold curve vs grid"):
+        span = f"{second} in [{float(c_.p2.min()):g}, {float(c_.p2.max()):g}]" if len(c_) else "no point"
+        for i, v in enumerate(progress(list(grid), total=len(grid), desc="fold curve vs grid")):
             at = curve_at(cv, float(v))
-            g = critical_point(model, second, float(v), parameter, solver, symmetry, X_points, p_max)["upper"]
+            row = critical_point(model, second, float(v), parameter, solver, symmetry, X_points, p_max)
+            g = row["upper"]
             a = at[0] if at is not None else None
             d = (a - g) if (a is not None and g is not None) else None
             consistent &= (a is None) == (g is None)
             if d is not None:
                 diffs.append(abs(d))
+            why = {
+                "curve": f"{second} = {float(v):g} is off the computed curve ({span})",
+                "grid": row["nulls"].get("upper", "the one-parameter fold is null"),
+            }
+            for k, x in (("curve", a), ("grid", g)):
+                if x is None:
+                    set_null(res, f"grid.{i}.{k}", why[k])
+            if d is None:
+                set_null(
+                    res, f"grid.{i}.difference", "; ".join(why[k] for k, x in (("curve", a), ("grid", g)) if x is None)
+                )
             rows.append({second: float(v), "curve": a, "grid": g, "difference": d})
             gt.add(v, *[np.nan if x is None else x for x in (a, g, d)])
         out.tables.append(gt)

@@ -42,7 +42,7 @@ from ..solvers import contacts
 from ..solvers.errors import SolverError
 from ..solvers.relax import relax
 from ..solvers.steady import SteadySolver, SteadyState
-from .base import ExperimentResult, Table
+from .base import ExperimentResult, Table, set_null
 from .states import start_state
 from .sweep import grid, run_leg
 
@@ -368,6 +368,8 @@ def movie_study(
         "spacing": spacing,
         "steps": traj.stats["trajectory_steps"],
     }
+    if contact is None:
+        set_null(res, "t_contact", f"no contact in the trajectory (t = 0 .. {traj.t_end:.6g}, status {traj.status})")
     c_end = traj.constraints if traj.constraints is not None else c0
     end = Problem(target, c_end)
     res["residual_end"] = end.residual(end.free(traj.final))

@@ -30,7 +30,7 @@ from ..model.base import Model
 from ..model.problem import Constraints
 from ..solvers.stability import label
 from ..solvers.steady import SteadySolver
-from .base import ExperimentAborted, ExperimentResult, Table, no_progress
+from .base import ExperimentAborted, ExperimentResult, Table, no_progress, set_null
 from .dynamics import prepare
 from .sweep import LegAborted, Perturbation, SweepLeg, critical_from_legs, grid, instability_onset, leg_table, run_leg
 
@@ -186,10 +186,10 @@ def full_space_study(
         res["full_space_loop"][f"X_{name}"] = {_key(round(p.value, 12)): p.X for p in leg.points}
     if full.get("up") is not None and full["up"].last is not None:
         last = full["up"].last
-        res["full_space_winding_top"] = _winding(model, last.r, last.problem.constraints)
+        _winding(res, "full_space_winding_top", model, last.r, last.problem.constraints)
     if full.get("down") is not None and full["down"].last is not None:
         last = full["down"].last
-        res["full_space_winding_end"] = _winding(model, last.r, last.problem.constraints)
+        _winding(res, "full_space_winding_end", model, last.r, last.problem.constraints)
     if rates_at:
         rr = rates(model, parameter, list(rates_at), solver, symmetry)
         res["full_space_rate"] = rr["rate"]
@@ -201,9 +201,13 @@ def full_space_study(
     return out
 
 
-def _winding(model: Model, r: np.ndarray, c: Constraints) -> list[float] | None:
+def _winding(res: dict, key: str, model: Model, r: np.ndarray, c: Constraints) -> None:
+    """``res[key]``: the model's winding numbers of r, or null where the model defines none."""
     w = model.winding(r, c)
-    return None if w is None else [float(x) for x in w]
+    if w is None:
+        set_null(res, key, "the model defines no winding number (no axis the chain winds about)")
+    else:
+        res[key] = [float(x) for x in w]
 
 
 def _jumps(legs: dict[str, SweepLeg]) -> list[dict]:

@@ -695,33 +695,25 @@ def _closing(rows: list[dict], evaluate, K: float, parameter: str = "K_prime") -
 
     Bracketed on the grid, then located by Brent on the slope (``evaluate`` given) or by
     linear interpolation of the slope between the bracketing grid points.  ``K``: the
-    parameter's scale (Brent's xtol is 1e-6 K); for K' also reported as K'/K.
+    parameter's scale (Brent's xtol is 1e-6 K); for K' also reported as K'/K.  Null with its reason
+    when the slope does not change sign on the grid.
     """
-    if parameter != "K_prime":
-        out = _closing([{**r, "K_prime": r[parameter]} for r in rows], evaluate, K)
-        return {
-            f"closing_{parameter}": out["closing_K_prime"],
-            **({"closing_bracket": out["closing_bracket"]} if "closing_bracket" in out else {}),
-        }
-    s = [(r["K_prime"], r["contact_slope"]) for r in rows if r.get("contact_slope") is not None]
-    s.sort()
+    keys = [f"closing_{parameter}"] + (["closing_K_prime_over_K"] if parameter == "K_prime" else [])
+    s = sorted((r[parameter], r["contact_slope"]) for r in rows if r.get("contact_slope") is not None)
     for (ka, sa), (kb, sb) in zip(s[:-1], s[1:], strict=False):
         if sa > 0 >= sb:
             if evaluate is None:
                 kc = ka + sa * (kb - ka) / (sa - sb)
             else:
                 kc = float(brentq(lambda k: evaluate(k)["contact_slope"], ka, kb, xtol=1e-6 * K, rtol=1e-10))
-            return {"closing_K_prime": float(kc), "closing_K_prime_over_K": float(kc) / K, "closing_bracket": [ka, kb]}
+            return {**dict(zip(keys, (float(kc), float(kc) / K), strict=False)), "closing_bracket": [ka, kb]}
     why = (
-        f"the contact slope dp*/dX at X = 0 does not change sign from + to - over K' in [{s[0][0]:g}, {s[-1][0]:g}]"
+        f"the contact slope dp*/dX at X = 0 does not change sign from + to - over {parameter} in "
+        f"[{s[0][0]:g}, {s[-1][0]:g}]"
         if s
         else "no contact slope computed"
     )
-    return {
-        "closing_K_prime": None,
-        "closing_K_prime_over_K": None,
-        "nulls": {"closing_K_prime": why, "closing_K_prime_over_K": why},
-    }
+    return {**dict.fromkeys(keys), "nulls": dict.fromkeys(keys, why)}
 
 
 def _cusp(model: Model, parameter: str, res: dict, rows: list[dict]) -> dict:

@@ -354,7 +354,7 @@ def draw_panel(
     tr = np.asarray(data["trace"], float)
     times = np.asarray(data["times"], float)
     held = np.asarray(data["held"], bool)
-    fX = np.hypot(states[:, 0, 0], states[:, 0, 2])
+    fX = np.array([model.neck_radius(s) for s in states])  # the model's X (the bilayer's is its inner site)
     if held.any():
         a1.plot([times[held].min(), times[held].max()], [0.0, 0.0], **HELD, label="held (contact)", zorder=1)
     a1.plot(tr[:, 0], tr[:, 1], **TRACE, label="$X(t)$ (CVODE steps)", zorder=2)
