@@ -24,6 +24,24 @@ from _common import Clock, calibrate, machine_line, med, table
 
 ROOT = Path(__file__).resolve().parent.parent
 QUICK = ("fig2", "critical_vs_P")
+# The 14 configs that existed when issue "Performance II" set its target (all 14 in one process <= 20 s).
+# As shipped now: twist_phase and constriction_cusp have since gained fold-curve / branch-point panels.
+ISSUE_SET = (
+    "constriction_cusp",
+    "convergence_N",
+    "critical_vs_P",
+    "fig1",
+    "fig2",
+    "fig3",
+    "fig4",
+    "fig5",
+    "fig6",
+    "fig7",
+    "fig7_integer_clamps",
+    "movie_neck",
+    "movie_split",
+    "twist_phase",
+)
 QUICK_SET = ["model.N=64"]
 
 

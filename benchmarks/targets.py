@@ -72,16 +72,31 @@ def part_configs(quick: bool, rounds: int) -> list[list]:
     names = list(all_configs.QUICK) if quick else sorted(p.stem for p in (all_configs.ROOT / "configs").glob("*.yaml"))
     r = all_configs.run_all(names, all_configs.QUICK_SET if quick else [], 1)
     print(all_configs.report(r), file=sys.stderr)
+    issue = [n for n in names if quick or n in all_configs.ISSUE_SET]
+    t14 = sum(r["wall"][n] for n in issue)
+    c14 = sum(r["cpu"][n] for n in issue)
+
+    def slowest(ns: list[str]) -> str:
+        return ", ".join(f"{n} {r['wall'][n]:.1f} s" for n in sorted(ns, key=lambda n: -r["wall"][n])[:3])
+
+    load = f"load {r['calibration'] / CALIBRATION_QUIET:.2f}"
     return [
         _row(
-            f"all {len(names)} configs in one process <= 20 s",
-            f"{r['total']:.1f} s (cpu {r['total_cpu']:.1f} s)",
+            f"the issue's {len(issue)} configs in one process <= 20 s",
+            f"{t14:.1f} s (cpu {c14:.1f} s)",
             "limit 20 s",
-            r["total"] / 20.0,
-            r["total"] <= 20.0,
-            f"load {r['calibration'] / CALIBRATION_QUIET:.2f}; slowest "
-            + ", ".join(f"{n} {w:.1f} s" for n, w in sorted(r["wall"].items(), key=lambda kv: -kv[1])[:3]),
-        )
+            t14 / 20.0,
+            t14 <= 20.0,
+            f"{load}; slowest {slowest(issue)}",
+        ),
+        _row(
+            f"all {len(names)} configs in one process (incl. the new studies)",
+            f"{r['total']:.1f} s (cpu {r['total_cpu']:.1f} s)",
+            "-",
+            "-",
+            None,
+            f"slowest {slowest(names)}",
+        ),
     ]
 
 
