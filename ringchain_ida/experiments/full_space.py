@@ -32,7 +32,8 @@ from ..solvers.stability import label
 from ..solvers.steady import SteadySolver
 from .base import ExperimentAborted, ExperimentResult, Table, no_progress, set_null
 from .dynamics import prepare
-from .sweep import LegAborted, Perturbation, SweepLeg, critical_from_legs, grid, instability_onset, leg_table, run_leg
+from .studies import loop_legs
+from .sweep import LegAborted, Perturbation, SweepLeg, critical_from_legs, instability_onset, leg_table, run_leg
 
 FULL = "none"
 
@@ -58,38 +59,18 @@ def _loop(
 ) -> dict[str, SweepLeg]:
     """The loop's legs {"up", "down"} (states kept); a failure raises LegAborted with the legs so far."""
     st = prepare(model, parameter, start, solver, symmetry, step=max(5.0 * abs(step), 0.05))
-    legs: dict[str, SweepLeg] = {}
-    try:
-        legs["up"] = run_leg(
-            model,
-            parameter,
-            grid(start, stop, step),
-            st,
-            solver,
-            with_stability=with_stability,
-            keep_states=True,
-            progress=progress,
-            desc=f"{tag} {parameter} up",
-            perturb=perturb,
-        )
-        if back_to is not None:
-            legs["down"] = run_leg(
-                model,
-                parameter,
-                grid(stop, back_to, -step),
-                legs["up"].last,
-                solver,
-                with_stability=with_stability,
-                keep_states=True,
-                progress=progress,
-                desc=f"{tag} {parameter} back",
-                perturb=perturb,
-            )
-    except LegAborted as exc:
-        legs["aborted"] = exc.leg
-        exc.legs = legs  # type: ignore[attr-defined]
-        raise
-    return legs
+    return loop_legs(
+        model,
+        parameter,
+        st,
+        (start, stop, step, back_to),
+        solver,
+        desc=f"{tag} {parameter}",
+        with_stability=with_stability,
+        keep_states=True,
+        progress=progress,
+        perturb=perturb,
+    )
 
 
 def rates(model: Model, parameter: str, values: list[float], solver: SteadySolver, symmetry: str) -> dict:

@@ -21,7 +21,16 @@ from ..solvers.steady import SteadySolver, SteadyState
 from .base import ExperimentAborted, ExperimentResult, Table, memo, no_progress, remember, set_null
 from .fixed_x import STATIONARY_TOL, FixedXScanner, FoldDisagreement, FoldSearch, bracket_fold, confirm_fold
 from .states import start_state
-from .sweep import LegAborted, Perturbation, critical_from_legs, grid, instability_onset, leg_table, run_leg
+from .sweep import (
+    LegAborted,
+    Perturbation,
+    SweepLeg,
+    critical_from_legs,
+    grid,
+    instability_onset,
+    leg_table,
+    run_leg,
+)
 
 
 def _key(v: float) -> str:
@@ -120,6 +129,33 @@ def profiles(
     return out
 
 
+def loop_legs(
+    model: Model,
+    parameter: str,
+    st: SteadyState,
+    loop: tuple[float, float, float, float | None],
+    solver: SteadySolver,
+    *,
+    desc: str,
+    **leg,
+) -> dict[str, SweepLeg]:
+    """The legs {"up", "down"} of the loop (start, stop, step, back_to) from the state ``st`` at start
+    (``run_leg`` options in ``leg``).  A failing leg raises ``LegAborted`` with the legs so far in
+    ``exc.legs``, the failed one as "aborted"."""
+    start, stop, step, back_to = loop
+    legs: dict[str, SweepLeg] = {}
+    try:
+        legs["up"] = run_leg(model, parameter, grid(start, stop, step), st, solver, desc=desc, **leg)
+        if back_to is not None:
+            down = grid(stop, back_to, -step)
+            legs["down"] = run_leg(model, parameter, down, legs["up"].last, solver, desc=f"{desc} back", **leg)
+    except LegAborted as exc:
+        legs["aborted"] = exc.leg
+        exc.legs = legs  # type: ignore[attr-defined]
+        raise
+    return legs
+
+
 def sweep_study(
     model: Model,
     parameter: str,
@@ -144,40 +180,23 @@ def sweep_study(
     """
     out = ExperimentResult()
     st, _ = _ramp(model, parameter, start, solver, symmetry, ramp_step or 5.0 * abs(step))
-    legs: dict[str, object] = {}
     try:
-        up = run_leg(
+        legs = loop_legs(
             model,
             parameter,
-            grid(start, stop, step),
             st,
+            (start, stop, step, back_to),
             solver,
+            desc=f"{parameter} sweep",
             accelerate=accelerate,
             with_stability=with_stability,
             progress=progress,
-            desc=f"{parameter} sweep",
             perturb=perturb,
         )
-        legs["up"] = up
-        down = None
-        if back_to is not None:
-            down = run_leg(
-                model,
-                parameter,
-                grid(stop, back_to, -step),
-                up.last,
-                solver,
-                accelerate=accelerate,
-                with_stability=with_stability,
-                progress=progress,
-                desc=f"{parameter} sweep back",
-                perturb=perturb,
-            )
-            legs["down"] = down
     except LegAborted as exc:
-        legs["aborted"] = exc.leg
-        _sweep_tables(out, legs, parameter)
+        _sweep_tables(out, exc.legs, parameter)
         raise ExperimentAborted(exc.reason, out) from exc
+    up, down = legs["up"], legs.get("down")
     _sweep_tables(out, legs, parameter)
     inc, dec = (up, down) if step > 0 else (down, up)
     res = critical_from_legs(inc, dec, parameter)
