@@ -918,6 +918,42 @@ def branch_point_study(
     return out
 
 
+def _against_curve(
+    res: dict,
+    key: str,
+    cv: Curve,
+    second: str,
+    values: Sequence[float],
+    located: Callable[[float], tuple[float | None, str]],
+    table: Table,
+    name: str = "grid",
+) -> tuple[list[float], bool]:
+    """The curve at each value of ``second`` against an independent one-parameter result ``located(v)``
+    -> (value or None, why): rows {second, "curve", name, "difference"} in ``res[key]`` (each null with its
+    reason) and in ``table``.  Returns the |differences| and whether both sides are null at the same values."""
+    c_ = cv.curve
+    span = f"{second} in [{float(c_.p2.min()):g}, {float(c_.p2.max()):g}]" if len(c_) else "no point"
+    rows, diffs, consistent = [], [], True
+    for i, v in enumerate(values):
+        at = curve_at(cv, float(v))
+        a = at[0] if at is not None else None
+        g, why_g = located(float(v))
+        d = (a - g) if (a is not None and g is not None) else None
+        consistent &= (a is None) == (g is None)
+        why = {"curve": f"{second} = {float(v):g} is off the computed curve ({span})", name: why_g}
+        missing = [k for k, x in (("curve", a), (name, g)) if x is None]
+        for k in missing:
+            set_null(res, f"{key}.{i}.{k}", why[k])
+        if d is None:
+            set_null(res, f"{key}.{i}.difference", "; ".join(why[k] for k in missing))
+        else:
+            diffs.append(abs(d))
+        rows.append({second: float(v), "curve": a, name: g, "difference": d})
+        table.add(v, *[np.nan if x is None else x for x in (a, g, d)])
+    res[key] = rows
+    return diffs, consistent
+
+
 def fold_curve_study(
     model: Model,
     parameter: str,
@@ -995,34 +1031,16 @@ def fold_curve_study(
         )
     if grid:
         gt = Table("fold_curve_grid", [second, "curve", "grid", "difference"], [u2, u1, u1, u1])
-        rows, diffs, consistent = [], [], True
-        span = f"{second} in [{float(c_.p2.min()):g}, {float(c_.p2.max()):g}]" if len(c_) else "no point"
-        for i, v in enumerate(progress(list(grid), total=len(grid), desc="fold curve vs grid")):
-            at = curve_at(cv, float(v))
-            row = critical_point(model, second, float(v), parameter, solver, symmetry, X_points, p_max)
-            g = row["upper"]
-            a = at[0] if at is not None else None
-            d = (a - g) if (a is not None and g is not None) else None
-            consistent &= (a is None) == (g is None)
-            if d is not None:
-                diffs.append(abs(d))
-            why = {
-                "curve": f"{second} = {float(v):g} is off the computed curve ({span})",
-                "grid": row["nulls"].get("upper", "the one-parameter fold is null"),
-            }
-            for k, x in (("curve", a), ("grid", g)):
-                if x is None:
-                    set_null(res, f"grid.{i}.{k}", why[k])
-            if d is None:
-                set_null(
-                    res, f"grid.{i}.difference", "; ".join(why[k] for k, x in (("curve", a), ("grid", g)) if x is None)
-                )
-            rows.append({second: float(v), "curve": a, "grid": g, "difference": d})
-            gt.add(v, *[np.nan if x is None else x for x in (a, g, d)])
+
+        def one_parameter_fold(v: float) -> tuple[float | None, str]:
+            row = critical_point(model, second, v, parameter, solver, symmetry, X_points, p_max)
+            return row["upper"], row["nulls"].get("upper", "the one-parameter fold is null")
+
+        values = progress(list(grid), total=len(grid), desc="fold curve vs grid")
+        diffs, consistent = _against_curve(res, "grid", cv, second, values, one_parameter_fold, gt)
         out.tables.append(gt)
         res.update(
             {
-                "grid": rows,
                 "grid_max_difference": max(diffs) if diffs else None,
                 "grid_points_compared": len(diffs),
                 "grid_consistent": bool(consistent),
@@ -1052,20 +1070,20 @@ def fold_curve_study(
         }
         if branch_point_check:
             ct = Table("branch_point_check", [second, "curve", "located", "difference"], [u2, u1, u1, u1])
-            rows, diffs = [], []
-            for v in branch_point_check:
-                at = curve_at(bc, float(v))
-                mv = model.with_(**{second: float(v)})
-                cv_v, _, _ = _start(mv, parameter, solver, symmetry, p_max, ds_max=0.05, labels=False)
+
+            def one_parameter_branch_point(v: float) -> tuple[float | None, str]:
+                cv_v, _, _ = _start(
+                    model.with_(**{second: v}), parameter, solver, symmetry, p_max, ds_max=0.05, labels=False
+                )
                 q = primary(branch_points(cv_v, [bp.sector]))
-                a, g = (at[0] if at else None), (q.p if q else None)
-                d = (a - g) if (a is not None and g is not None) else None
-                if d is not None:
-                    diffs.append(abs(d))
-                rows.append({second: float(v), "curve": a, "located": g, "difference": d})
-                ct.add(v, *[np.nan if x is None else x for x in (a, g, d)])
+                why = f"no branch point in sector {bp.sector} on the continuation in {parameter} at {second} = {v:g}"
+                return (q.p if q else None), why
+
+            diffs, _ = _against_curve(
+                res, "branch_point_check", bc, second, branch_point_check, one_parameter_branch_point, ct, "located"
+            )
             out.tables.append(ct)
-            res.update({"branch_point_check": rows, "branch_point_check_max_difference": max(diffs) if diffs else None})
+            res["branch_point_check_max_difference"] = max(diffs) if diffs else None
         out.stats["time_branch_point_curve"] = time.perf_counter() - t0
     res["references_solved"] = fam.counts["references"]
     out.results = res
