@@ -8,20 +8,50 @@ Models are classes with one interface (``ringchain_ida.model.base``): ``PlanarCh
 ``TwistChain`` (and any registered kind, ``make_model(kind, **params)``).
 """
 
+import importlib
 from importlib.metadata import PackageNotFoundError, version
+from typing import Any
 
-from .model import MODELS, Model, ParameterError, PlanarChain, RingChain, TwistChain, make_model, register, ring_chain
-from .model.dofs import DofMap
-from .model.geometry import circle
-from .model.problem import Constraints, Problem
-from .solvers.errors import SolverError
-from .solvers.options import SolverOptions
-from .solvers.steady import SteadySolver, SteadyState, steady_state
+# The public names and their modules, imported on first use (PEP 562): ``import ringchain_ida`` loads no
+# numpy, so ``python -m ringchain_ida`` can set the BLAS thread defaults before numpy starts (``__main__``).
+_API = {
+    "MODELS": ".model",
+    "Model": ".model",
+    "ParameterError": ".model",
+    "PlanarChain": ".model",
+    "RingChain": ".model",
+    "TwistChain": ".model",
+    "make_model": ".model",
+    "register": ".model",
+    "ring_chain": ".model",
+    "DofMap": ".model.dofs",
+    "circle": ".model.geometry",
+    "Constraints": ".model.problem",
+    "Problem": ".model.problem",
+    "SolverError": ".solvers.errors",
+    "SolverOptions": ".solvers.options",
+    "SteadySolver": ".solvers.steady",
+    "SteadyState": ".solvers.steady",
+    "steady_state": ".solvers.steady",
+}
 
 try:
     __version__ = version("ringchain_ida")
 except PackageNotFoundError:  # pragma: no cover - source tree without install
     __version__ = "0.0.0+src"
+
+
+def __getattr__(name: str) -> Any:
+    if name not in _API:
+        raise AttributeError(f"module 'ringchain_ida' has no attribute {name!r}")
+    value = getattr(importlib.import_module(_API[name], __name__), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_API))
+
 
 __all__ = [
     "MODELS",

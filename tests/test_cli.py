@@ -538,3 +538,41 @@ def test_real_interrupt_and_solver_failure(tmp_path, capsys, real_execute, monke
         assert json.loads((out / "radius" / "partial" / "summary.json").read_text())["partial"] is True
         assert (out / "radius" / "summary.json").read_bytes() == complete
     assert "relax failed (flag -4): too much work" in err
+
+
+def _python(code: str, env_drop: tuple[str, ...] = ()) -> str:
+    import os
+    import subprocess
+    import sys
+
+    env = {k: v for k, v in os.environ.items() if k not in env_drop}
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=120)
+    assert out.returncode == 0, out.stderr
+    return out.stdout.strip()
+
+
+def test_import_is_lazy_and_the_api_resolves() -> None:
+    """``import ringchain_ida`` loads no numpy (so the command line can set BLAS threads first); every public
+    name still resolves."""
+    code = (
+        "import sys, ringchain_ida as r\n"
+        "print('numpy' in sys.modules)\n"
+        "print(all(getattr(r, n) is not None for n in r.__all__))\n"
+        "print('numpy' in sys.modules)"
+    )
+    assert _python(code).split() == ["False", "True", "True"]
+
+
+def test_command_line_runs_blas_single_threaded_by_default() -> None:
+    """``python -m ringchain_ida`` sets OPENBLAS/OMP/MKL_NUM_THREADS=1 unless the caller set them (a
+    multi-threaded BLAS on a busy 2-core machine made fig6 2x slower)."""
+    code = (
+        "import os, runpy, sys\n"
+        "sys.argv = ['ringchain_ida', 'list']\n"
+        "try:\n    runpy.run_module('ringchain_ida', run_name='__main__', alter_sys=True)\n"
+        "except SystemExit:\n    pass\n"
+        "print(os.environ['OPENBLAS_NUM_THREADS'], os.environ['OMP_NUM_THREADS'])"
+    )
+    drop = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
+    assert _python(code, drop).split()[-2:] == ["1", "1"]
+    assert _python("import os; os.environ['OMP_NUM_THREADS'] = '2'\n" + code).split()[-1] == "2"
