@@ -88,9 +88,9 @@ class Stability:
         return out
 
 
-def rigid_modes(problem: Problem, r: np.ndarray) -> dict[str, np.ndarray]:
-    """Rigid motions of r that the unknowns can represent exactly, as vectors in y."""
-    N = problem.model.n_sites
+def _rigid_candidates(r: np.ndarray) -> dict[str, np.ndarray]:
+    """The six rigid motions of the state r (N, 3) as per-site fields: translations and rotations."""
+    N = r.shape[0]
     cand = {}
     for c, name in enumerate("xyz"):
         t = np.zeros((N, 3))
@@ -101,10 +101,16 @@ def rigid_modes(problem: Problem, r: np.ndarray) -> dict[str, np.ndarray]:
     cand["rotation_z"] = np.stack([-y, x, zero], axis=1)
     cand["rotation_y"] = np.stack([z, zero, -x], axis=1)
     cand["rotation_x"] = np.stack([zero, -z, y], axis=1)
+    return cand
+
+
+def rigid_modes(problem: Problem, r: np.ndarray) -> dict[str, np.ndarray]:
+    """Rigid motions of r that the unknowns can represent exactly, as vectors in y."""
+    N = problem.model.n_sites
     out = {}
     dofs = problem.dofs
     fixed = dofs.col_of < 0
-    for name, v in cand.items():
+    for name, v in _rigid_candidates(r).items():
         tol = 1e-12 * (1 + np.abs(v).max())
         flat = v.reshape(-1)
         if fixed.any() and np.abs(flat[fixed]).max() > tol:
@@ -124,6 +130,41 @@ LEADING_K = 6  # eigenvalues sought near 0: with fewer, a positive one farther f
 #               two negative ones can be missed (seen with k = 2 on the twist branch near X -> 0)
 
 
+_LAYOUTS: dict[tuple, tuple] = {}  # CSC pattern -> its LAPACK band layout (the patterns of a branch repeat)
+
+
+def _band_layout(indptr: np.ndarray, indices: np.ndarray) -> tuple | None:
+    """(rows in the band storage, columns, ml, mu) of a square CSC pattern; None if the band is wide."""
+    key = (indptr.tobytes(), indices.tobytes())
+    got = _LAYOUTS.get(key, False)
+    if got is not False:
+        return got
+    n = indptr.size - 1
+    cols = np.repeat(np.arange(n), np.diff(indptr))
+    d = indices - cols
+    ml, mu = (max(int(d.max()), 0), max(int(-d.min()), 0)) if d.size else (0, 0)
+    got = (ml + mu + d, cols, ml, mu) if ml + mu < n // 4 else None
+    if len(_LAYOUTS) >= 32:
+        _LAYOUTS.pop(next(iter(_LAYOUTS)))
+    _LAYOUTS[key] = got
+    return got
+
+
+def _band_lu(indptr: np.ndarray, indices: np.ndarray, data: np.ndarray, sigma: float) -> tuple | None:
+    """LAPACK band LU (dgbtrf) of J - sigma I from J's CSC arrays: (lub, piv, ml, mu), or None (wide band,
+    or an exactly zero pivot)."""
+    lay = _band_layout(indptr, indices)
+    if lay is None:
+        return None
+    rows, cols, ml, mu = lay
+    n = indptr.size - 1
+    ab = np.zeros((2 * ml + mu + 1, n))
+    ab[rows, cols] = data
+    ab[ml + mu] -= sigma  # the diagonal
+    lub, piv, info = sla.lapack.dgbtrf(ab, ml, mu)
+    return (lub, piv, ml, mu) if info == 0 else None
+
+
 class ShiftInvert:
     """(J - sigma I)^-1 applied to vectors or blocks: LAPACK band LU (dgbtrf/dgbtrs) on the banded pattern.
 
@@ -132,21 +173,11 @@ class ShiftInvert:
     """
 
     def __init__(self, J: sp.csc_matrix, sigma: float) -> None:
-        n = J.shape[0]
-        self.n, self.lu, self.band = n, None, None
         J = J.tocsc()
-        cols = np.repeat(np.arange(n), np.diff(J.indptr))
-        d = J.indices - cols
-        ml, mu = max(int(d.max()), 0), max(int(-d.min()), 0)
-        if ml + mu < n // 4:
-            ab = np.zeros((2 * ml + mu + 1, n))
-            ab[ml + mu + d, cols] = J.data
-            ab[ml + mu] -= sigma  # the diagonal
-            lub, piv, info = sla.lapack.dgbtrf(ab, ml, mu)
-            if info == 0:
-                self.band = (lub, piv, ml, mu)
-                return
-        self.lu = spla.splu((J - sigma * sp.identity(n, format="csc")).tocsc())
+        self.n, self.lu, self.band = J.shape[0], None, None
+        self.band = _band_lu(J.indptr, J.indices, J.data, sigma)
+        if self.band is None:
+            self.lu = spla.splu((J - sigma * sp.identity(self.n, format="csc")).tocsc())
 
     def solve(self, B: np.ndarray) -> np.ndarray:
         if self.band is None:
@@ -256,6 +287,7 @@ def full_space_stability(
     k: int = LEADING_K,
     symmetric: Stability | None = None,
     warm: Stability | None = None,
+    problems: dict[tuple[int, int], Problem] | None = None,
 ) -> Stability:
     """Stability in the full space of a mirror-symmetric state r, sector by sector.
 
@@ -264,7 +296,8 @@ def full_space_stability(
     size of the quarter problem.  The leading eigenvalue over the sectors is the full-space
     one, and its sector says which symmetry an instability breaks: (-1, -1) is odd under
     both mirrors, like a rigid rotation about z; (1, -1) like a translation along x.
-    ``symmetric``: the (1, 1) result if already computed; ``warm``: a nearby state's full-space result.
+    ``symmetric``: the (1, 1) result if already computed; ``warm``: a nearby state's full-space result;
+    ``problems``: the sectors' problems if already built (``_sector_problems``).
     """
     c = problem.constraints
     vals, zero, leads = [], [], []
@@ -273,8 +306,9 @@ def full_space_stability(
         if sec == (1, 1) and symmetric is not None and c.sector == (1, 1):
             st = symmetric
         else:
+            pr = problems.get(sec) if problems is not None else None
             st = stability(
-                Problem(problem.model, c.with_(sector=sec)),
+                pr if pr is not None else Problem(problem.model, c.with_(sector=sec)),
                 r,
                 k,
                 warm=warm.per_sector.get(sec) if warm is not None else None,
@@ -302,22 +336,39 @@ DECIDED = 1e-6
 REFRESH = 8
 """Along a branch, the eigen-solver runs at least every REFRESH points even when no determinant changed sign."""
 
+ZERO_SHIFT = 0.5 * DECIDED
+"""|shift| / rate_scale of the tracked determinant det(J - shift I) of a sector with exact zero modes.
 
-def det_sign(J: sp.spmatrix) -> int:
-    """sign(det J) from its LAPACK band LU (``ShiftInvert`` at shift 0): the product of U's diagonal signs
-    times the parity of the row interchanges; 0 if J is singular to working precision."""
-    si = ShiftInvert(J.tocsc(), 0.0)
-    if si.band is None:
-        lu = si.lu
+There det J is 0 up to round-off, so its sign says nothing.  det(J - s I) = prod_i (lambda_i - s) instead: the k
+exact zero modes contribute (-s)^k, a fixed sign (a Jordan pair too: its two eigenvalues sit at 0), so the sign
+flips exactly when a real eigenvalue crosses s.  s is chosen per sector at the computed point, between the
+verdict's threshold (1e-9 rate_scale) and DECIDED rate_scale on the side that a change of verdict must cross:
+a stable sector (every other eigenvalue below -DECIDED rate_scale) tracks s = -ZERO_SHIFT rate_scale, which a
+real eigenvalue rising above 1e-9 rate_scale must cross; an unstable one s = +ZERO_SHIFT rate_scale, which its
+positive real eigenvalue must cross to fall to <= 1e-9 rate_scale.  The sign is trusted only while the zero modes
+stay exact: their residual |J v| / |v| at most ZERO_RES |s| (round-off far from s) at every carried point."""
+
+ZERO_RES = 1e-2
+
+
+def det_sign(J: sp.spmatrix, shift: float = 0.0) -> int:
+    """sign(det(J - shift I)) from its LAPACK band LU: the product of U's diagonal signs times the parity of
+    the row interchanges; 0 if it is singular to working precision."""
+    J = J.tocsc()
+    band = _band_lu(J.indptr, J.indices, J.data, shift)
+    if band is None:
+        lu = spla.splu((J - shift * sp.identity(J.shape[0], format="csc")).tocsc())
         d = lu.U.diagonal()
-        perm = lu.perm_r
-        sign = int(np.prod(np.sign(d))) * _parity(perm) * _parity(lu.perm_c)
-        return sign
-    lub, piv, ml, mu = si.band
+        return int(np.prod(np.sign(d))) * _parity(lu.perm_r) * _parity(lu.perm_c)
+    return _band_sign(band)
+
+
+def _band_sign(band: tuple) -> int:
+    lub, piv, ml, mu = band
     d = lub[ml + mu]
     if not np.all(np.isfinite(d)) or np.any(d == 0.0):
         return 0
-    swaps = int(np.count_nonzero(piv != np.arange(piv.size)))
+    swaps = int(np.count_nonzero(piv != np.arange(piv.size)))  # scipy returns 0-based pivots
     return int(np.prod(np.sign(d))) * (-1 if swaps % 2 else 1)
 
 
@@ -339,16 +390,26 @@ def _parity(perm: np.ndarray) -> int:
 
 
 @dataclass(frozen=True)
+class SectorDet:
+    """What ``label`` tracks in one sector: sign(det(J - shift I)) and the exact zero modes it assumes."""
+
+    sector: tuple[int, int]
+    shift: float  # 0 without zero modes, else +/- ZERO_SHIFT rate_scale (see ZERO_SHIFT)
+    sign: int
+    zero_modes: tuple[str, ...] = ()
+
+
+@dataclass(frozen=True)
 class Label:
     """The stability verdict of a steady state: symmetric unknowns and (optionally) the full space.
 
-        ``stable_full`` / ``leading_full`` are None when the full space was not asked for; the
-        symmetric spectrum is part of the full one, so the full label is never better.
-        ``sectors`` lists every symmetry sector tied for the leading full-space rate.
-        ``dets``: sign(det J) of each sector computed (only labels with no exact zero mode and rates off zero carry
-    over, ``decided``); ``inferred``: the verdict was carried over from the
-        previous point of a branch because no determinant changed sign (``label``), its rates not computed
-        (``leading`` NaN, reported as null).
+    ``stable_full`` / ``leading_full`` are None when the full space was not asked for; the
+    symmetric spectrum is part of the full one, so the full label is never better.
+    ``sectors`` lists every symmetry sector tied for the leading full-space rate.
+    ``dets``: per sector computed, the tracked determinant sign (``SectorDet``); only labels whose rates are
+    clearly off zero carry over (``decided``); ``inferred``: the verdict was carried over from the
+    previous point of a branch because no determinant changed sign (``label``), its rates not computed
+    (``leading`` NaN, reported as null).
     """
 
     stable: bool
@@ -358,7 +419,7 @@ class Label:
     sectors: tuple[tuple[int, int], ...] = ()
     symmetric: Stability | None = field(default=None, repr=False, compare=False)  # for reuse
     full: Stability | None = field(default=None, repr=False, compare=False)  # for warm starts
-    dets: tuple[tuple[tuple[int, int], int], ...] = ()
+    dets: tuple[SectorDet, ...] = ()
     inferred: int = 0  # points carried over since the last eigen-solve
     decided: bool = False  # the computed rates were clearly off zero (DECIDED): a verdict later points may inherit
 
@@ -375,13 +436,73 @@ class Label:
         return out
 
 
-def _dets(problem: Problem, r: np.ndarray, full_space: bool) -> tuple[tuple[tuple[int, int], int], ...]:
+def _sector_problems(problem: Problem, full_space: bool) -> dict[tuple[int, int], Problem]:
+    """``problem`` and (with ``full_space``) the other sectors' problems of its model, built once per label."""
     c = problem.constraints
-    secs = problem.model.sectors(c.symmetry) if full_space else [c.sector]
+    if not full_space:
+        return {c.sector: problem}
+    return {
+        sec: problem if sec == c.sector else Problem(problem.model, c.with_(sector=sec))
+        for sec in problem.model.sectors(c.symmetry)
+    }
+
+
+def _zero_residual(pr: Problem, r: np.ndarray, J: sp.csc_matrix, names: tuple[str, ...]) -> float:
+    """max |J v| / |v| over the named rigid motions v of r in ``pr``'s unknowns (0 without any)."""
+    if not names:
+        return 0.0
+    cand = _rigid_candidates(r)
+    worst = 0.0
+    for name in names:
+        v = pr.free(cand[name])
+        worst = max(worst, float(np.linalg.norm(J @ v) / np.linalg.norm(v)))
+    return worst
+
+
+def _sector_det(pr: Problem, r: np.ndarray, shift: float, zero: tuple[str, ...]) -> tuple[int, float]:
+    """(sign det(J - shift I), the zero modes' residual) in ``pr``'s unknowns at r."""
+    pat = pr.pattern
+    data = pr.jac_at(r)
+    band = _band_lu(pat.indptr, pat.indices, data, shift)
+    J = sp.csc_matrix((data, pat.indices, pat.indptr), shape=pat.shape)
+    sign = _band_sign(band) if band is not None else det_sign(J, shift)
+    return sign, _zero_residual(pr, r, J, zero)
+
+
+def _track(pr: Problem, r: np.ndarray, st: Stability, sec: tuple[int, int], known: dict) -> tuple[SectorDet, bool]:
+    """The tracked determinant of a computed sector, and whether its verdict may be carried over.
+
+    ``known``: (sector, shift) -> (sign, residual) already computed at r (by a failed carry-over)."""
+    scale = pr.model.rate_scale
+    margin = DECIDED * scale
+    lead = st.leading.real
+    decided = not st.eigenvalues.size or abs(lead) > margin
+    zero = tuple(st.zero_modes)
+    shift = 0.0
+    if zero:
+        shift = (ZERO_SHIFT if lead > 0 else -ZERO_SHIFT) * scale
+        # no eigenvalue left near 0 (a Jordan partner of a zero mode would be): its sign would be round-off
+        decided = decided and bool(st.eigenvalues.size) and bool(np.min(np.abs(st.eigenvalues)) > margin)
+    got = known.get((sec, shift))
+    sign, res = got[:2] if got is not None and got[2] == zero else _sector_det(pr, r, shift, zero)
+    decided = decided and sign != 0 and res <= ZERO_RES * abs(shift)
+    return SectorDet(sec, shift, sign, zero), decided
+
+
+def _carried(probs: dict, r: np.ndarray, prev: tuple[SectorDet, ...], known: dict) -> tuple[SectorDet, ...] | None:
+    """The previous point's tracked determinants at r, or None where one changed (or can no longer be trusted).
+
+    Fills ``known`` with what it computed."""
     out = []
-    for sec in secs:
-        pr = problem if sec == c.sector else Problem(problem.model, c.with_(sector=sec))
-        out.append((sec, det_sign(pr.jac_matrix_at(r))))
+    for d in prev:
+        pr = probs.get(d.sector)
+        if pr is None:
+            return None
+        sign, res = _sector_det(pr, r, d.shift, d.zero_modes)
+        known[(d.sector, d.shift)] = (sign, res, d.zero_modes)
+        if sign != d.sign or res > ZERO_RES * abs(d.shift):
+            return None
+        out.append(SectorDet(d.sector, d.shift, sign, d.zero_modes))
     return tuple(out)
 
 
@@ -401,19 +522,22 @@ def label(
     ``symmetric``: the result in ``problem``'s unknowns if already computed; ``warm``: the label of a
     nearby state in the same unknowns (a warm start, see the module docstring); ``v0`` an ARPACK start.
 
-    With ``warm`` and ``track``, the sign of each sector's det J is compared with the previous point's:
-    a real eigenvalue crossing zero (a fold, a symmetry-breaking pitchfork) flips it.  If none flipped,
-    the verdict is carried over (``inferred``), at the cost of one band LU per sector; the eigen-solver
-    runs where a sign changed, at least every ``REFRESH`` points, and whenever ``symmetric`` is given.
+    With ``warm`` and ``track``, the sign of each sector's det J (det(J - s I) in a sector with exact zero
+    modes, see ZERO_SHIFT) is compared with the previous point's: a real eigenvalue crossing zero (a fold, a
+    symmetry-breaking pitchfork) flips it.  If none flipped, the verdict is carried over (``inferred``), at
+    the cost of one band LU per sector; the eigen-solver runs where a sign changed, at least every
+    ``REFRESH`` points, and whenever ``symmetric`` is given.
     A complex pair crossing the imaginary axis keeps the signs: it is caught at the next refresh.
     """
     # Only where the sectors are fully decomposed: a sector pair that is degenerate (the twist's) crosses
     # zero together, and in unknowns that combine them the two sign flips cancel.
     track = track and problem.constraints.symmetry == problem.model.finest_symmetry
+    probs = _sector_problems(problem, full_space)
+    known: dict = {}
     if track and warm is not None and symmetric is None and warm.dets and warm.decided and warm.inferred < REFRESH:
-        if bool(warm.stable_full is not None) == full_space:
-            dets = _dets(problem, r, full_space)
-            if dets == warm.dets and all(sgn != 0 for _, sgn in dets):
+        if bool(warm.stable_full is not None) == full_space and {d.sector for d in warm.dets} == set(probs):
+            dets = _carried(probs, r, warm.dets, known)
+            if dets is not None:
                 nan = float("nan")
                 return Label(
                     warm.stable,
@@ -427,25 +551,23 @@ def label(
                     warm.inferred + 1,
                     True,
                 )
-    dets = _dets(problem, r, full_space) if track else ()
     sym = symmetric or stability(problem, r, k, v0, warm=warm.symmetric if warm is not None else None)
-    margin = DECIDED * problem.model.rate_scale
+    sec0 = problem.constraints.sector
     if not full_space:
-        return Label(
-            sym.stable,
-            sym.leading.real,
-            symmetric=sym,
-            dets=dets,
-            decided=abs(sym.leading.real) > margin and not sym.zero_modes,
-        )
-    full = full_space_stability(problem, r, k, symmetric=sym, warm=warm.full if warm is not None else None)
-    lead = max(full.leading.real, sym.leading.real)
-    # an exact zero mode makes its sector's det sign round-off: no verdict can be carried over then
-    decided = (
-        abs(sym.leading.real) > margin
-        and not full.zero_modes
-        and all(abs(st.leading.real) > margin for st in full.per_sector.values() if st.eigenvalues.size)
+        dets, decided = (), False
+        if track:
+            d, decided = _track(problem, r, sym, sec0, known)
+            dets = (d,)
+        return Label(sym.stable, sym.leading.real, symmetric=sym, dets=dets, decided=decided)
+    full = full_space_stability(
+        problem, r, k, symmetric=sym, warm=warm.full if warm is not None else None, problems=probs
     )
+    lead = max(full.leading.real, sym.leading.real)
+    dets, decided = (), False
+    if track:
+        got = [_track(probs[sec], r, st, sec, known) for sec, st in full.per_sector.items()]
+        dets = tuple(d for d, _ in got)
+        decided = abs(sym.leading.real) > DECIDED * problem.model.rate_scale and all(ok for _, ok in got)
     return Label(
         sym.stable,
         sym.leading.real,
