@@ -18,6 +18,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
+import scipy.sparse as sp
 
 from ..model.base import Model
 from ..model.problem import Constraints, Problem
@@ -68,8 +69,11 @@ class ModelFamily:
             return self.problem(0.0).rhs(y) + p * self._dGdp
         return self.problem(p).rhs(y)
 
-    def J(self, y: np.ndarray, p: float):
-        return self.shape_problem(p).jac_matrix(y)
+    def J(self, y: np.ndarray, p: float) -> sp.csc_matrix:
+        """dG/dy on the problem's pattern (its index arrays shared, not copied: the pattern never changes)."""
+        pr = self.shape_problem(p)
+        pat = pr.pattern
+        return sp.csc_matrix((pr.jac(y), pat.indices, pat.indptr), shape=pat.shape)
 
     def Gp(self, y: np.ndarray, p: float) -> np.ndarray:
         if self.affine:

@@ -92,13 +92,15 @@ class BandLU:
 
     def factor(self, J: sp.spmatrix) -> int:
         """Fill and factor; returns SUNDIALS' flag (0: ok, > 0: zero pivot at that column)."""
-        J = sp.csc_matrix(J)
-        J.sum_duplicates()
-        J.sort_indices()
-        key = (J.indptr.tobytes(), J.indices.tobytes())
-        if key != self._key:
+        if not isinstance(J, sp.csc_matrix):
+            J = sp.csc_matrix(J)
+        if not J.has_canonical_format:
+            J = J.copy()  # the caller's matrix stays as it was
+            J.sum_duplicates()
+        key = self._key
+        if key is None or not (np.array_equal(key[0], J.indptr) and np.array_equal(key[1], J.indices)):
             self._build(J)
-            self._key = key
+            self._key = (J.indptr.copy(), J.indices.copy())
         data = core.SUNBandMatrix_Data(self.A)
         data[:] = 0.0
         data[self._index] = J.data
@@ -131,7 +133,7 @@ class BorderedSystem:
     """The block elimination for M = [[J, G_p], [c_y^T, c_p]] at one point (y, p)."""
 
     def __init__(self, lu: BandLU, J: sp.spmatrix, Gp: np.ndarray) -> None:
-        self.J = sp.csc_matrix(J)
+        self.J = J if isinstance(J, sp.csc_matrix) else sp.csc_matrix(J)
         self.Gp = np.asarray(Gp, float)
         self.lu = lu
         self.banded = lu.factor(self.J) == 0
