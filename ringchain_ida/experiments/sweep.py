@@ -79,11 +79,13 @@ class LegAborted(Exception):
 
 
 def _newton_step(
-    solver: SteadySolver, model: Model, prev: SteadyState, warm: Label | None = None
+    solver: SteadySolver, model: Model, prev: SteadyState, warm: Label | None = None, full_space: bool = False
 ) -> tuple[SteadyState, Label] | None:
     """Newton from the previous state; None unless the result is a stable, rule-abiding state.
 
-    ``warm``: the previous point's label (its spectrum warm-starts this one's, ``stability.label``).
+    ``warm``: the previous point's label (its spectrum warm-starts this one's, ``stability.label``);
+    ``full_space``: label an open state in the full space too (held states in the symmetric unknowns only),
+    so that a sweep's label is the one the next point tracks from.
     """
     c = prev.problem.constraints
     try:
@@ -94,8 +96,24 @@ def _newton_step(
         return None
     if contacts.violation(st.problem, st.r, ref=prev.r) is not None:
         return None
-    lab = label(st.problem, st.r, warm=warm)
+    lab = label(st.problem, st.r, full_space=full_space and not st.held, warm=warm)
     return (st, lab) if lab.stable else None
+
+
+def _flipped(a: Label, b: Label) -> bool:
+    """The verdict changed between two labels (symmetric or full space)."""
+    return a.stable != b.stable or (
+        a.stable_full is not None and b.stable_full is not None and a.stable_full != b.stable_full
+    )
+
+
+def _backfill(pt: SweepPoint, lab: Label) -> None:
+    """The computed rates of a point whose verdict was carried over (the last one before a change of verdict:
+    the onset of an instability is interpolated between computed rates on both sides)."""
+    pt.leading, pt.stable, pt.stable_full = lab.leading, lab.stable, lab.stable_full
+    if lab.leading_full is not None:
+        pt.leading_full, pt.sector = lab.leading_full, lab.sectors[0] if lab.sectors else None
+        pt.sectors = list(lab.sectors)
 
 
 def _classify(prev: SweepPoint, cur: SweepPoint) -> str | None:
@@ -158,7 +176,7 @@ def _steps(
     rng = perturb.rng() if perturb is not None else None
     for v in progress(values, total=len(values), desc=desc):
         m = model.with_(**{parameter: float(v)})
-        accepted = _newton_step(solver, m, prev, warm) if accelerate else None
+        accepted = _newton_step(solver, m, prev, warm, with_stability) if accelerate else None
         method = "newton"
         st, stab = accepted if accepted is not None else (None, None)
         if stab is not None and not with_stability:
@@ -184,7 +202,17 @@ def _steps(
         )
         if with_stability:
             # the full space on the open branch only (the held one is a rigid rotation of the untwisted cells)
-            lab = label(st.problem, st.r, full_space=not st.held, symmetric=stab.symmetric if stab else None, warm=warm)
+            if stab is not None and (stab.stable_full is not None) == (not st.held):
+                lab = stab  # the Newton step's label, in the space asked for
+            else:
+                lab = label(
+                    st.problem, st.r, full_space=not st.held, symmetric=stab.symmetric if stab else None, warm=warm
+                )
+            if prev_pt is not None and warm is not None and warm.inferred and _flipped(warm, lab):
+                _backfill(
+                    prev_pt,
+                    label(prev.problem, prev.r, full_space=warm.stable_full is not None, warm=warm, track=False),
+                )
             warm = lab
             pt.leading, pt.stable, pt.stable_full = lab.leading, lab.stable, lab.stable_full
             if lab.leading_full is not None:
