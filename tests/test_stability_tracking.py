@@ -97,3 +97,15 @@ def test_a_crossing_in_a_sector_with_zero_modes_is_caught() -> None:
             assert not got.inferred
     assert not exact.stable_full  # the last one is unstable: the test can fail
     assert DECIDED > ZERO_SHIFT
+
+
+def test_det_sign_of_random_band_matrices_equals_numpy() -> None:
+    """The compiled band LU (partial pivoting, as dgbtf2) against the dense determinant, shifts included."""
+    rng = np.random.default_rng(7)
+    for _ in range(200):
+        n, ml, mu = int(rng.integers(12, 50)), int(rng.integers(0, 4)), int(rng.integers(0, 4))
+        offs = list(range(-ml, mu + 1))
+        A = sp.diags([rng.standard_normal(n - abs(k)) for k in offs], offs, format="csc")
+        s = float(rng.standard_normal())
+        assert det_sign(A, s) == np.sign(np.linalg.det(A.toarray() - s * np.eye(n)))
+    assert det_sign(sp.csc_matrix(np.diag([1.0, 0.0, 2.0] + [1.0] * 20))) == 0  # exactly singular

@@ -31,6 +31,7 @@ import numpy as np
 import scipy.linalg as sla
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
+from numba import njit
 
 from ..model.problem import Problem
 
@@ -88,19 +89,26 @@ class Stability:
         return out
 
 
-def _rigid_candidates(r: np.ndarray) -> dict[str, np.ndarray]:
-    """The six rigid motions of the state r (N, 3) as per-site fields: translations and rotations."""
+RIGID = ("translation_x", "translation_y", "translation_z", "rotation_z", "rotation_y", "rotation_x")
+
+
+def _rigid_candidates(r: np.ndarray, names: tuple[str, ...] = RIGID) -> dict[str, np.ndarray]:
+    """The rigid motions ``names`` of the state r (N, 3) as per-site fields: translations and rotations."""
     N = r.shape[0]
-    cand = {}
-    for c, name in enumerate("xyz"):
-        t = np.zeros((N, 3))
-        t[:, c] = 1.0
-        cand[f"translation_{name}"] = t
     x, y, z = r[:, 0], r[:, 1], r[:, 2]
-    zero = np.zeros(N)
-    cand["rotation_z"] = np.stack([-y, x, zero], axis=1)
-    cand["rotation_y"] = np.stack([z, zero, -x], axis=1)
-    cand["rotation_x"] = np.stack([zero, -z, y], axis=1)
+    cand = {}
+    for name in names:
+        v = np.zeros((N, 3))
+        axis = "xyz".index(name[-1])
+        if name.startswith("translation"):
+            v[:, axis] = 1.0
+        elif axis == 2:
+            v[:, 0], v[:, 1] = -y, x
+        elif axis == 1:
+            v[:, 0], v[:, 2] = z, -x
+        else:
+            v[:, 1], v[:, 2] = -z, y
+        cand[name] = v
     return cand
 
 
@@ -134,7 +142,7 @@ _LAYOUTS: dict[tuple, tuple] = {}  # CSC pattern -> its LAPACK band layout (the 
 
 
 def _band_layout(indptr: np.ndarray, indices: np.ndarray) -> tuple | None:
-    """(rows in the band storage, columns, ml, mu) of a square CSC pattern; None if the band is wide."""
+    """(flat index of each entry in LAPACK band storage, ml, mu) of a square CSC pattern; None if the band is wide."""
     key = (indptr.tobytes(), indices.tobytes())
     got = _LAYOUTS.get(key, False)
     if got is not False:
@@ -143,7 +151,7 @@ def _band_layout(indptr: np.ndarray, indices: np.ndarray) -> tuple | None:
     cols = np.repeat(np.arange(n), np.diff(indptr))
     d = indices - cols
     ml, mu = (max(int(d.max()), 0), max(int(-d.min()), 0)) if d.size else (0, 0)
-    got = (ml + mu + d, cols, ml, mu) if ml + mu < n // 4 else None
+    got = ((ml + mu + d) * n + cols, ml, mu) if ml + mu < n // 4 else None  # flat index into (2 ml + mu + 1, n)
     if len(_LAYOUTS) >= 32:
         _LAYOUTS.pop(next(iter(_LAYOUTS)))
     _LAYOUTS[key] = got
@@ -156,13 +164,66 @@ def _band_lu(indptr: np.ndarray, indices: np.ndarray, data: np.ndarray, sigma: f
     lay = _band_layout(indptr, indices)
     if lay is None:
         return None
-    rows, cols, ml, mu = lay
+    flat, ml, mu = lay
     n = indptr.size - 1
     ab = np.zeros((2 * ml + mu + 1, n))
-    ab[rows, cols] = data
+    ab.ravel()[flat] = data
     ab[ml + mu] -= sigma  # the diagonal
-    lub, piv, info = sla.lapack.dgbtrf(ab, ml, mu)
+    lub, piv, info = sla.lapack.dgbtrf(ab, ml, mu, overwrite_ab=1)
     return (lub, piv, ml, mu) if info == 0 else None
+
+
+@njit(cache=True)
+def _band_det_sign_kernel(
+    indptr: np.ndarray, indices: np.ndarray, data: np.ndarray, ml: int, mu: int, shift: float
+) -> int:  # pragma: no cover - compiled
+    """sign(det(J - shift I)) of a banded CSC matrix: LU with partial pivoting in band storage, as LAPACK's
+    dgbtf2 (the same pivots), without its per-column BLAS calls; 0 at an exactly zero or non-finite pivot."""
+    n = indptr.size - 1
+    kv = ml + mu
+    ab = np.zeros((n, 2 * ml + mu + 1))  # column j of the band storage is row j here
+    for j in range(n):
+        for k in range(indptr[j], indptr[j + 1]):
+            ab[j, kv + indices[k] - j] = data[k]
+        ab[j, kv] -= shift
+    sign = 1
+    ju = 0
+    for j in range(n):
+        km = min(ml, n - 1 - j)
+        p = 0
+        best = abs(ab[j, kv])
+        for t in range(1, km + 1):
+            v = abs(ab[j, kv + t])
+            if v > best:
+                best, p = v, t
+        if not (best > 0.0) or not np.isfinite(best):
+            return 0
+        ju = max(ju, min(j + mu + p, n - 1))
+        if p != 0:
+            sign = -sign
+            for c in range(j, ju + 1):
+                a, b = kv + j - c, kv + j + p - c
+                ab[c, a], ab[c, b] = ab[c, b], ab[c, a]
+        piv = ab[j, kv]
+        if piv < 0.0:
+            sign = -sign
+        for t in range(1, km + 1):
+            ab[j, kv + t] /= piv
+        for c in range(j + 1, ju + 1):
+            f = ab[c, kv + j - c]
+            if f != 0.0:
+                for t in range(1, km + 1):
+                    ab[c, kv + j + t - c] -= ab[j, kv + t] * f
+    return sign
+
+
+def _band_det_sign(indptr: np.ndarray, indices: np.ndarray, data: np.ndarray, shift: float) -> int | None:
+    """sign(det(J - shift I)) from J's CSC arrays (``_band_det_sign_kernel``); None if the band is wide."""
+    lay = _band_layout(indptr, indices)
+    if lay is None:
+        return None
+    _, ml, mu = lay
+    return int(_band_det_sign_kernel(indptr, indices, np.ascontiguousarray(data, float), ml, mu, float(shift)))
 
 
 class ShiftInvert:
@@ -354,22 +415,14 @@ ZERO_RES = 1e-2
 def det_sign(J: sp.spmatrix, shift: float = 0.0) -> int:
     """sign(det(J - shift I)) from its LAPACK band LU: the product of U's diagonal signs times the parity of
     the row interchanges; 0 if it is singular to working precision."""
-    J = J.tocsc()
-    band = _band_lu(J.indptr, J.indices, J.data, shift)
-    if band is None:
+    J = sp.csc_matrix(J)
+    J.sum_duplicates()
+    sign = _band_det_sign(J.indptr, J.indices, J.data, shift)
+    if sign is None:  # a wide band: SuperLU
         lu = spla.splu((J - shift * sp.identity(J.shape[0], format="csc")).tocsc())
         d = lu.U.diagonal()
         return int(np.prod(np.sign(d))) * _parity(lu.perm_r) * _parity(lu.perm_c)
-    return _band_sign(band)
-
-
-def _band_sign(band: tuple) -> int:
-    lub, piv, ml, mu = band
-    d = lub[ml + mu]
-    if not np.all(np.isfinite(d)) or np.any(d == 0.0):
-        return 0
-    swaps = int(np.count_nonzero(piv != np.arange(piv.size)))  # scipy returns 0-based pivots
-    return int(np.prod(np.sign(d))) * (-1 if swaps % 2 else 1)
+    return sign
 
 
 def _parity(perm: np.ndarray) -> int:
@@ -451,7 +504,7 @@ def _zero_residual(pr: Problem, r: np.ndarray, J: sp.csc_matrix, names: tuple[st
     """max |J v| / |v| over the named rigid motions v of r in ``pr``'s unknowns (0 without any)."""
     if not names:
         return 0.0
-    cand = _rigid_candidates(r)
+    cand = _rigid_candidates(r, names)
     worst = 0.0
     for name in names:
         v = pr.free(cand[name])
@@ -463,10 +516,11 @@ def _sector_det(pr: Problem, r: np.ndarray, shift: float, zero: tuple[str, ...])
     """(sign det(J - shift I), the zero modes' residual) in ``pr``'s unknowns at r."""
     pat = pr.pattern
     data = pr.jac_at(r)
-    band = _band_lu(pat.indptr, pat.indices, data, shift)
-    J = sp.csc_matrix((data, pat.indices, pat.indptr), shape=pat.shape)
-    sign = _band_sign(band) if band is not None else det_sign(J, shift)
-    return sign, _zero_residual(pr, r, J, zero)
+    sign = _band_det_sign(pat.indptr, pat.indices, data, shift)
+    J = sp.csc_matrix((data, pat.indices, pat.indptr), shape=pat.shape) if sign is None or zero else None
+    if sign is None:
+        sign = det_sign(J, shift)
+    return sign, _zero_residual(pr, r, J, zero) if zero else 0.0
 
 
 def _track(pr: Problem, r: np.ndarray, st: Stability, sec: tuple[int, int], known: dict) -> tuple[SectorDet, bool]:
