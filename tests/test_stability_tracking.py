@@ -109,3 +109,22 @@ def test_det_sign_of_random_band_matrices_equals_numpy() -> None:
         s = float(rng.standard_normal())
         assert det_sign(A, s) == np.sign(np.linalg.det(A.toarray() - s * np.eye(n)))
     assert det_sign(sp.csc_matrix(np.diag([1.0, 0.0, 2.0] + [1.0] * 20))) == 0  # exactly singular
+
+
+def test_a_rigid_motion_becoming_an_exact_zero_mode_stops_the_carry_over() -> None:
+    """Down to the circle (K'' = 0): unstable to rotation at every F > 0, stable at F = 0, where the rotation is an
+    exact zero mode (removed from the spectrum, not crossing zero): the verdict there must be computed."""
+    model = ring_chain(N=64, K=64.0, P=10.0 / 64)
+    sol = SteadySolver()
+    r0, c = start_state(model, sol, "quarter")
+    st = sol.solve(model.with_(F=0.2), r0, c)
+    warm = None
+    got, exact = [], []
+    for F in np.round(np.arange(0.2, -1e-9, -0.025), 12):
+        st = sol.polish_only(model.with_(F=float(F)), st.r, st.problem.constraints)
+        warm = label(st.problem, st.r, full_space=True, warm=warm)
+        got.append((warm.stable_full, warm.inferred > 0))
+        exact.append(label(st.problem, st.r, full_space=True, track=False).stable_full)
+    assert [g for g, _ in got] == exact
+    assert exact[-1] and not any(exact[:-1])  # stable only on the circle
+    assert any(inf for _, inf in got[:-1]) and not got[-1][1]  # carried over on the way, computed at the end

@@ -49,6 +49,7 @@ class Stability:
     modes: np.ndarray | None = field(default=None, repr=False)  # the slow eigenvectors (n, m), or a real basis
     per_sector: dict = field(default_factory=dict, repr=False)  # full space: each sector's result
     method: str = "arpack"
+    candidates: tuple[str, ...] = ()  # the rigid motions the unknowns represent (the zero modes among them)
     _orthonormal: bool = field(default=False, repr=False)
 
     @property
@@ -295,10 +296,9 @@ def stability(
     J = problem.jac_matrix_at(r).tocsc()
     n = J.shape[0]
     scale = problem.model.rate_scale
-    jnorm = float(abs(J).sum(axis=0).max())
-    zero = [
-        name for name, v in rigid_modes(problem, r).items() if np.linalg.norm(J @ v) <= 1e-9 * jnorm * np.linalg.norm(v)
-    ]
+    jnorm = _jnorm(J)
+    rigid = rigid_modes(problem, r)
+    zero = [name for name, v in rigid.items() if _is_zero_mode(J, v, jnorm)]
     kk = min(k + len(zero), n - 2)
     start = modes = None
     method = "dense"
@@ -331,7 +331,19 @@ def stability(
         order = np.argsort(np.abs(vals))
         vals = np.delete(vals, order[: len(zero)])
     vals = vals[np.argsort(-vals.real)][:k]
-    return Stability(vals, zero, scale, start, modes=modes, method=method, _orthonormal=method == "warm")
+    return Stability(
+        vals, zero, scale, start, modes=modes, method=method, candidates=tuple(rigid), _orthonormal=method == "warm"
+    )
+
+
+def _jnorm(J: sp.csc_matrix) -> float:
+    """max_j sum_i |J_ij|: the scale of 'J maps v to (nearly) zero'."""
+    return float(abs(J).sum(axis=0).max())
+
+
+def _is_zero_mode(J: sp.csc_matrix, v: np.ndarray, jnorm: float) -> bool:
+    """The rigid motion v (in the unknowns) is an exact zero mode: |J v| <= 1e-9 |J|_1 |v|."""
+    return bool(np.linalg.norm(J @ v) <= 1e-9 * jnorm * np.linalg.norm(v))
 
 
 def _fixed_start(n: int) -> np.ndarray:
@@ -450,6 +462,7 @@ class SectorDet:
     shift: float  # 0 without zero modes, else +/- ZERO_SHIFT rate_scale (see ZERO_SHIFT)
     sign: int
     zero_modes: tuple[str, ...] = ()
+    others: tuple[str, ...] = ()  # the rigid motions the unknowns represent that are not zero modes
 
 
 @dataclass(frozen=True)
@@ -500,33 +513,35 @@ def _sector_problems(problem: Problem, full_space: bool) -> dict[tuple[int, int]
     }
 
 
-def _zero_residual(pr: Problem, r: np.ndarray, J: sp.csc_matrix, names: tuple[str, ...]) -> float:
-    """max |J v| / |v| over the named rigid motions v of r in ``pr``'s unknowns (0 without any)."""
-    if not names:
-        return 0.0
-    cand = _rigid_candidates(r, names)
-    worst = 0.0
-    for name in names:
-        v = pr.free(cand[name])
-        worst = max(worst, float(np.linalg.norm(J @ v) / np.linalg.norm(v)))
-    return worst
-
-
-def _sector_det(pr: Problem, r: np.ndarray, shift: float, zero: tuple[str, ...]) -> tuple[int, float]:
-    """(sign det(J - shift I), the zero modes' residual) in ``pr``'s unknowns at r."""
+def _sector_det(pr: Problem, r: np.ndarray, d: SectorDet) -> tuple[int, bool]:
+    """sign det(J - d.shift I) in ``pr``'s unknowns at r, and whether the zero-mode classification that the sign
+    assumes still holds: ``d.zero_modes`` exact to ZERO_RES |shift| (far below the shift), ``d.others`` still
+    not zero modes by ``stability``'s test (an eigenvalue reaching 0 there would be removed, not tracked)."""
     pat = pr.pattern
     data = pr.jac_at(r)
-    sign = _band_det_sign(pat.indptr, pat.indices, data, shift)
-    J = sp.csc_matrix((data, pat.indices, pat.indptr), shape=pat.shape) if sign is None or zero else None
+    sign = _band_det_sign(pat.indptr, pat.indices, data, d.shift)
+    names = d.zero_modes + d.others
+    J = sp.csc_matrix((data, pat.indices, pat.indptr), shape=pat.shape) if sign is None or names else None
     if sign is None:
-        sign = det_sign(J, shift)
-    return sign, _zero_residual(pr, r, J, zero) if zero else 0.0
+        sign = det_sign(J, d.shift)
+    if not names:
+        return sign, True
+    cand = _rigid_candidates(r, names)
+    for name in d.zero_modes:
+        v = pr.free(cand[name])
+        if np.linalg.norm(J @ v) > ZERO_RES * abs(d.shift) * np.linalg.norm(v):
+            return sign, False
+    if d.others:
+        jnorm = _jnorm(J)
+        if any(_is_zero_mode(J, pr.free(cand[name]), jnorm) for name in d.others):
+            return sign, False
+    return sign, True
 
 
 def _track(pr: Problem, r: np.ndarray, st: Stability, sec: tuple[int, int], known: dict) -> tuple[SectorDet, bool]:
     """The tracked determinant of a computed sector, and whether its verdict may be carried over.
 
-    ``known``: (sector, shift) -> (sign, residual) already computed at r (by a failed carry-over)."""
+    ``known``: what a failed carry-over already computed at r (``_carried``)."""
     scale = pr.model.rate_scale
     margin = DECIDED * scale
     lead = st.leading.real
@@ -537,26 +552,26 @@ def _track(pr: Problem, r: np.ndarray, st: Stability, sec: tuple[int, int], know
         shift = (ZERO_SHIFT if lead > 0 else -ZERO_SHIFT) * scale
         # no eigenvalue left near 0 (a Jordan partner of a zero mode would be): its sign would be round-off
         decided = decided and bool(st.eigenvalues.size) and bool(np.min(np.abs(st.eigenvalues)) > margin)
-    got = known.get((sec, shift))
-    sign, res = got[:2] if got is not None and got[2] == zero else _sector_det(pr, r, shift, zero)
-    decided = decided and sign != 0 and res <= ZERO_RES * abs(shift)
-    return SectorDet(sec, shift, sign, zero), decided
+    d = SectorDet(sec, shift, 0, zero, tuple(x for x in st.candidates if x not in zero))
+    got = known.get(d)
+    sign, ok = got if got is not None else _sector_det(pr, r, d)
+    return SectorDet(sec, shift, sign, d.zero_modes, d.others), decided and sign != 0 and ok
 
 
 def _carried(probs: dict, r: np.ndarray, prev: tuple[SectorDet, ...], known: dict) -> tuple[SectorDet, ...] | None:
     """The previous point's tracked determinants at r, or None where one changed (or can no longer be trusted).
 
-    Fills ``known`` with what it computed."""
+    Fills ``known`` (keyed by the SectorDet with sign 0) with what it computed."""
     out = []
     for d in prev:
         pr = probs.get(d.sector)
         if pr is None:
             return None
-        sign, res = _sector_det(pr, r, d.shift, d.zero_modes)
-        known[(d.sector, d.shift)] = (sign, res, d.zero_modes)
-        if sign != d.sign or res > ZERO_RES * abs(d.shift):
+        sign, ok = _sector_det(pr, r, d)
+        known[SectorDet(d.sector, d.shift, 0, d.zero_modes, d.others)] = (sign, ok)
+        if sign != d.sign or not ok:
             return None
-        out.append(SectorDet(d.sector, d.shift, sign, d.zero_modes))
+        out.append(d)
     return tuple(out)
 
 
