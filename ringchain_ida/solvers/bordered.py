@@ -334,8 +334,11 @@ class BorderedCorrector:
         return float(np.sqrt(self.metric(a_y, a_p, a_y, a_p)))
 
     def system(self, y: np.ndarray, p: float) -> BorderedSystem:
-        """The factored bordered system at (y, p) (one band LU)."""
-        self._setup(np.append(np.asarray(y, float), p))
+        """The factored bordered system at (y, p) (one band LU; none if the last one was at this very point,
+        e.g. the tangent at a point whose polishing step was not kept)."""
+        u = np.append(np.asarray(y, float), p)
+        if self._sys is None or self._sys_u is None or not np.array_equal(u, self._sys_u):
+            self._setup(u)
         return self._sys
 
     def tangent(
