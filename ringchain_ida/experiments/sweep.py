@@ -79,13 +79,18 @@ class LegAborted(Exception):
 
 
 def _newton_step(
-    solver: SteadySolver, model: Model, prev: SteadyState, warm: Label | None = None, full_space: bool = False
+    solver: SteadySolver,
+    model: Model,
+    prev: SteadyState,
+    warm: Label | None = None,
+    full_space: bool = False,
+    track: bool = True,
 ) -> tuple[SteadyState, Label] | None:
     """Newton from the previous state; None unless the result is a stable, rule-abiding state.
 
     ``warm``: the previous point's label (its spectrum warm-starts this one's, ``stability.label``);
     ``full_space``: label an open state in the full space too (held states in the symmetric unknowns only),
-    so that a sweep's label is the one the next point tracks from.
+    so that a sweep's label is the one the next point tracks from; ``track``: see ``stability.label``.
     """
     c = prev.problem.constraints
     try:
@@ -96,7 +101,7 @@ def _newton_step(
         return None
     if contacts.violation(st.problem, st.r, ref=prev.r) is not None:
         return None
-    lab = label(st.problem, st.r, full_space=full_space and not st.held, warm=warm)
+    lab = label(st.problem, st.r, full_space=full_space and not st.held, warm=warm, track=track)
     return (st, lab) if lab.stable else None
 
 
@@ -176,7 +181,10 @@ def _steps(
     rng = perturb.rng() if perturb is not None else None
     for v in progress(values, total=len(values), desc=desc):
         m = model.with_(**{parameter: float(v)})
-        accepted = _newton_step(solver, m, prev, warm, with_stability) if accelerate else None
+        # a verdict unstable in the full space is not carried over: its rates are reported (the loop figures mark
+        # the unstable points by leading_full > 0); stable ones are, their rates null
+        track = warm is None or warm.stable_full is not False
+        accepted = _newton_step(solver, m, prev, warm, with_stability, track) if accelerate else None
         method = "newton"
         st, stab = accepted if accepted is not None else (None, None)
         if stab is not None and not with_stability:
@@ -206,7 +214,12 @@ def _steps(
                 lab = stab  # the Newton step's label, in the space asked for
             else:
                 lab = label(
-                    st.problem, st.r, full_space=not st.held, symmetric=stab.symmetric if stab else None, warm=warm
+                    st.problem,
+                    st.r,
+                    full_space=not st.held,
+                    symmetric=stab.symmetric if stab else None,
+                    warm=warm,
+                    track=track,
                 )
             if prev_pt is not None and warm is not None and warm.inferred and _flipped(warm, lab):
                 _backfill(
