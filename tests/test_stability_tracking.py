@@ -128,3 +128,50 @@ def test_a_rigid_motion_becoming_an_exact_zero_mode_stops_the_carry_over() -> No
     assert [g for g, _ in got] == exact
     assert exact[-1] and not any(exact[:-1])  # stable only on the circle
     assert any(inf for _, inf in got[:-1]) and not got[-1][1]  # carried over on the way, computed at the end
+
+
+def _sweep_case(case: str):
+    """(model, parameter, values, start, solver): the ring chain in F through the fold's jump and back to the circle,
+    or the twist (K' = K, N = 120) in phi0 through the symmetry-breaking branch point and the contact."""
+    sol = SteadySolver()
+    if case == "twist":
+        from ringchain_ida.experiments.dynamics import prepare
+        from ringchain_ida.model import make_model
+
+        model = make_model("twist", N=120, K=64.0, P=0.01, K_prime=64.0)
+        return (
+            model,
+            "phi0",
+            np.round(np.arange(1.5, 2.3, 0.02), 12),
+            prepare(model, "phi0", 1.5, sol, "quarter", step=0.1),
+            sol,
+        )
+    model = ring_chain(N=64, K=64.0, P=10.0 / 64, **({"K_prime": 64.0} if case == "K'=K" else {}))
+    r0, c = start_state(model, sol, "quarter")
+    values = np.round(np.concatenate([np.arange(0.0, 2.0, 0.05), np.arange(2.0, -1e-9, -0.1)]), 12)
+    return model, "F", values, sol.solve(model, r0, c), sol
+
+
+@pytest.mark.parametrize("case", ["K''=0", "K'=K", "twist"])
+def test_sweep_with_stability_tracked_equals_untracked(case: str, monkeypatch) -> None:
+    """A quasi-static sweep with labels (through the fold's jump and the contact, a symmetry-breaking branch
+    point): the same points and verdicts with tracking as with the eigen-solver at every point; the rates of the
+    points on both sides of each change of verdict and of every full-space unstable point are computed."""
+    import ringchain_ida.experiments.sweep as sweep
+
+    model, parameter, values, st, sol = _sweep_case(case)
+    tracked = sweep.run_leg(model, parameter, values, st, sol, with_stability=True)
+    real = sweep.label
+    monkeypatch.setattr(sweep, "label", lambda *a, **k: real(*a, **{**k, "track": False}))
+    exact = sweep.run_leg(model, parameter, values, st, sol, with_stability=True)
+    verdicts = lambda leg: [(p.value, p.held, p.stable, p.stable_full) for p in leg.points]  # noqa: E731
+    assert verdicts(tracked) == verdicts(exact)
+    pts = tracked.points
+    assert sum(np.isnan(p.leading) for p in pts) >= 5
+    changes = 0
+    for a, b in zip(pts, pts[1:], strict=False):
+        if a.held == b.held and (a.stable, a.stable_full) != (b.stable, b.stable_full):  # a change of verdict
+            assert np.isfinite(a.leading) and np.isfinite(b.leading)
+            changes += 1
+    assert changes >= 1
+    assert all(np.isfinite(p.leading_full) for p in pts if p.stable_full is False)
