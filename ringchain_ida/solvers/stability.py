@@ -488,6 +488,7 @@ class Label:
     dets: tuple[SectorDet, ...] = ()
     inferred: int = 0  # points carried over since the last eigen-solve
     decided: bool = False  # the computed rates were clearly off zero (DECIDED): a verdict later points may inherit
+    problems: dict = field(default_factory=dict, repr=False, compare=False)  # the sectors' problems (for reuse)
 
     @property
     def start(self) -> np.ndarray | None:
@@ -502,11 +503,15 @@ class Label:
         return out
 
 
-def _sector_problems(problem: Problem, full_space: bool) -> dict[tuple[int, int], Problem]:
-    """``problem`` and (with ``full_space``) the other sectors' problems of its model, built once per label."""
+def _sector_problems(problem: Problem, full_space: bool, prev: dict | None = None) -> dict[tuple[int, int], Problem]:
+    """``problem`` and (with ``full_space``) the other sectors' problems of its model, built once per label;
+    ``prev``: the previous label's, reused when they belong to this very ``problem`` (an affine parameter's
+    continuation labels every point in one problem)."""
     c = problem.constraints
     if not full_space:
         return {c.sector: problem}
+    if prev and prev.get(c.sector) is problem and len(prev) > 1:
+        return prev
     return {
         sec: problem if sec == c.sector else Problem(problem.model, c.with_(sector=sec))
         for sec in problem.model.sectors(c.symmetry)
@@ -601,7 +606,7 @@ def label(
     # Only where the sectors are fully decomposed: a sector pair that is degenerate (the twist's) crosses
     # zero together, and in unknowns that combine them the two sign flips cancel.
     track = track and problem.constraints.symmetry == problem.model.finest_symmetry
-    probs = _sector_problems(problem, full_space)
+    probs = _sector_problems(problem, full_space, warm.problems if warm is not None else None)
     known: dict = {}
     if track and warm is not None and symmetric is None and warm.dets and warm.decided and warm.inferred < REFRESH:
         if bool(warm.stable_full is not None) == full_space and {d.sector for d in warm.dets} == set(probs):
@@ -619,6 +624,7 @@ def label(
                     dets,
                     warm.inferred + 1,
                     True,
+                    probs,
                 )
     sym = symmetric or stability(problem, r, k, v0, warm=warm.symmetric if warm is not None else None)
     sec0 = problem.constraints.sector
@@ -627,7 +633,7 @@ def label(
         if track:
             d, decided = _track(problem, r, sym, sec0, known)
             dets = (d,)
-        return Label(sym.stable, sym.leading.real, symmetric=sym, dets=dets, decided=decided)
+        return Label(sym.stable, sym.leading.real, symmetric=sym, dets=dets, decided=decided, problems=probs)
     full = full_space_stability(
         problem, r, k, symmetric=sym, warm=warm.full if warm is not None else None, problems=probs
     )
@@ -647,4 +653,5 @@ def label(
         full=full,
         dets=dets,
         decided=decided,
+        problems=probs,
     )
