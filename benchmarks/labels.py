@@ -12,6 +12,9 @@ Per state i, timed as whole passes over the sweep, interleaved in one process:
 * ``label cold``: ``label(problem_i, r_i)`` (ARPACK from the fixed start vector);
 * the same two with ``full_space=True`` (all four mirror sectors).
 
+Along the warm chain most verdicts are carried over (no determinant changed sign, ``stability.label``):
+the cost per state is then about one band LU per sector; the eigen-solver runs every ``REFRESH`` points.
+
 Target: label warm <= 1 Newton solve (per state, medians of the passes).
 """
 
@@ -59,7 +62,7 @@ def measure(N: int = 1000, rounds: int = 5) -> dict:
             meth = []
             for i in range(1, n + 1):
                 lab = label(probs[i], sts[i].r, full_space=full, warm=lab)
-                meth.append(lab.symmetric.method)
+                meth.append("carried" if lab.inferred else lab.symmetric.method)
             methods["full" if full else "sym"] = meth
 
         return run
@@ -90,7 +93,10 @@ def measure(N: int = 1000, rounds: int = 5) -> dict:
         "n": probs[0].dofs.n,
         "rounds": rounds,
         "newton_iters": float(np.mean(iters)),
-        "warm_accepted": {k: sum(m == "warm" for m in v) / max(len(v), 1) for k, v in methods.items()},
+        "warm_accepted": {
+            k: sum(m == "warm" for m in v) / max(sum(m != "carried" for m in v), 1) for k, v in methods.items()
+        },
+        "carried": {k: sum(m == "carried" for m in v) / max(len(v), 1) for k, v in methods.items()},
         "ratio": T["label warm"] / T["newton"],
         "ratio_cold": T["label cold"] / T["newton"],
     }
@@ -104,8 +110,11 @@ def report(res: dict) -> str:
         if k == "newton":
             extra = f"{res['newton_iters']:.1f} Newton it. on average"
         elif "warm" in k:
-            frac = res["warm_accepted"].get("full" if "full" in k else "sym", 0.0)
-            extra = f"symmetric spectrum warm-accepted at {100 * frac:.0f}% of states"
+            key = "full" if "full" in k else "sym"
+            frac, car = res["warm_accepted"].get(key, 0.0), res.get("carried", {}).get(key, 0.0)
+            extra = (
+                f"verdict carried over at {100 * car:.0f}% of states; warm-accepted at {100 * frac:.0f}% of the rest"
+            )
         rows.append([k, fmt_time(T[k]), f"{T[k] / T['newton']:.2f}", extra])
     return (
         f"N = {res['N']} (n = {res['n']} unknowns), {res['n_states']} sweep states, {res['rounds']} "
