@@ -119,8 +119,9 @@ class ModelFamily:
 
     def outward_force(self, y: np.ndarray, p: float) -> float:
         """The outward force on the held sites (``Model.release_force``): the hold ends when it turns positive."""
-        pr = self.problem(p)
-        return pr.model.release_force(pr.full(y))
+        pr = self._cache.get(float(p))  # a Problem at p only if one exists: the force needs just the model at p
+        m = pr.model if pr is not None else self.model.with_(**{self.parameter: float(p)})
+        return m.release_force(self.full(y, p))
 
     def labeller(self, full_space: bool, k: int = 6, track: bool = True) -> Callable[[np.ndarray, float], dict]:
         """``solvers.stability.label`` per point (symmetric unknowns, and the full space by sectors).

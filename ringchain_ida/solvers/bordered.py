@@ -240,6 +240,7 @@ class BorderedCorrector:
         self._sys: BorderedSystem | None = None
         self._sys_u: np.ndarray | None = None
         self._error: BaseException | None = None
+        self._last_g: tuple[np.ndarray, np.ndarray] | None = None  # (u, G) of the last system evaluation
 
         def sysfn(uv, fv, _ud):
             try:
@@ -251,6 +252,7 @@ class BorderedCorrector:
                 if not np.all(np.isfinite(g)):
                     return 1  # recoverable: KINSOL may shorten the step
                 f[: self.n] = g
+                self._last_g = (u.copy(), g)
                 dz = u - self.z_pred
                 f[self.n] = self.c_y @ dz[: self.n] + self.c_p * dz[self.n]
                 return 0
@@ -383,6 +385,7 @@ class BorderedCorrector:
         ua[self.n] = p_pred if p0 is None else p0
         self._error = None
         self._sys_u = None
+        self._last_g = None
         flag = int(kinsol.KINSol(self.mem, self.u, kinsol.KIN_NONE, self.uscale, self.fscale))
         self.counts["solves"] += 1
         if self._error is not None:
@@ -398,7 +401,12 @@ class BorderedCorrector:
         y, p = u[: self.n], float(u[self.n])
         if flag < 0:
             raise SolverError(STAGE, flag, kinsol.KINGetReturnFlagName(flag))
-        g = np.asarray(self.G(y, p), float)
+        last = self._last_g
+        if last is not None and np.array_equal(last[0], u):  # KINSOL's last residual was at the solution
+            g = last[1]
+        else:
+            g = np.asarray(self.G(y, p), float)
+        self._last_g = None
         res = float(np.max(np.abs(g)) / self.f_scale) if g.size else 0.0
         arc = abs(self.c_y @ (y - y_pred) + self.c_p * (p - p_pred))
         if not np.isfinite(res) or res > 10.0 * self.ftol or arc > 10.0 * self.ftol:
