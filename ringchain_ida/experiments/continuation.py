@@ -18,6 +18,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
+import scipy.sparse as sp
 
 from ..model.base import Model
 from ..model.problem import Constraints, Problem
@@ -68,8 +69,11 @@ class ModelFamily:
             return self.problem(0.0).rhs(y) + p * self._dGdp
         return self.problem(p).rhs(y)
 
-    def J(self, y: np.ndarray, p: float):
-        return self.shape_problem(p).jac_matrix(y)
+    def J(self, y: np.ndarray, p: float) -> sp.csc_matrix:
+        """dG/dy on the problem's pattern (its index arrays shared, not copied: the pattern never changes)."""
+        pr = self.shape_problem(p)
+        pat = pr.pattern
+        return sp.csc_matrix((pr.jac(y), pat.indices, pat.indptr), shape=pat.shape)
 
     def Gp(self, y: np.ndarray, p: float) -> np.ndarray:
         if self.affine:
@@ -115,8 +119,9 @@ class ModelFamily:
 
     def outward_force(self, y: np.ndarray, p: float) -> float:
         """The outward force on the held sites (``Model.release_force``): the hold ends when it turns positive."""
-        pr = self.problem(p)
-        return pr.model.release_force(pr.full(y))
+        pr = self._cache.get(float(p))  # a Problem at p only if one exists: the force needs just the model at p
+        m = pr.model if pr is not None else self.model.with_(**{self.parameter: float(p)})
+        return m.release_force(self.full(y, p))
 
     def labeller(self, full_space: bool, k: int = 6, track: bool = True) -> Callable[[np.ndarray, float], dict]:
         """``solvers.stability.label`` per point (symmetric unknowns, and the full space by sectors).

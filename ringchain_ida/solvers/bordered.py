@@ -92,13 +92,15 @@ class BandLU:
 
     def factor(self, J: sp.spmatrix) -> int:
         """Fill and factor; returns SUNDIALS' flag (0: ok, > 0: zero pivot at that column)."""
-        J = sp.csc_matrix(J)
-        J.sum_duplicates()
-        J.sort_indices()
-        key = (J.indptr.tobytes(), J.indices.tobytes())
-        if key != self._key:
+        if not isinstance(J, sp.csc_matrix):
+            J = sp.csc_matrix(J)
+        if not J.has_canonical_format:
+            J = J.copy()  # the caller's matrix stays as it was
+            J.sum_duplicates()
+        key = self._key
+        if key is None or not (np.array_equal(key[0], J.indptr) and np.array_equal(key[1], J.indices)):
             self._build(J)
-            self._key = key
+            self._key = (J.indptr.copy(), J.indices.copy())
         data = core.SUNBandMatrix_Data(self.A)
         data[:] = 0.0
         data[self._index] = J.data
@@ -131,7 +133,7 @@ class BorderedSystem:
     """The block elimination for M = [[J, G_p], [c_y^T, c_p]] at one point (y, p)."""
 
     def __init__(self, lu: BandLU, J: sp.spmatrix, Gp: np.ndarray) -> None:
-        self.J = sp.csc_matrix(J)
+        self.J = J if isinstance(J, sp.csc_matrix) else sp.csc_matrix(J)
         self.Gp = np.asarray(Gp, float)
         self.lu = lu
         self.banded = lu.factor(self.J) == 0
@@ -238,6 +240,7 @@ class BorderedCorrector:
         self._sys: BorderedSystem | None = None
         self._sys_u: np.ndarray | None = None
         self._error: BaseException | None = None
+        self._last_g: tuple[np.ndarray, np.ndarray] | None = None  # (u, G) of the last system evaluation
 
         def sysfn(uv, fv, _ud):
             try:
@@ -249,6 +252,7 @@ class BorderedCorrector:
                 if not np.all(np.isfinite(g)):
                     return 1  # recoverable: KINSOL may shorten the step
                 f[: self.n] = g
+                self._last_g = (u.copy(), g)
                 dz = u - self.z_pred
                 f[self.n] = self.c_y @ dz[: self.n] + self.c_p * dz[self.n]
                 return 0
@@ -332,8 +336,11 @@ class BorderedCorrector:
         return float(np.sqrt(self.metric(a_y, a_p, a_y, a_p)))
 
     def system(self, y: np.ndarray, p: float) -> BorderedSystem:
-        """The factored bordered system at (y, p) (one band LU)."""
-        self._setup(np.append(np.asarray(y, float), p))
+        """The factored bordered system at (y, p) (one band LU; none if the last one was at this very point,
+        e.g. the tangent at a point whose polishing step was not kept)."""
+        u = np.append(np.asarray(y, float), p)
+        if self._sys is None or self._sys_u is None or not np.array_equal(u, self._sys_u):
+            self._setup(u)
         return self._sys
 
     def tangent(
@@ -378,6 +385,7 @@ class BorderedCorrector:
         ua[self.n] = p_pred if p0 is None else p0
         self._error = None
         self._sys_u = None
+        self._last_g = None
         flag = int(kinsol.KINSol(self.mem, self.u, kinsol.KIN_NONE, self.uscale, self.fscale))
         self.counts["solves"] += 1
         if self._error is not None:
@@ -393,7 +401,12 @@ class BorderedCorrector:
         y, p = u[: self.n], float(u[self.n])
         if flag < 0:
             raise SolverError(STAGE, flag, kinsol.KINGetReturnFlagName(flag))
-        g = np.asarray(self.G(y, p), float)
+        last = self._last_g
+        if last is not None and np.array_equal(last[0], u):  # KINSOL's last residual was at the solution
+            g = last[1]
+        else:
+            g = np.asarray(self.G(y, p), float)
+        self._last_g = None
         res = float(np.max(np.abs(g)) / self.f_scale) if g.size else 0.0
         arc = abs(self.c_y @ (y - y_pred) + self.c_p * (p - p_pred))
         if not np.isfinite(res) or res > 10.0 * self.ftol or arc > 10.0 * self.ftol:

@@ -31,6 +31,7 @@ import numpy as np
 import scipy.linalg as sla
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
+from numba import njit
 
 from ..model.problem import Problem
 
@@ -48,6 +49,7 @@ class Stability:
     modes: np.ndarray | None = field(default=None, repr=False)  # the slow eigenvectors (n, m), or a real basis
     per_sector: dict = field(default_factory=dict, repr=False)  # full space: each sector's result
     method: str = "arpack"
+    candidates: tuple[str, ...] = ()  # the rigid motions the unknowns represent (the zero modes among them)
     _orthonormal: bool = field(default=False, repr=False)
 
     @property
@@ -88,23 +90,36 @@ class Stability:
         return out
 
 
+RIGID = ("translation_x", "translation_y", "translation_z", "rotation_z", "rotation_y", "rotation_x")
+
+
+def _rigid_candidates(r: np.ndarray, names: tuple[str, ...] = RIGID) -> dict[str, np.ndarray]:
+    """The rigid motions ``names`` of the state r (N, 3) as per-site fields: translations and rotations."""
+    N = r.shape[0]
+    x, y, z = r[:, 0], r[:, 1], r[:, 2]
+    cand = {}
+    for name in names:
+        v = np.zeros((N, 3))
+        axis = "xyz".index(name[-1])
+        if name.startswith("translation"):
+            v[:, axis] = 1.0
+        elif axis == 2:
+            v[:, 0], v[:, 1] = -y, x
+        elif axis == 1:
+            v[:, 0], v[:, 2] = z, -x
+        else:
+            v[:, 1], v[:, 2] = -z, y
+        cand[name] = v
+    return cand
+
+
 def rigid_modes(problem: Problem, r: np.ndarray) -> dict[str, np.ndarray]:
     """Rigid motions of r that the unknowns can represent exactly, as vectors in y."""
     N = problem.model.n_sites
-    cand = {}
-    for c, name in enumerate("xyz"):
-        t = np.zeros((N, 3))
-        t[:, c] = 1.0
-        cand[f"translation_{name}"] = t
-    x, y, z = r[:, 0], r[:, 1], r[:, 2]
-    zero = np.zeros(N)
-    cand["rotation_z"] = np.stack([-y, x, zero], axis=1)
-    cand["rotation_y"] = np.stack([z, zero, -x], axis=1)
-    cand["rotation_x"] = np.stack([zero, -z, y], axis=1)
     out = {}
     dofs = problem.dofs
     fixed = dofs.col_of < 0
-    for name, v in cand.items():
+    for name, v in _rigid_candidates(r).items():
         tol = 1e-12 * (1 + np.abs(v).max())
         flat = v.reshape(-1)
         if fixed.any() and np.abs(flat[fixed]).max() > tol:
@@ -124,6 +139,94 @@ LEADING_K = 6  # eigenvalues sought near 0: with fewer, a positive one farther f
 #               two negative ones can be missed (seen with k = 2 on the twist branch near X -> 0)
 
 
+_LAYOUTS: dict[tuple, tuple] = {}  # CSC pattern -> its LAPACK band layout (the patterns of a branch repeat)
+
+
+def _band_layout(indptr: np.ndarray, indices: np.ndarray) -> tuple | None:
+    """(flat index of each entry in LAPACK band storage, ml, mu) of a square CSC pattern; None if the band is wide."""
+    key = (indptr.tobytes(), indices.tobytes())
+    got = _LAYOUTS.get(key, False)
+    if got is not False:
+        return got
+    n = indptr.size - 1
+    cols = np.repeat(np.arange(n), np.diff(indptr))
+    d = indices - cols
+    ml, mu = (max(int(d.max()), 0), max(int(-d.min()), 0)) if d.size else (0, 0)
+    got = ((ml + mu + d) * n + cols, ml, mu) if ml + mu < n // 4 else None  # flat index into (2 ml + mu + 1, n)
+    if len(_LAYOUTS) >= 32:
+        _LAYOUTS.pop(next(iter(_LAYOUTS)))
+    _LAYOUTS[key] = got
+    return got
+
+
+def _band_lu(indptr: np.ndarray, indices: np.ndarray, data: np.ndarray, sigma: float) -> tuple | None:
+    """LAPACK band LU (dgbtrf) of J - sigma I from J's CSC arrays: (lub, piv, ml, mu), or None (wide band,
+    or an exactly zero pivot)."""
+    lay = _band_layout(indptr, indices)
+    if lay is None:
+        return None
+    flat, ml, mu = lay
+    n = indptr.size - 1
+    ab = np.zeros((2 * ml + mu + 1, n))
+    ab.ravel()[flat] = data
+    ab[ml + mu] -= sigma  # the diagonal
+    lub, piv, info = sla.lapack.dgbtrf(ab, ml, mu, overwrite_ab=1)
+    return (lub, piv, ml, mu) if info == 0 else None
+
+
+@njit(cache=True)
+def _band_det_sign_kernel(
+    indptr: np.ndarray, indices: np.ndarray, data: np.ndarray, ml: int, mu: int, shift: float
+) -> int:  # pragma: no cover - compiled
+    """sign(det(J - shift I)) of a banded CSC matrix: LU with partial pivoting in band storage, as LAPACK's
+    dgbtf2 (the same pivots), without its per-column BLAS calls; 0 at an exactly zero or non-finite pivot."""
+    n = indptr.size - 1
+    kv = ml + mu
+    ab = np.zeros((n, 2 * ml + mu + 1))  # column j of the band storage is row j here
+    for j in range(n):
+        for k in range(indptr[j], indptr[j + 1]):
+            ab[j, kv + indices[k] - j] = data[k]
+        ab[j, kv] -= shift
+    sign = 1
+    ju = 0
+    for j in range(n):
+        km = min(ml, n - 1 - j)
+        p = 0
+        best = abs(ab[j, kv])
+        for t in range(1, km + 1):
+            v = abs(ab[j, kv + t])
+            if v > best:
+                best, p = v, t
+        if not (best > 0.0) or not np.isfinite(best):
+            return 0
+        ju = max(ju, min(j + mu + p, n - 1))
+        if p != 0:
+            sign = -sign
+            for c in range(j, ju + 1):
+                a, b = kv + j - c, kv + j + p - c
+                ab[c, a], ab[c, b] = ab[c, b], ab[c, a]
+        piv = ab[j, kv]
+        if piv < 0.0:
+            sign = -sign
+        for t in range(1, km + 1):
+            ab[j, kv + t] /= piv
+        for c in range(j + 1, ju + 1):
+            f = ab[c, kv + j - c]
+            if f != 0.0:
+                for t in range(1, km + 1):
+                    ab[c, kv + j + t - c] -= ab[j, kv + t] * f
+    return sign
+
+
+def _band_det_sign(indptr: np.ndarray, indices: np.ndarray, data: np.ndarray, shift: float) -> int | None:
+    """sign(det(J - shift I)) from J's CSC arrays (``_band_det_sign_kernel``); None if the band is wide."""
+    lay = _band_layout(indptr, indices)
+    if lay is None:
+        return None
+    _, ml, mu = lay
+    return int(_band_det_sign_kernel(indptr, indices, np.ascontiguousarray(data, float), ml, mu, float(shift)))
+
+
 class ShiftInvert:
     """(J - sigma I)^-1 applied to vectors or blocks: LAPACK band LU (dgbtrf/dgbtrs) on the banded pattern.
 
@@ -132,21 +235,11 @@ class ShiftInvert:
     """
 
     def __init__(self, J: sp.csc_matrix, sigma: float) -> None:
-        n = J.shape[0]
-        self.n, self.lu, self.band = n, None, None
         J = J.tocsc()
-        cols = np.repeat(np.arange(n), np.diff(J.indptr))
-        d = J.indices - cols
-        ml, mu = max(int(d.max()), 0), max(int(-d.min()), 0)
-        if ml + mu < n // 4:
-            ab = np.zeros((2 * ml + mu + 1, n))
-            ab[ml + mu + d, cols] = J.data
-            ab[ml + mu] -= sigma  # the diagonal
-            lub, piv, info = sla.lapack.dgbtrf(ab, ml, mu)
-            if info == 0:
-                self.band = (lub, piv, ml, mu)
-                return
-        self.lu = spla.splu((J - sigma * sp.identity(n, format="csc")).tocsc())
+        self.n, self.lu, self.band = J.shape[0], None, None
+        self.band = _band_lu(J.indptr, J.indices, J.data, sigma)
+        if self.band is None:
+            self.lu = spla.splu((J - sigma * sp.identity(self.n, format="csc")).tocsc())
 
     def solve(self, B: np.ndarray) -> np.ndarray:
         if self.band is None:
@@ -203,10 +296,9 @@ def stability(
     J = problem.jac_matrix_at(r).tocsc()
     n = J.shape[0]
     scale = problem.model.rate_scale
-    jnorm = float(abs(J).sum(axis=0).max())
-    zero = [
-        name for name, v in rigid_modes(problem, r).items() if np.linalg.norm(J @ v) <= 1e-9 * jnorm * np.linalg.norm(v)
-    ]
+    jnorm = _jnorm(J)
+    rigid = rigid_modes(problem, r)
+    zero = [name for name, v in rigid.items() if _is_zero_mode(J, v, jnorm)]
     kk = min(k + len(zero), n - 2)
     start = modes = None
     method = "dense"
@@ -239,7 +331,19 @@ def stability(
         order = np.argsort(np.abs(vals))
         vals = np.delete(vals, order[: len(zero)])
     vals = vals[np.argsort(-vals.real)][:k]
-    return Stability(vals, zero, scale, start, modes=modes, method=method, _orthonormal=method == "warm")
+    return Stability(
+        vals, zero, scale, start, modes=modes, method=method, candidates=tuple(rigid), _orthonormal=method == "warm"
+    )
+
+
+def _jnorm(J: sp.csc_matrix) -> float:
+    """max_j sum_i |J_ij|: the scale of 'J maps v to (nearly) zero'."""
+    return float(abs(J).sum(axis=0).max())
+
+
+def _is_zero_mode(J: sp.csc_matrix, v: np.ndarray, jnorm: float) -> bool:
+    """The rigid motion v (in the unknowns) is an exact zero mode: |J v| <= 1e-9 |J|_1 |v|."""
+    return bool(np.linalg.norm(J @ v) <= 1e-9 * jnorm * np.linalg.norm(v))
 
 
 def _fixed_start(n: int) -> np.ndarray:
@@ -256,6 +360,7 @@ def full_space_stability(
     k: int = LEADING_K,
     symmetric: Stability | None = None,
     warm: Stability | None = None,
+    problems: dict[tuple[int, int], Problem] | None = None,
 ) -> Stability:
     """Stability in the full space of a mirror-symmetric state r, sector by sector.
 
@@ -264,7 +369,8 @@ def full_space_stability(
     size of the quarter problem.  The leading eigenvalue over the sectors is the full-space
     one, and its sector says which symmetry an instability breaks: (-1, -1) is odd under
     both mirrors, like a rigid rotation about z; (1, -1) like a translation along x.
-    ``symmetric``: the (1, 1) result if already computed; ``warm``: a nearby state's full-space result.
+    ``symmetric``: the (1, 1) result if already computed; ``warm``: a nearby state's full-space result;
+    ``problems``: the sectors' problems if already built (``_sector_problems``).
     """
     c = problem.constraints
     vals, zero, leads = [], [], []
@@ -273,8 +379,9 @@ def full_space_stability(
         if sec == (1, 1) and symmetric is not None and c.sector == (1, 1):
             st = symmetric
         else:
+            pr = problems.get(sec) if problems is not None else None
             st = stability(
-                Problem(problem.model, c.with_(sector=sec)),
+                pr if pr is not None else Problem(problem.model, c.with_(sector=sec)),
                 r,
                 k,
                 warm=warm.per_sector.get(sec) if warm is not None else None,
@@ -302,23 +409,32 @@ DECIDED = 1e-6
 REFRESH = 8
 """Along a branch, the eigen-solver runs at least every REFRESH points even when no determinant changed sign."""
 
+ZERO_SHIFT = 0.5 * DECIDED
+"""|shift| / rate_scale of the tracked determinant det(J - shift I) of a sector with exact zero modes.
 
-def det_sign(J: sp.spmatrix) -> int:
-    """sign(det J) from its LAPACK band LU (``ShiftInvert`` at shift 0): the product of U's diagonal signs
-    times the parity of the row interchanges; 0 if J is singular to working precision."""
-    si = ShiftInvert(J.tocsc(), 0.0)
-    if si.band is None:
-        lu = si.lu
+There det J is 0 up to round-off, so its sign says nothing.  det(J - s I) = prod_i (lambda_i - s) instead: the k
+exact zero modes contribute (-s)^k, a fixed sign (a Jordan pair too: its two eigenvalues sit at 0), so the sign
+flips exactly when a real eigenvalue crosses s.  s is chosen per sector at the computed point, between the
+verdict's threshold (1e-9 rate_scale) and DECIDED rate_scale on the side that a change of verdict must cross:
+a stable sector (every other eigenvalue below -DECIDED rate_scale) tracks s = -ZERO_SHIFT rate_scale, which a
+real eigenvalue rising above 1e-9 rate_scale must cross; an unstable one s = +ZERO_SHIFT rate_scale, which its
+positive real eigenvalue must cross to fall to <= 1e-9 rate_scale.  The sign is trusted only while the zero modes
+stay exact: their residual |J v| / |v| at most ZERO_RES |s| (round-off far from s) at every carried point."""
+
+ZERO_RES = 1e-2
+
+
+def det_sign(J: sp.spmatrix, shift: float = 0.0) -> int:
+    """sign(det(J - shift I)) from its LAPACK band LU: the product of U's diagonal signs times the parity of
+    the row interchanges; 0 if it is singular to working precision."""
+    J = sp.csc_matrix(J)
+    J.sum_duplicates()
+    sign = _band_det_sign(J.indptr, J.indices, J.data, shift)
+    if sign is None:  # a wide band: SuperLU
+        lu = spla.splu((J - shift * sp.identity(J.shape[0], format="csc")).tocsc())
         d = lu.U.diagonal()
-        perm = lu.perm_r
-        sign = int(np.prod(np.sign(d))) * _parity(perm) * _parity(lu.perm_c)
-        return sign
-    lub, piv, ml, mu = si.band
-    d = lub[ml + mu]
-    if not np.all(np.isfinite(d)) or np.any(d == 0.0):
-        return 0
-    swaps = int(np.count_nonzero(piv != np.arange(piv.size)))
-    return int(np.prod(np.sign(d))) * (-1 if swaps % 2 else 1)
+        return int(np.prod(np.sign(d))) * _parity(lu.perm_r) * _parity(lu.perm_c)
+    return sign
 
 
 def _parity(perm: np.ndarray) -> int:
@@ -339,16 +455,27 @@ def _parity(perm: np.ndarray) -> int:
 
 
 @dataclass(frozen=True)
+class SectorDet:
+    """What ``label`` tracks in one sector: sign(det(J - shift I)) and the exact zero modes it assumes."""
+
+    sector: tuple[int, int]
+    shift: float  # 0 without zero modes, else +/- ZERO_SHIFT rate_scale (see ZERO_SHIFT)
+    sign: int
+    zero_modes: tuple[str, ...] = ()
+    others: tuple[str, ...] = ()  # the rigid motions the unknowns represent that are not zero modes
+
+
+@dataclass(frozen=True)
 class Label:
     """The stability verdict of a steady state: symmetric unknowns and (optionally) the full space.
 
-        ``stable_full`` / ``leading_full`` are None when the full space was not asked for; the
-        symmetric spectrum is part of the full one, so the full label is never better.
-        ``sectors`` lists every symmetry sector tied for the leading full-space rate.
-        ``dets``: sign(det J) of each sector computed (only labels with no exact zero mode and rates off zero carry
-    over, ``decided``); ``inferred``: the verdict was carried over from the
-        previous point of a branch because no determinant changed sign (``label``), its rates not computed
-        (``leading`` NaN, reported as null).
+    ``stable_full`` / ``leading_full`` are None when the full space was not asked for; the
+    symmetric spectrum is part of the full one, so the full label is never better.
+    ``sectors`` lists every symmetry sector tied for the leading full-space rate.
+    ``dets``: per sector computed, the tracked determinant sign (``SectorDet``); only labels whose rates are
+    clearly off zero carry over (``decided``); ``inferred``: the verdict was carried over from the
+    previous point of a branch because no determinant changed sign (``label``), its rates not computed
+    (``leading`` NaN, reported as null).
     """
 
     stable: bool
@@ -358,9 +485,10 @@ class Label:
     sectors: tuple[tuple[int, int], ...] = ()
     symmetric: Stability | None = field(default=None, repr=False, compare=False)  # for reuse
     full: Stability | None = field(default=None, repr=False, compare=False)  # for warm starts
-    dets: tuple[tuple[tuple[int, int], int], ...] = ()
+    dets: tuple[SectorDet, ...] = ()
     inferred: int = 0  # points carried over since the last eigen-solve
     decided: bool = False  # the computed rates were clearly off zero (DECIDED): a verdict later points may inherit
+    problems: dict = field(default_factory=dict, repr=False, compare=False)  # the sectors' problems (for reuse)
 
     @property
     def start(self) -> np.ndarray | None:
@@ -375,13 +503,80 @@ class Label:
         return out
 
 
-def _dets(problem: Problem, r: np.ndarray, full_space: bool) -> tuple[tuple[tuple[int, int], int], ...]:
+def _sector_problems(problem: Problem, full_space: bool, prev: dict | None = None) -> dict[tuple[int, int], Problem]:
+    """``problem`` and (with ``full_space``) the other sectors' problems of its model, built once per label;
+    ``prev``: the previous label's, reused when they belong to this very ``problem`` (an affine parameter's
+    continuation labels every point in one problem)."""
     c = problem.constraints
-    secs = problem.model.sectors(c.symmetry) if full_space else [c.sector]
+    if not full_space:
+        return {c.sector: problem}
+    if prev and prev.get(c.sector) is problem and len(prev) > 1:
+        return prev
+    return {
+        sec: problem if sec == c.sector else Problem(problem.model, c.with_(sector=sec))
+        for sec in problem.model.sectors(c.symmetry)
+    }
+
+
+def _sector_det(pr: Problem, r: np.ndarray, d: SectorDet) -> tuple[int, bool]:
+    """sign det(J - d.shift I) in ``pr``'s unknowns at r, and whether the zero-mode classification that the sign
+    assumes still holds: ``d.zero_modes`` exact to ZERO_RES |shift| (far below the shift), ``d.others`` still
+    not zero modes by ``stability``'s test (an eigenvalue reaching 0 there would be removed, not tracked)."""
+    pat = pr.pattern
+    data = pr.jac_at(r)
+    sign = _band_det_sign(pat.indptr, pat.indices, data, d.shift)
+    names = d.zero_modes + d.others
+    J = sp.csc_matrix((data, pat.indices, pat.indptr), shape=pat.shape) if sign is None or names else None
+    if sign is None:
+        sign = det_sign(J, d.shift)
+    if not names:
+        return sign, True
+    cand = _rigid_candidates(r, names)
+    for name in d.zero_modes:
+        v = pr.free(cand[name])
+        if np.linalg.norm(J @ v) > ZERO_RES * abs(d.shift) * np.linalg.norm(v):
+            return sign, False
+    if d.others:
+        jnorm = _jnorm(J)
+        if any(_is_zero_mode(J, pr.free(cand[name]), jnorm) for name in d.others):
+            return sign, False
+    return sign, True
+
+
+def _track(pr: Problem, r: np.ndarray, st: Stability, sec: tuple[int, int], known: dict) -> tuple[SectorDet, bool]:
+    """The tracked determinant of a computed sector, and whether its verdict may be carried over.
+
+    ``known``: what a failed carry-over already computed at r (``_carried``)."""
+    scale = pr.model.rate_scale
+    margin = DECIDED * scale
+    lead = st.leading.real
+    decided = not st.eigenvalues.size or abs(lead) > margin
+    zero = tuple(st.zero_modes)
+    shift = 0.0
+    if zero:
+        shift = (ZERO_SHIFT if lead > 0 else -ZERO_SHIFT) * scale
+        # no eigenvalue left near 0 (a Jordan partner of a zero mode would be): its sign would be round-off
+        decided = decided and bool(st.eigenvalues.size) and bool(np.min(np.abs(st.eigenvalues)) > margin)
+    d = SectorDet(sec, shift, 0, zero, tuple(x for x in st.candidates if x not in zero))
+    got = known.get(d)
+    sign, ok = got if got is not None else _sector_det(pr, r, d)
+    return SectorDet(sec, shift, sign, d.zero_modes, d.others), decided and sign != 0 and ok
+
+
+def _carried(probs: dict, r: np.ndarray, prev: tuple[SectorDet, ...], known: dict) -> tuple[SectorDet, ...] | None:
+    """The previous point's tracked determinants at r, or None where one changed (or can no longer be trusted).
+
+    Fills ``known`` (keyed by the SectorDet with sign 0) with what it computed."""
     out = []
-    for sec in secs:
-        pr = problem if sec == c.sector else Problem(problem.model, c.with_(sector=sec))
-        out.append((sec, det_sign(pr.jac_matrix_at(r))))
+    for d in prev:
+        pr = probs.get(d.sector)
+        if pr is None:
+            return None
+        sign, ok = _sector_det(pr, r, d)
+        known[SectorDet(d.sector, d.shift, 0, d.zero_modes, d.others)] = (sign, ok)
+        if sign != d.sign or not ok:
+            return None
+        out.append(d)
     return tuple(out)
 
 
@@ -401,19 +596,22 @@ def label(
     ``symmetric``: the result in ``problem``'s unknowns if already computed; ``warm``: the label of a
     nearby state in the same unknowns (a warm start, see the module docstring); ``v0`` an ARPACK start.
 
-    With ``warm`` and ``track``, the sign of each sector's det J is compared with the previous point's:
-    a real eigenvalue crossing zero (a fold, a symmetry-breaking pitchfork) flips it.  If none flipped,
-    the verdict is carried over (``inferred``), at the cost of one band LU per sector; the eigen-solver
-    runs where a sign changed, at least every ``REFRESH`` points, and whenever ``symmetric`` is given.
+    With ``warm`` and ``track``, the sign of each sector's det J (det(J - s I) in a sector with exact zero
+    modes, see ZERO_SHIFT) is compared with the previous point's: a real eigenvalue crossing zero (a fold, a
+    symmetry-breaking pitchfork) flips it.  If none flipped, the verdict is carried over (``inferred``), at
+    the cost of one band LU per sector; the eigen-solver runs where a sign changed, at least every
+    ``REFRESH`` points, and whenever ``symmetric`` is given.
     A complex pair crossing the imaginary axis keeps the signs: it is caught at the next refresh.
     """
     # Only where the sectors are fully decomposed: a sector pair that is degenerate (the twist's) crosses
     # zero together, and in unknowns that combine them the two sign flips cancel.
     track = track and problem.constraints.symmetry == problem.model.finest_symmetry
+    probs = _sector_problems(problem, full_space, warm.problems if warm is not None else None)
+    known: dict = {}
     if track and warm is not None and symmetric is None and warm.dets and warm.decided and warm.inferred < REFRESH:
-        if bool(warm.stable_full is not None) == full_space:
-            dets = _dets(problem, r, full_space)
-            if dets == warm.dets and all(sgn != 0 for _, sgn in dets):
+        if bool(warm.stable_full is not None) == full_space and {d.sector for d in warm.dets} == set(probs):
+            dets = _carried(probs, r, warm.dets, known)
+            if dets is not None:
                 nan = float("nan")
                 return Label(
                     warm.stable,
@@ -426,26 +624,25 @@ def label(
                     dets,
                     warm.inferred + 1,
                     True,
+                    probs,
                 )
-    dets = _dets(problem, r, full_space) if track else ()
     sym = symmetric or stability(problem, r, k, v0, warm=warm.symmetric if warm is not None else None)
-    margin = DECIDED * problem.model.rate_scale
+    sec0 = problem.constraints.sector
     if not full_space:
-        return Label(
-            sym.stable,
-            sym.leading.real,
-            symmetric=sym,
-            dets=dets,
-            decided=abs(sym.leading.real) > margin and not sym.zero_modes,
-        )
-    full = full_space_stability(problem, r, k, symmetric=sym, warm=warm.full if warm is not None else None)
-    lead = max(full.leading.real, sym.leading.real)
-    # an exact zero mode makes its sector's det sign round-off: no verdict can be carried over then
-    decided = (
-        abs(sym.leading.real) > margin
-        and not full.zero_modes
-        and all(abs(st.leading.real) > margin for st in full.per_sector.values() if st.eigenvalues.size)
+        dets, decided = (), False
+        if track:
+            d, decided = _track(problem, r, sym, sec0, known)
+            dets = (d,)
+        return Label(sym.stable, sym.leading.real, symmetric=sym, dets=dets, decided=decided, problems=probs)
+    full = full_space_stability(
+        problem, r, k, symmetric=sym, warm=warm.full if warm is not None else None, problems=probs
     )
+    lead = max(full.leading.real, sym.leading.real)
+    dets, decided = (), False
+    if track:
+        got = [_track(probs[sec], r, st, sec, known) for sec, st in full.per_sector.items()]
+        dets = tuple(d for d, _ in got)
+        decided = abs(sym.leading.real) > DECIDED * problem.model.rate_scale and all(ok for _, ok in got)
     return Label(
         sym.stable,
         sym.leading.real,
@@ -456,4 +653,5 @@ def label(
         full=full,
         dets=dets,
         decided=decided,
+        problems=probs,
     )
