@@ -38,9 +38,9 @@ from typing import Any
 import numpy as np
 import scipy.sparse as sp
 from scipy.optimize import brentq
-from sundials4py import core, kinsol
+from sundials4py import kinsol
 
-from .bordered import BandLU, BorderedCorrector, finite_difference_Gp
+from .bordered import BandLU, BorderedCorrector, KrylovNewton, finite_difference_Gp, new_context
 from .errors import SolverError
 from .palc import pseudo_arclength
 from .testfunctions import (
@@ -49,7 +49,6 @@ from .testfunctions import (
     BorderedValue,
     SingularityTest,
     det_sign,
-    new_context,
     param_derivative,
     quadratic_coefficient,
 )
@@ -73,13 +72,16 @@ class Status(enum.Enum):
 # --- KINSOL on a bordered banded system -------------------------------------------------------
 
 
-class ExtendedNewton:
+class ExtendedNewton(KrylovNewton):
     """KINSOL Newton on F(u) = 0, u = (y, q) in R^{n+k}, with the Jacobian [[J, B], [C^T, D]] (J banded).
 
     ``solve(u0, residual, linearize)``: residual(u) -> (n+k,); linearize(u) -> ``Bordered`` at u.  SPGMR
     (right preconditioned) with the exact product in jtimes and the exact block elimination (one band
-    LU of J) as the preconditioner, a setup per Newton step.  Converged when max|F * f_weight| <= ftol.
+    LU of J) as the preconditioner, a setup per Newton step (``bordered.KrylovNewton``).  Converged when
+    max|F * f_weight| <= ftol.
     """
+
+    counted = {"residual": "F"}
 
     def __init__(
         self,
@@ -94,88 +96,31 @@ class ExtendedNewton:
         eta: float = 1e-8,
         dense_max: int = DENSE_MAX,
     ) -> None:
-        self.n, self.k, self.ftol, self.dense_max = int(n), int(k), float(ftol), int(dense_max)
-        self.ctx = new_context()
-        m = self.n + self.k
-        self.u = core.N_VNew_Serial(m, self.ctx)
-        self.uscale = core.N_VNew_Serial(m, self.ctx)
-        self.fscale = core.N_VNew_Serial(m, self.ctx)
-        core.N_VGetArrayPointer(self.uscale)[:] = u_weight
-        self.f_weight = np.asarray(f_weight, float).copy()
-        core.N_VGetArrayPointer(self.fscale)[:] = self.f_weight
-        self.lu = BandLU(self.ctx, self.n)
-        self.LS = core.SUNLinSol_SPGMR(self.u, core.SUN_PREC_RIGHT, maxl, self.ctx)
         self.counts = {"F": 0, "setups": 0, "solves": 0, "newton_iters": 0, "lin_iters": 0, "fallback_lu": 0}
-        self._residual: Callable | None = None
+        self.dense_max = int(dense_max)
+        self.f_weight = np.asarray(f_weight, float).copy()
+        opts = dict(ftol=ftol, max_iters=max_iters, maxl=maxl, eta=eta, stage=STAGE)
+        super().__init__(n, k, u_weight=u_weight, f_weight=self.f_weight, **opts)
+        self._residual_fn: Callable | None = None
         self._linearize: Callable | None = None
-        self._sys: Bordered | None = None
-        self._sys_u: np.ndarray | None = None
-        self._error: BaseException | None = None
-        n_ = self.n
 
-        def sysfn(uv, fv, _ud):
-            try:
-                f = np.asarray(self._residual(core.N_VGetArrayPointer(uv).copy()), float)
-                self.counts["F"] += 1
-                if not np.all(np.isfinite(f)):
-                    return 1
-                core.N_VGetArrayPointer(fv)[:] = f
-                return 0
-            except Exception as exc:  # noqa: BLE001 - reported after KINSol returns
-                self._error = exc
-                return -1
+    def _residual(self, u: np.ndarray, f: np.ndarray) -> bool:
+        r = np.asarray(self._residual_fn(u.copy()), float)
+        if not np.all(np.isfinite(r)):
+            return False
+        f[:] = r
+        return True
 
-        def psetup(uv, _us, _fv, _fs, _ud):
-            try:
-                self._setup(core.N_VGetArrayPointer(uv).copy())
-                return 0
-            except Exception as exc:  # noqa: BLE001
-                self._error = exc
-                return -1
+    def _precondition(self, v: np.ndarray) -> None:
+        n = self.n
+        x_y, x_q = self._sys.solve(v[:n].copy(), v[n:].copy(), refine=1, check=False)
+        v[:n] = x_y
+        v[n:] = x_q
 
-        def psolve(_uv, _us, _fv, _fs, vv, _ud):
-            try:
-                v = core.N_VGetArrayPointer(vv)
-                x_y, x_q = self._sys.solve(v[:n_].copy(), v[n_:].copy(), refine=1, check=False)
-                v[:n_] = x_y
-                v[n_:] = x_q
-                return 0
-            except Exception as exc:  # noqa: BLE001
-                self._error = exc
-                return -1
-
-        def jtimes(vv, Jvv, uv, _ud):
-            try:
-                u = core.N_VGetArrayPointer(uv)
-                if self._sys_u is None or not np.array_equal(u, self._sys_u):
-                    self._setup(u.copy())
-                v = core.N_VGetArrayPointer(vv)
-                a, b = self._sys.matvec(v[:n_], v[n_:])
-                Jv = core.N_VGetArrayPointer(Jvv)
-                Jv[:n_] = a
-                Jv[n_:] = b
-                return 0, 0
-            except Exception as exc:  # noqa: BLE001
-                self._error = exc
-                return -1, 0
-
-        self._callbacks = (sysfn, psetup, psolve, jtimes)
-        self.kin = kinsol.KINCreate(self.ctx)
-        self.mem = self.kin.get()
-        for name, flag in (
-            ("KINInit", kinsol.KINInit(self.mem, sysfn, self.u)),
-            ("KINSetLinearSolver", kinsol.KINSetLinearSolver(self.mem, self.LS, None)),
-            ("KINSetPreconditioner", kinsol.KINSetPreconditioner(self.mem, psetup, psolve)),
-            ("KINSetJacTimesVecFn", kinsol.KINSetJacTimesVecFn(self.mem, jtimes)),
-            ("KINSetMaxSetupCalls", kinsol.KINSetMaxSetupCalls(self.mem, 1)),
-            ("KINSetFuncNormTol", kinsol.KINSetFuncNormTol(self.mem, ftol)),
-            ("KINSetScaledStepTol", kinsol.KINSetScaledStepTol(self.mem, 1e-15)),
-            ("KINSetNumMaxIters", kinsol.KINSetNumMaxIters(self.mem, max_iters)),
-            ("KINSetEtaForm", kinsol.KINSetEtaForm(self.mem, kinsol.KIN_ETACONSTANT)),
-            ("KINSetEtaConstValue", kinsol.KINSetEtaConstValue(self.mem, eta)),
-        ):
-            if flag < 0:
-                raise SolverError(STAGE, flag, f"{name} failed")
+    def _product(self, v: np.ndarray, out: np.ndarray) -> None:
+        a, b = self._sys.matvec(v[: self.n], v[self.n :])
+        out[: self.n] = a
+        out[self.n :] = b
 
     def _setup(self, u: np.ndarray) -> None:
         self._sys = self._linearize(u)
@@ -196,23 +141,8 @@ class ExtendedNewton:
         self, u0: np.ndarray, residual: Callable, linearize: Callable, polish: int = 0
     ) -> tuple[np.ndarray, dict]:
         """Newton from u0; ``polish`` extra exact Newton steps (kept while they lower the residual)."""
-        self._residual, self._linearize = residual, linearize
-        core.N_VGetArrayPointer(self.u)[:] = u0
-        self._error, self._sys_u = None, None
-        flag = int(kinsol.KINSol(self.mem, self.u, kinsol.KIN_NONE, self.uscale, self.fscale))
-        self.counts["solves"] += 1
-        if self._error is not None:
-            err, self._error = self._error, None
-            if isinstance(err, SolverError):
-                raise err
-            raise SolverError(STAGE, flag, f"callback raised {type(err).__name__}: {err}") from err
-        iters = int(kinsol.KINGetNumNonlinSolvIters(self.mem)[1])
-        lin = int(kinsol.KINGetNumLinIters(self.mem)[1])
-        self.counts["newton_iters"] += iters
-        self.counts["lin_iters"] += lin
-        if flag < 0:
-            raise SolverError(STAGE, flag, kinsol.KINGetReturnFlagName(flag))
-        u = core.N_VGetArrayPointer(self.u).copy()
+        self._residual_fn, self._linearize = residual, linearize
+        u, flag, iters, lin = self._kinsol(np.asarray(u0, float))
         f = np.asarray(residual(u), float)
         res = self.scaled(f)
         if not np.isfinite(res) or res > 10.0 * self.ftol:

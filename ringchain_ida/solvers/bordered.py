@@ -173,7 +173,139 @@ class BorderedSystem:
         return b - self.a * x_p, float(x_p)
 
 
-class BorderedCorrector:
+def new_context():
+    """A SUNDIALS context with the error handlers cleared (failures come back as flags)."""
+    flag, ctx = core.SUNContext_Create(core.SUN_COMM_NULL)
+    if flag:
+        raise SolverError(STAGE, flag, "SUNContext_Create failed")
+    core.SUNContext_ClearErrHandlers(ctx)
+    return ctx
+
+
+class KrylovNewton:
+    """KINSOL Newton on F(u) = 0, u in R^(n+k), with SPGMR right-preconditioned by an exact factorisation and the
+    exact Jacobian product: the one SUNDIALS set-up of the bordered solvers (``BorderedCorrector``,
+    ``bifurcation.ExtendedNewton``).  A setup per Newton step (exact Newton), eta constant.
+
+    Subclasses give ``_residual(u, f) -> bool`` (fill f; False if not finite: KINSOL may shorten the step),
+    ``_setup(u)`` (linearise and factor at u: ``_sys``, ``_sys_u``), ``_precondition(v)`` and ``_product(v, out)``
+    (both on the (n+k,) arrays, v in place).  ``counted`` names the ``counts`` entries the callbacks add to.
+    Callback exceptions are re-raised after KINSol returns (``_kinsol``).
+    """
+
+    counted: dict[str, str] = {}
+
+    def __init__(
+        self,
+        n: int,
+        k: int,
+        *,
+        u_weight: np.ndarray,
+        f_weight: np.ndarray,
+        ftol: float,
+        max_iters: int,
+        maxl: int,
+        eta: float,
+        stage: str,
+    ) -> None:
+        self.n, self.k, self.ftol, self.stage = int(n), int(k), float(ftol), stage
+        self.ctx = new_context()
+        m = self.n + self.k
+        self.u = core.N_VNew_Serial(m, self.ctx)
+        self.uscale = core.N_VNew_Serial(m, self.ctx)
+        self.fscale = core.N_VNew_Serial(m, self.ctx)
+        core.N_VGetArrayPointer(self.uscale)[:] = u_weight
+        core.N_VGetArrayPointer(self.fscale)[:] = f_weight
+        self.lu = BandLU(self.ctx, self.n)
+        self.LS = core.SUNLinSol_SPGMR(self.u, core.SUN_PREC_RIGHT, maxl, self.ctx)
+        self._sys = None
+        self._sys_u: np.ndarray | None = None
+        self._error: BaseException | None = None
+        count = self._count
+
+        def sysfn(uv, fv, _ud):
+            try:
+                ok = self._residual(core.N_VGetArrayPointer(uv), core.N_VGetArrayPointer(fv))
+                count("residual")
+                return 0 if ok else 1
+            except Exception as exc:  # noqa: BLE001 - reported after KINSol returns
+                self._error = exc
+                return -1
+
+        def psetup(uv, _us, _fv, _fs, _ud):
+            try:
+                self._setup(core.N_VGetArrayPointer(uv).copy())
+                count("setup")
+                return 0
+            except Exception as exc:  # noqa: BLE001
+                self._error = exc
+                return -1
+
+        def psolve(_uv, _us, _fv, _fs, vv, _ud):
+            try:
+                self._precondition(core.N_VGetArrayPointer(vv))
+                count("precondition")
+                return 0
+            except Exception as exc:  # noqa: BLE001
+                self._error = exc
+                return -1
+
+        def jtimes(vv, Jvv, uv, _ud):
+            try:
+                u = core.N_VGetArrayPointer(uv)
+                if self._sys_u is None or not np.array_equal(u, self._sys_u):
+                    self._setup(u.copy())
+                self._product(core.N_VGetArrayPointer(vv), core.N_VGetArrayPointer(Jvv))
+                count("product")
+                return 0, 0
+            except Exception as exc:  # noqa: BLE001
+                self._error = exc
+                return -1, 0
+
+        self._callbacks = (sysfn, psetup, psolve, jtimes)
+        self.kin = kinsol.KINCreate(self.ctx)
+        self.mem = self.kin.get()
+        for name, flag in (
+            ("KINInit", kinsol.KINInit(self.mem, sysfn, self.u)),
+            ("KINSetLinearSolver", kinsol.KINSetLinearSolver(self.mem, self.LS, None)),
+            ("KINSetPreconditioner", kinsol.KINSetPreconditioner(self.mem, psetup, psolve)),
+            ("KINSetJacTimesVecFn", kinsol.KINSetJacTimesVecFn(self.mem, jtimes)),
+            ("KINSetMaxSetupCalls", kinsol.KINSetMaxSetupCalls(self.mem, 1)),  # exact Newton
+            ("KINSetFuncNormTol", kinsol.KINSetFuncNormTol(self.mem, ftol)),
+            ("KINSetScaledStepTol", kinsol.KINSetScaledStepTol(self.mem, 1e-15)),
+            ("KINSetNumMaxIters", kinsol.KINSetNumMaxIters(self.mem, max_iters)),
+            ("KINSetEtaForm", kinsol.KINSetEtaForm(self.mem, kinsol.KIN_ETACONSTANT)),
+            ("KINSetEtaConstValue", kinsol.KINSetEtaConstValue(self.mem, eta)),
+        ):
+            if flag < 0:
+                raise SolverError(stage, flag, f"{name} failed")
+
+    def _count(self, event: str) -> None:
+        key = self.counted.get(event)
+        if key is not None:
+            self.counts[key] += 1
+
+    def _kinsol(self, u0: np.ndarray) -> tuple[np.ndarray, int, int, int]:
+        """KINSOL from u0: (u, flag, Newton iterations, linear iterations); a callback's exception re-raised."""
+        core.N_VGetArrayPointer(self.u)[:] = u0
+        self._error, self._sys_u = None, None
+        flag = int(kinsol.KINSol(self.mem, self.u, kinsol.KIN_NONE, self.uscale, self.fscale))
+        self.counts["solves"] += 1
+        if self._error is not None:
+            err, self._error = self._error, None
+            if isinstance(err, SolverError):
+                raise err
+            raise SolverError(self.stage, flag, f"callback raised {type(err).__name__}: {err}") from err
+        iters = int(kinsol.KINGetNumNonlinSolvIters(self.mem)[1])  # counters restart per KINSol
+        lin = int(kinsol.KINGetNumLinIters(self.mem)[1])
+        self.counts["newton_iters"] += iters
+        self.counts["lin_iters"] += lin
+        if flag < 0:
+            raise SolverError(self.stage, flag, kinsol.KINGetReturnFlagName(flag))
+        return core.N_VGetArrayPointer(self.u).copy(), flag, iters, lin
+
+
+class BorderedCorrector(KrylovNewton):
     """KINSOL Newton on (G(y, p) = 0, <t, z - z_pred> = 0), SPGMR with the exact bordered preconditioner.
 
     G(y, p) -> (n,), J(y, p) -> scipy sparse (n, n) on a fixed banded pattern,
@@ -217,104 +349,39 @@ class BorderedCorrector:
             "lin_iters": 0,
             "fallback_lu": 0,
         }
-        flag, self.ctx = core.SUNContext_Create(core.SUN_COMM_NULL)
-        if flag:
-            raise SolverError(STAGE, flag, "SUNContext_Create failed")
-        core.SUNContext_ClearErrHandlers(self.ctx)  # failures come back as flags
-        m = self.n + 1
-        self.u = core.N_VNew_Serial(m, self.ctx)
-        self.uscale = core.N_VNew_Serial(m, self.ctx)
-        self.fscale = core.N_VNew_Serial(m, self.ctx)
-        us = core.N_VGetArrayPointer(self.uscale)
-        us[: self.n] = 1.0 / self.y_scale
-        us[self.n] = 1.0 / self.p_scale
-        fs = core.N_VGetArrayPointer(self.fscale)
-        fs[: self.n] = 1.0 / self.f_scale
-        fs[self.n] = 1.0  # the arclength row is already in units of s
-        self.lu = BandLU(self.ctx, self.n)
-        self.LS = core.SUNLinSol_SPGMR(self.u, core.SUN_PREC_RIGHT, maxl, self.ctx)
+        u_w = np.append(1.0 / self.y_scale, 1.0 / self.p_scale)
+        f_w = np.append(np.full(self.n, 1.0 / self.f_scale), 1.0)  # the arclength row is already in units of s
+        opts = dict(ftol=ftol, max_iters=max_iters, maxl=maxl, eta=eta, stage=STAGE)
+        super().__init__(self.n, 1, u_weight=u_w, f_weight=f_w, **opts)
         # The bordered row and predictor of the current solve.
         self.c_y = np.zeros(self.n)
         self.c_p = 1.0
-        self.z_pred = np.zeros(m)
-        self._sys: BorderedSystem | None = None
-        self._sys_u: np.ndarray | None = None
-        self._error: BaseException | None = None
+        self.z_pred = np.zeros(self.n + 1)
         self._last_g: tuple[np.ndarray, np.ndarray] | None = None  # (u, G) of the last system evaluation
 
-        def sysfn(uv, fv, _ud):
-            try:
-                u = core.N_VGetArrayPointer(uv)
-                f = core.N_VGetArrayPointer(fv)
-                y, p = u[: self.n], float(u[self.n])
-                g = np.asarray(self.G(y, p), float)
-                self.counts["G"] += 1
-                if not np.all(np.isfinite(g)):
-                    return 1  # recoverable: KINSOL may shorten the step
-                f[: self.n] = g
-                self._last_g = (u.copy(), g)
-                dz = u - self.z_pred
-                f[self.n] = self.c_y @ dz[: self.n] + self.c_p * dz[self.n]
-                return 0
-            except Exception as exc:  # noqa: BLE001 - reported after KINSol returns
-                self._error = exc
-                return -1
+    counted = {"setup": "psetup", "precondition": "psolve", "product": "jtimes"}
 
-        def psetup(uv, _us, _fv, _fs, _ud):
-            try:
-                u = core.N_VGetArrayPointer(uv).copy()
-                self._setup(u)
-                self.counts["psetup"] += 1
-                return 0
-            except Exception as exc:  # noqa: BLE001
-                self._error = exc
-                return -1
+    def _residual(self, u: np.ndarray, f: np.ndarray) -> bool:
+        y, p = u[: self.n], float(u[self.n])
+        g = np.asarray(self.G(y, p), float)
+        self.counts["G"] += 1
+        if not np.all(np.isfinite(g)):
+            return False  # recoverable: KINSOL may shorten the step
+        f[: self.n] = g
+        self._last_g = (u.copy(), g)
+        dz = u - self.z_pred
+        f[self.n] = self.c_y @ dz[: self.n] + self.c_p * dz[self.n]
+        return True
 
-        def psolve(_uv, _us, _fv, _fs, vv, _ud):
-            try:
-                v = core.N_VGetArrayPointer(vv)
-                x_y, x_p = self._sys.solve(self.c_y, self.c_p, v[: self.n].copy(), float(v[self.n]))
-                v[: self.n] = x_y
-                v[self.n] = x_p
-                self.counts["psolve"] += 1
-                return 0
-            except Exception as exc:  # noqa: BLE001
-                self._error = exc
-                return -1
+    def _precondition(self, v: np.ndarray) -> None:
+        x_y, x_p = self._sys.solve(self.c_y, self.c_p, v[: self.n].copy(), float(v[self.n]))
+        v[: self.n] = x_y
+        v[self.n] = x_p
 
-        def jtimes(vv, Jvv, uv, _ud):
-            try:
-                u = core.N_VGetArrayPointer(uv)
-                if self._sys_u is None or not np.array_equal(u, self._sys_u):
-                    self._setup(u.copy())
-                v = core.N_VGetArrayPointer(vv)
-                Jv = core.N_VGetArrayPointer(Jvv)
-                a, b = self._sys.matvec(self.c_y, self.c_p, v[: self.n], float(v[self.n]))
-                Jv[: self.n] = a
-                Jv[self.n] = b
-                self.counts["jtimes"] += 1
-                return 0, 0
-            except Exception as exc:  # noqa: BLE001
-                self._error = exc
-                return -1, 0
-
-        self._callbacks = (sysfn, psetup, psolve, jtimes)
-        self.kin = kinsol.KINCreate(self.ctx)
-        self.mem = self.kin.get()
-        for name, flag in (
-            ("KINInit", kinsol.KINInit(self.mem, sysfn, self.u)),
-            ("KINSetLinearSolver", kinsol.KINSetLinearSolver(self.mem, self.LS, None)),
-            ("KINSetPreconditioner", kinsol.KINSetPreconditioner(self.mem, psetup, psolve)),
-            ("KINSetJacTimesVecFn", kinsol.KINSetJacTimesVecFn(self.mem, jtimes)),
-            ("KINSetMaxSetupCalls", kinsol.KINSetMaxSetupCalls(self.mem, 1)),  # exact Newton
-            ("KINSetFuncNormTol", kinsol.KINSetFuncNormTol(self.mem, ftol)),
-            ("KINSetScaledStepTol", kinsol.KINSetScaledStepTol(self.mem, 1e-15)),
-            ("KINSetNumMaxIters", kinsol.KINSetNumMaxIters(self.mem, max_iters)),
-            ("KINSetEtaForm", kinsol.KINSetEtaForm(self.mem, kinsol.KIN_ETACONSTANT)),
-            ("KINSetEtaConstValue", kinsol.KINSetEtaConstValue(self.mem, eta)),
-        ):
-            if flag < 0:
-                raise SolverError(STAGE, flag, f"{name} failed")
+    def _product(self, v: np.ndarray, out: np.ndarray) -> None:
+        a, b = self._sys.matvec(self.c_y, self.c_p, v[: self.n], float(v[self.n]))
+        out[: self.n] = a
+        out[self.n] = b
 
     # --- linear algebra ---------------------------------------------------------
     def _setup(self, u: np.ndarray) -> None:
@@ -380,27 +447,10 @@ class BorderedCorrector:
         self.c_y = self.wy2 * np.asarray(t_y, float)
         self.c_p = self.wp2 * float(t_p)
         self.z_pred = np.append(np.asarray(y_pred, float), float(p_pred))
-        ua = core.N_VGetArrayPointer(self.u)
-        ua[: self.n] = y_pred if y0 is None else y0
-        ua[self.n] = p_pred if p0 is None else p0
-        self._error = None
-        self._sys_u = None
+        u0 = np.append(y_pred if y0 is None else y0, p_pred if p0 is None else p0)
         self._last_g = None
-        flag = int(kinsol.KINSol(self.mem, self.u, kinsol.KIN_NONE, self.uscale, self.fscale))
-        self.counts["solves"] += 1
-        if self._error is not None:
-            err, self._error = self._error, None
-            if isinstance(err, SolverError):
-                raise err
-            raise SolverError(STAGE, flag, f"callback raised {type(err).__name__}: {err}") from err
-        u = core.N_VGetArrayPointer(self.u).copy()
-        iters = int(kinsol.KINGetNumNonlinSolvIters(self.mem)[1])  # counters restart per KINSol
-        lin = int(kinsol.KINGetNumLinIters(self.mem)[1])
-        self.counts["newton_iters"] += iters
-        self.counts["lin_iters"] += lin
+        u, flag, iters, lin = self._kinsol(u0)
         y, p = u[: self.n], float(u[self.n])
-        if flag < 0:
-            raise SolverError(STAGE, flag, kinsol.KINGetReturnFlagName(flag))
         last = self._last_g
         if last is not None and np.array_equal(last[0], u):  # KINSOL's last residual was at the solution
             g = last[1]

@@ -41,9 +41,8 @@ import numpy as np
 import scipy.linalg as sla
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
-from sundials4py import core
 
-from .bordered import BandLU
+from .bordered import BandLU, new_context
 from .errors import SolverError
 
 STAGE = "singularity test function"
@@ -51,15 +50,6 @@ DENSE_MAX = 64  # m <= DENSE_MAX: dense LU of the bordered matrix
 
 MFun = Callable[..., sp.spmatrix]  # M(y, *params) -> (m, m) sparse, fixed pattern
 GradFun = Callable[[np.ndarray, tuple, np.ndarray, np.ndarray], np.ndarray]  # (y, params, v, w) -> d(w.M v)/dy
-
-
-def new_context():
-    """A SUNDIALS context with the error handlers cleared (failures come back as flags)."""
-    flag, ctx = core.SUNContext_Create(core.SUN_COMM_NULL)
-    if flag:
-        raise SolverError(STAGE, flag, "SUNContext_Create failed")
-    core.SUNContext_ClearErrHandlers(ctx)
-    return ctx
 
 
 def _dense_lu(K: np.ndarray):
