@@ -275,6 +275,41 @@ class _Augmented:
         return y, ps, info
 
 
+def _augmented(
+    G: Callable,
+    J: Callable,
+    Gp: Callable | None,
+    M: Callable | None,
+    y0: np.ndarray,
+    ps0: tuple,
+    ys: np.ndarray,
+    psc: np.ndarray,
+    lo: np.ndarray,
+    ftol: float,
+    max_iters: int,
+    dense_max: int,
+    extra_rows: int,
+    *,
+    grad: Any,
+    dependence: Any,
+    grad_p: Any,
+    f_scale: float,
+    g_scale: float | None,
+) -> tuple[_Augmented, Callable]:
+    """The minimally augmented system of M (default J) in len(ps0) parameters with ``extra_rows`` linear rows,
+    and M itself; ``g_scale`` defaults to max |M| at (y0, ps0)."""
+    n, k = y0.size, len(ps0)
+    test = _make_test(M, J, n, grad, dependence, grad_p, ys, psc, lo, dense_max)
+    Mf = M if M is not None else J
+    if g_scale is None:
+        g_scale = float(abs(sp.csc_matrix(Mf(y0, *ps0))).max()) or 1.0
+    opts = dict(f_scale=f_scale, g_scale=g_scale, ftol=ftol, max_iters=max_iters, dense_max=dense_max)
+    aug = _Augmented(
+        G, J, _Gp_columns(G, Gp, k, psc, lo), test, n, k, y_scale=ys, p_scale=psc, extra_rows=extra_rows, **opts
+    )
+    return aug, Mf
+
+
 # --- 1. singular points along a branch ---------------------------------------------------------
 
 
@@ -340,27 +375,9 @@ def locate_singular(
     ys = np.broadcast_to(np.asarray(y_scale, float), (n,)).copy()
     psc = np.array([float(p_scale)])
     lo = np.array([float(p_min)])
-    test = _make_test(M, J, n, grad, dependence, grad_p, ys, psc, lo, dense_max)
-    Mf = M if M is not None else J
-    Gpc = _Gp_columns(G, Gp, 1, psc, lo)
-    if g_scale is None:
-        g_scale = float(abs(sp.csc_matrix(Mf(states[0], ps[0]))).max()) or 1.0
-    aug = _Augmented(
-        G,
-        J,
-        Gpc,
-        test,
-        n,
-        1,
-        y_scale=ys,
-        p_scale=psc,
-        f_scale=f_scale,
-        g_scale=g_scale,
-        ftol=ftol,
-        max_iters=max_iters,
-        dense_max=dense_max,
-        extra_rows=0,
-    )
+    kw = dict(grad=grad, dependence=dependence, grad_p=grad_p, f_scale=f_scale, g_scale=g_scale)
+    aug, Mf = _augmented(G, J, Gp, M, states[0], (ps[0],), ys, psc, lo, ftol, max_iters, dense_max, 0, **kw)
+    test = aug.test
     kind = "fold" if M is None else "singular"
     test.initialize(states[0], (ps[0],))
     dets = [det_sign(Mf(states[0], ps[0]))] if use_det else None
@@ -766,27 +783,9 @@ def continue_singular_curve(
     if cusp and M is not None:
         raise ValueError("the cusp test is for fold curves (M = J)")
     lo = np.array([p1_range[0], p2_range[0]], float) if p_min is None else np.asarray(p_min, float).reshape(2)
-    test = _make_test(M, J, n, grad, dependence, grad_p, ys, psc, lo, dense_max)
-    Mf = M if M is not None else J
-    Gpc = _Gp_columns(G, Gp, 2, psc, lo)
-    if g_scale is None:
-        g_scale = float(abs(sp.csc_matrix(Mf(y0, p1, p2))).max()) or 1.0
-    aug = _Augmented(
-        G,
-        J,
-        Gpc,
-        test,
-        n,
-        2,
-        y_scale=ys,
-        p_scale=psc,
-        f_scale=f_scale,
-        g_scale=g_scale,
-        ftol=ftol,
-        max_iters=max_iters,
-        dense_max=dense_max,
-        extra_rows=1,
-    )
+    kw = dict(grad=grad, dependence=dependence, grad_p=grad_p, f_scale=f_scale, g_scale=g_scale)
+    aug, Mf = _augmented(G, J, Gp, M, y0, (p1, p2), ys, psc, lo, ftol, max_iters, dense_max, 1, **kw)
+    test = aug.test
     corr = _CurveCorrector(aug, 1.0 / (ys**2 * n), 1.0 / psc**2)
     test.initialize(y0, (p1, p2))
 
