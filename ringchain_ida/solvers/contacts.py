@@ -116,15 +116,15 @@ class Tracker:
         self.holds = holds(c)
         self.static = [h for h in self.holds if h == PAIR or h.kind != "bond"]
         self.sliding = [h for h in self.holds if h != PAIR and h.kind == "bond"]
-        self._gaps(problem.free(r0) if r0.ndim > 1 else r0)  # starts the memory
+        self._gaps(problem.full(problem.free(r0) if r0.ndim > 1 else r0))  # starts the memory
         groups = np.asarray(getattr(self.geometry, "groups", np.zeros(self._last_gaps.size, int)), int)
         self.group_index = [np.flatnonzero(groups == g) for g in np.unique(groups)] if groups.size else []
         self.n_gap = len(self.group_index)
         n_rel, n_link = len(self.static), len(self.sliding)
         self.directions = [-1] * self.n_gap + [1] * (n_rel + n_link) + [-1] * (2 * n_link)
 
-    def _gaps(self, y: np.ndarray) -> np.ndarray:
-        g = self.geometry.gaps(self.problem.full(y)) if self.active else np.zeros(0)
+    def _gaps(self, r: np.ndarray) -> np.ndarray:
+        g = self.geometry.gaps(r) if self.active else np.zeros(0)
         self._last_gaps = g
         return g
 
@@ -132,10 +132,13 @@ class Tracker:
     def n(self) -> int:
         return len(self.directions)
 
-    def parts(self, y: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """(gaps per candidate, release per static hold, link speeds, slides (n_link, 2))."""
-        r = self.problem.full(y)
-        gaps = self._gaps(y)
+    def parts(
+        self, y: np.ndarray, r: np.ndarray | None = None
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(gaps per candidate, release per static hold, link speeds, slides (n_link, 2)); r: full(y) if known."""
+        if r is None:
+            r = self.problem.full(y)
+        gaps = self._gaps(r)
         rel = np.zeros(0)
         if self.static:
             f = self.problem.model.forces(r)
@@ -144,14 +147,13 @@ class Tracker:
         slides = self.geometry.slides(r, self.sliding) if self.sliding else np.zeros((0, 2))
         return gaps, rel, links, slides
 
-    def values(self, y: np.ndarray) -> np.ndarray:
-        gaps, rel, links, slides = self.parts(y)
+    def values(self, y: np.ndarray, r: np.ndarray | None = None) -> np.ndarray:
+        gaps, rel, links, slides = self.parts(y, r)
         head = [np.array([gaps[ix].min() for ix in self.group_index])]
         return np.concatenate(head + [rel, links, slides.ravel()])
 
-    def accept(self, y: np.ndarray) -> None:
-        """After an accepted step: carry the memory; a broken topology is an error."""
-        r = self.problem.full(y)
+    def accept(self, r: np.ndarray) -> None:
+        """After an accepted step (r: its full state): carry the memory; a broken topology is an error."""
         if self.active:
             self.geometry.accept(r)
         if getattr(self.geometry, "check_every_step", False):

@@ -9,7 +9,9 @@ path with a user jacfn allocates a dense (3N)^2 array, so it is never used here.
 Contact, release and slide are CVODE root-finding events (the rule is ``contacts``: its
 ``Tracker`` gives the event functions and carries their memory from step to step, and
 checks the chain's topology); the steady state is declared on the residual
-max|dy/dt| / force_scale after each internal step.
+max|dy/dt| / force_scale at the end of an internal step.  CVODE runs in C from one root to
+the next: the work after each step (the steady test, the rule's memory, the observer) is
+done in the root function (``_Steps``), so Python is not returned to once per step.
 """
 
 from __future__ import annotations
@@ -99,60 +101,149 @@ def relax(
         due = tracker.switch(y0, due_only=True)
         if due is not None:
             return RelaxResult(y0.copy(), 0.0, problem.residual(y0), due, {"steps": 0})
-    if tracker is not None and tracker.n:
-
-        def eventsfn(t, y, ev):
-            ev[:] = tracker.values(y)
-
-        eventsfn.terminal = [False] * tracker.n  # the rule decides (a pass goes on)
-        eventsfn.direction = list(tracker.directions)
-        opts.update(eventsfn=eventsfn, num_events=tracker.n)
-
     res0 = problem.residual(y0) if n else 0.0
     if res0 <= tol:
         return RelaxResult(y0.copy(), 0.0, res0, "steady", {"steps": 0})
+
+    steps = _Steps(problem, tracker, observer, y0, tol, t_max, max_steps)
+
+    def eventsfn(t, y, ev):
+        steps.root_function(t, y, ev)
+
+    eventsfn.terminal = [False] * steps.n_events  # every root returns to the loop below: the rule decides
+    eventsfn.direction = [*(tracker.directions if tracker is not None else []), -1]
+    opts.update(eventsfn=eventsfn, num_events=steps.n_events)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         solver = CVODE(rhsfn, **opts)
     solver.init_step(0.0, y0)
-    steps = 0
-    status = "t_max"
-    t, y = 0.0, y0
-    fscale = model.force_scale
-    checks = 0
+    # The first call takes one step toward t_max (CVODE's first step size depends on tout); after it CVODE
+    # runs in C until a root: a contact/release/slide event or the stop function of ``_Steps``.
+    out = solver.step(t_max, method="onestep")
     while True:
-        t_prev, y_prev = t, y
-        out = solver.step(t_max, method="onestep")
         if out.status < 0:
             raise SolverError("relax (CVODE)", int(out.status), str(out.message))
-        steps += 1
-        t, y = float(out.t), out.y
-        if observer is not None:
-            observer(t, y)
         if out.status == 2:
-            sw = tracker.switch(y, fired=np.flatnonzero(out.i_events[-1]))
+            fired = np.flatnonzero(out.i_events[-1][:-1])  # the rule's event functions
+            if not fired.size:  # only the stop function: y is the step's end
+                steps.commit()
+                break
+            t, y = float(out.t), np.array(out.y, float)
+            if observer is not None:
+                observer(t, y)
+            sw = tracker.switch(y, fired=fired)
             if sw is not None:
-                status = sw
+                return _result(problem, y, t, sw, steps, out, wall0)
+            if steps.passed(t, y):  # a pass: the root's state counts as a step, then the step's end again
                 break
-        if tracker is not None:
-            tracker.accept(y)
-        # The step's mean velocity |y - y_prev| / h bounds the residual within a factor PREFILTER as the
-        # state settles; only then is the residual itself evaluated (one right-hand side per check).
-        if np.max(np.abs(y - y_prev)) <= PREFILTER * tol * fscale * (t - t_prev):
-            checks += 1
-            if problem.residual(y) <= tol:
-                status = "steady"
-                break
-        if t >= t_max:
-            break
-        if steps >= max_steps:
-            raise SolverError("relax (CVODE)", None, f"no steady state after {steps} steps (t = {t:.3g})")
+        out = solver.step(_AFTER, method="normal")
+    if steps.reason == "max_steps":
+        raise SolverError("relax (CVODE)", None, f"no steady state after {steps.steps} steps (t = {steps.t:.3g})")
+    return _result(problem, steps.y, steps.t, steps.reason, steps, out, wall0)
+
+
+_AFTER = float("inf")
+"""tout of CVODE's normal-mode calls: never reached (the stop function ends the run)."""
+
+
+def _result(
+    problem: Problem, y: np.ndarray, t: float, status: str | Switch, steps: _Steps, out, wall0: float
+) -> RelaxResult:
     stats = {
-        "steps": steps,
+        "steps": steps.steps,
         "nfev": int(out.nfev),
         "njev": int(out.njev),
-        "residual_checks": checks,
+        "residual_checks": steps.checks,
         "t": t,
         "wall": time.perf_counter() - wall0,
     }
     return RelaxResult(np.array(y, float), t, problem.residual(y), status, stats)
+
+
+class _Steps:
+    """What relax does after every CVODE step, run inside CVODE's root function (no return to Python per step).
+
+    CVODE calls the root function once at each accepted step's end t_n (y = y(t_n)) and at interior points
+    while it locates a root.  A call beyond the last step end is a new step: the previous step is committed
+    (``observer``, ``Tracker.accept``: only now is it known that no event lies before it), then the steady
+    criterion (residual, behind the prefilter), ``t_max`` and ``max_steps`` are tested at t_n.  The last
+    root function ``stop`` is -1 at a step end that ends the run, +1 elsewhere: the root CVODE then finds
+    is t_n itself (every interior point is +1), so the run ends on the step's end, not on an interpolant.
+    """
+
+    def __init__(
+        self,
+        problem: Problem,
+        tracker: Tracker | None,
+        observer: Callable[[float, np.ndarray], None] | None,
+        y0: np.ndarray,
+        tol: float,
+        t_max: float,
+        max_steps: int,
+    ) -> None:
+        self.problem, self.tracker, self.observer = problem, tracker, observer
+        self.tol, self.t_max, self.max_steps = tol, t_max, max_steps
+        self.n_events = (tracker.n if tracker is not None else 0) + 1
+        self.fprefilter = PREFILTER * tol * problem.model.force_scale
+        self.t, self.y = 0.0, y0  # the last step end (or root state after a pass): the prefilter's reference
+        self.pending: tuple[float, np.ndarray, np.ndarray] | None = None  # (t, y, r) not yet committed
+        self.stop = 1.0  # the stop function's value at self.t
+        self.reason: str = "t_max"
+        self.steps = 0
+        self.checks = 0
+
+    def root_function(self, t: float, y: np.ndarray, ev: np.ndarray) -> None:
+        """CVODE's root function: the rule's event functions, then ``stop``; the step's work at a step end."""
+        tracker = self.tracker
+        if t > self.t:  # a new step end
+            self.commit()
+            y = y.copy()  # CVODE's buffer
+            r = self.problem.full(y)
+            if tracker is not None:
+                ev[:-1] = tracker.values(y, r)
+            self.steps += 1
+            self.stop = -1.0 if self._ends(t, y) else 1.0
+            self.t, self.y, self.pending = t, y, (t, y, r)
+        elif tracker is not None:
+            ev[:-1] = tracker.values(y)
+        ev[-1] = self.stop if t == self.t else 1.0
+
+    def _ends(self, t: float, y: np.ndarray) -> bool:
+        """The steady criterion (behind the prefilter), t_max or max_steps at the step end (t, y)."""
+        # The step's mean velocity |y - y_prev| / h bounds the residual within a factor PREFILTER as the
+        # state settles; only then is the residual itself evaluated (one right-hand side per check).
+        if np.max(np.abs(y - self.y)) <= self.fprefilter * (t - self.t):
+            self.checks += 1
+            if self.problem.residual(y) <= self.tol:
+                self.reason = "steady"
+                return True
+        if t >= self.t_max:
+            self.reason = "t_max"
+            return True
+        if self.steps >= self.max_steps:
+            self.reason = "max_steps"
+            return True
+        return False
+
+    def commit(self) -> None:
+        """The pending step end is a step of the trajectory: observer, the rule's memory."""
+        if self.pending is None:
+            return
+        t, y, r = self.pending
+        self.pending = None
+        if self.observer is not None:
+            self.observer(t, y)
+        if self.tracker is not None:
+            self.tracker.accept(r)
+
+    def passed(self, t: float, y: np.ndarray) -> bool:
+        """After a pass at the root (t, y): it is a step (memory, steady test); True if the run ends there.
+
+        The root counts as the step (its end was counted when CVODE first reached it); that end, pending,
+        is dropped: CVODE's next root-function call there is a new step.
+        """
+        self.pending = None
+        self.tracker.accept(self.problem.full(y))
+        ends = self._ends(t, y)
+        self.t, self.y, self.stop = t, y, (-1.0 if ends else 1.0)
+        return ends
