@@ -13,7 +13,7 @@ from ringchain_ida.model import geometry, make_model, ring_chain
 from ringchain_ida.model.problem import Problem
 from ringchain_ida.solvers.contacts import Switch
 from ringchain_ida.solvers.errors import SolverError
-from ringchain_ida.solvers.relax import PREFILTER, relax
+from ringchain_ida.solvers.relax import PREFILTER, cvode_setup, relax
 from ringchain_ida.solvers.steady import SteadySolver
 
 N = 64
@@ -23,19 +23,10 @@ TOL = 1e-7
 
 def reference_steps(problem: Problem, y0: np.ndarray, t_max: float, count: int) -> tuple[np.ndarray, np.ndarray]:
     """``count`` CVODE steps one at a time with relax's settings and no root functions: (t, y) per step."""
-    m = problem.model
-    opts = dict(method="BDF", rtol=1e-8, atol=1e-8 * m.length_scale, max_num_steps=200_000)
-    opts.update(linsolver="sparse", sparsity=problem.pattern)
-
-    def rhsfn(t, y, yp):
-        yp[:] = problem.rhs(y)
-
-    def jacfn(t, y, yp, JJ):
-        JJ[:] = problem.jac(y)
-
+    rhsfn, opts = cvode_setup(problem, rtol=1e-8, atol=None, linsolver="auto", max_steps=200_000)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        solver = CVODE(rhsfn, jacfn=jacfn, **opts)
+        solver = CVODE(rhsfn, **opts)
     solver.init_step(0.0, y0)
     ts, ys = [], []
     for _ in range(count):
@@ -67,7 +58,7 @@ def test_stops_on_the_first_steady_step_end_and_observes_every_step(below) -> No
     problem, y0 = below
     seen: list[tuple[float, np.ndarray]] = []
     rr = relax(problem, y0, tol=TOL, t_max=1e9, observer=lambda t, y: seen.append((t, y.copy())))
-    assert rr.status == "steady" and rr.residual <= TOL
+    assert rr.status == "steady" and rr.residual == problem.residual(rr.y) <= TOL
     ts, ys = reference_steps(problem, y0, 1e9, rr.stats["steps"] + 5)
     k = first_steady(problem, y0, ts, ys)
     assert rr.stats["steps"] == k + 1 > 10

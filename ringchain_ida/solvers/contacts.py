@@ -120,6 +120,8 @@ class Tracker:
         groups = np.asarray(getattr(self.geometry, "groups", np.zeros(self._last_gaps.size, int)), int)
         self.group_index = [np.flatnonzero(groups == g) for g in np.unique(groups)] if groups.size else []
         self.n_gap = len(self.group_index)
+        self._gap_order = np.concatenate(self.group_index) if self.group_index else np.zeros(0, int)
+        self._gap_starts = np.cumsum([0] + [ix.size for ix in self.group_index[:-1]])
         n_rel, n_link = len(self.static), len(self.sliding)
         self.directions = [-1] * self.n_gap + [1] * (n_rel + n_link) + [-1] * (2 * n_link)
 
@@ -149,8 +151,10 @@ class Tracker:
 
     def values(self, y: np.ndarray, r: np.ndarray | None = None) -> np.ndarray:
         gaps, rel, links, slides = self.parts(y, r)
-        head = [np.array([gaps[ix].min() for ix in self.group_index])]
-        return np.concatenate(head + [rel, links, slides.ravel()])
+        head = gaps[self._gap_order]
+        if head.size > self.n_gap:  # the minimum per group
+            head = np.minimum.reduceat(head, self._gap_starts)
+        return head if self.n_gap == self.n else np.concatenate((head, rel, links, slides.ravel()))
 
     def accept(self, r: np.ndarray) -> None:
         """After an accepted step (r: its full state): carry the memory; a broken topology is an error."""

@@ -69,31 +69,10 @@ def relax(
     ``atol`` defaults to rtol times the model's length scale.
     ``observer(t, y)`` is called after every internal step (for movies).
     """
-    model = problem.model
     n = problem.dofs.n
     y0 = np.asarray(y0, float)
-    if atol is None:
-        atol = rtol * model.length_scale
     wall0 = time.perf_counter()
-
-    def rhsfn(t, y, yp):
-        yp[:] = problem.rhs(y)
-
-    opts: dict = dict(method="BDF", rtol=rtol, atol=atol, max_num_steps=max_steps)
-    if linsolver == "auto":  # SuperLU's fill and setup grow faster than the band LU's O(n b^2) at large n
-        linsolver = "sparse" if n <= AUTO_BAND_N else "band"
-    if linsolver == "sparse":
-        opts.update(linsolver="sparse", sparsity=problem.pattern)
-
-        def jacfn(t, y, yp, JJ):
-            JJ[:] = problem.jac(y)
-
-        opts["jacfn"] = jacfn
-    elif linsolver == "band":
-        ml, mu = problem.bandwidths()
-        opts.update(linsolver="band", lband=ml, uband=mu)
-    else:
-        raise ValueError(f"linsolver must be 'sparse' or 'band', got {linsolver!r}")
+    rhsfn, opts = cvode_setup(problem, rtol=rtol, atol=atol, linsolver=linsolver, max_steps=max_steps)
 
     tracker = Tracker(problem, problem.full(y0)) if events else None
     if tracker is not None:
@@ -142,6 +121,37 @@ def relax(
     return _result(problem, steps.y, steps.t, steps.reason, steps, out, wall0)
 
 
+def cvode_setup(
+    problem: Problem, *, rtol: float, atol: float | None, linsolver: str, max_steps: int
+) -> tuple[Callable, dict]:
+    """CVODE's right-hand side and options (BDF, tolerances, linear solver) for ``relax``, without root functions.
+
+    ``atol`` None: rtol times the model's length scale.
+    """
+    if atol is None:
+        atol = rtol * problem.model.length_scale
+
+    def rhsfn(t, y, yp):
+        yp[:] = problem.rhs(y)
+
+    opts: dict = dict(method="BDF", rtol=rtol, atol=atol, max_num_steps=max_steps)
+    if linsolver == "auto":  # SuperLU's fill and setup grow faster than the band LU's O(n b^2) at large n
+        linsolver = "sparse" if problem.dofs.n <= AUTO_BAND_N else "band"
+    if linsolver == "sparse":
+        opts.update(linsolver="sparse", sparsity=problem.pattern)
+
+        def jacfn(t, y, yp, JJ):
+            JJ[:] = problem.jac(y)
+
+        opts["jacfn"] = jacfn
+    elif linsolver == "band":
+        ml, mu = problem.bandwidths()
+        opts.update(linsolver="band", lband=ml, uband=mu)
+    else:
+        raise ValueError(f"linsolver must be 'sparse' or 'band', got {linsolver!r}")
+    return rhsfn, opts
+
+
 _AFTER = float("inf")
 """tout of CVODE's normal-mode calls: never reached (the stop function ends the run)."""
 
@@ -157,7 +167,8 @@ def _result(
         "t": t,
         "wall": time.perf_counter() - wall0,
     }
-    return RelaxResult(np.array(y, float), t, problem.residual(y), status, stats)
+    residual = steps.checked[1] if steps.checked[0] is y else problem.residual(y)
+    return RelaxResult(np.array(y, float), t, residual, status, stats)
 
 
 class _Steps:
@@ -185,9 +196,11 @@ class _Steps:
         self.tol, self.t_max, self.max_steps = tol, t_max, max_steps
         self.n_events = (tracker.n if tracker is not None else 0) + 1
         self.fprefilter = PREFILTER * tol * problem.model.force_scale
+        self._d = np.empty_like(y0)
         self.t, self.y = 0.0, y0  # the last step end (or root state after a pass): the prefilter's reference
         self.pending: tuple[float, np.ndarray, np.ndarray] | None = None  # (t, y, r) not yet committed
         self.stop = 1.0  # the stop function's value at self.t
+        self.checked: tuple[np.ndarray | None, float] = (None, 0.0)  # the last residual evaluated, and where
         self.reason: str = "t_max"
         self.steps = 0
         self.checks = 0
@@ -212,9 +225,11 @@ class _Steps:
         """The steady criterion (behind the prefilter), t_max or max_steps at the step end (t, y)."""
         # The step's mean velocity |y - y_prev| / h bounds the residual within a factor PREFILTER as the
         # state settles; only then is the residual itself evaluated (one right-hand side per check).
-        if np.max(np.abs(y - self.y)) <= self.fprefilter * (t - self.t):
+        d = self._d
+        if np.abs(np.subtract(y, self.y, out=d), out=d).max() <= self.fprefilter * (t - self.t):
             self.checks += 1
-            if self.problem.residual(y) <= self.tol:
+            self.checked = (y, self.problem.residual(y))
+            if self.checked[1] <= self.tol:
                 self.reason = "steady"
                 return True
         if t >= self.t_max:
