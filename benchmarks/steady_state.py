@@ -7,11 +7,14 @@ because of the zero modes).  Every relaxation stops at the same criterion,
 max|dy/dt| <= 1e-7 x force_scale.  All cases are timed interleaved in one process;
 the table shows medians.  The floor is one SUNDIALS band LU + solve of the n x n
 Jacobian (SUNLinSol_Band, SUNLinSolSetup + SUNLinSolSolve) times Newton's iterations.
+The relaxation's floor is CVODE alone (the same steps, no root functions: no contact
+events, no per-step steady test) to the relaxation's end time.
 Targets (Performance II): Newton <= 3 x the floor; CVODE relaxation >= 10 x scipy's BDF at the
 same stopping criterion.
 
     python benchmarks/steady_state.py            # N = 1000, about 1.5 minutes
     python benchmarks/steady_state.py --quick    # tiny, for the test suite
+    python benchmarks/steady_state.py --prototypes   # also model-code prototypes for relax
 """
 
 from __future__ import annotations
@@ -20,6 +23,7 @@ import argparse
 import math
 import sys
 import time
+import warnings
 from collections import defaultdict
 from collections.abc import Callable
 
@@ -28,11 +32,12 @@ import numpy as np
 import scipy.sparse.linalg as spla
 from _common import Clock, fmt_time, interleaved, machine_line, med, nearby_states, table
 from scipy.integrate import solve_ivp
+from sksundae.cvode import CVODE
 from sundials4py import core, kinsol
 
 from ringchain_ida import Constraints, Problem, SteadySolver
 from ringchain_ida.solvers.polish import NewtonPolisher
-from ringchain_ida.solvers.relax import relax
+from ringchain_ida.solvers.relax import cvode_setup, relax
 
 STEADY_TOL = 1e-7  # max|dy/dt| / force_scale, the relaxation criterion of every method
 TARGETS: dict[str, tuple[float, float, float, bool]] = {}  # name -> (measured, baseline, ratio, met), for targets.py
@@ -165,6 +170,88 @@ def scipy_bdf(problem: Problem, y0: np.ndarray, rtol: float = 1e-8):
     )
 
 
+def cvode_alone(problem: Problem, y0: np.ndarray, linsolver: str, t_end: float, t_max: float = 1e9):
+    """CVODE with relax's settings but no root functions, to relax's end time: relax's floor (C + rhs + jac).
+
+    The same internal steps as ``relax(..., t_max=t_max)``: its first call is one step toward t_max.
+    """
+    rhsfn, opts = cvode_setup(problem, rtol=1e-8, atol=None, linsolver=linsolver, max_steps=200_000)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        solver = CVODE(rhsfn, **opts)
+    solver.init_step(0.0, y0)
+    solver.step(t_max, method="onestep")
+    return solver.step(t_end, method="normal")
+
+
+# --- prototypes of changes in the model code (measured here, not adopted) --------------------
+def fused_rhs(problem: Problem) -> Callable[[np.ndarray], np.ndarray]:
+    """Problem.rhs as one compiled call (gather r = A y + b, chain forces, reduction to the unknowns).
+
+    A prototype of a leaner right-hand side (the model's kernels, called from one numba function
+    instead of three Python-level steps); only for a chain without links, shares or bending.
+    """
+    from numba import njit
+
+    from ringchain_ida.model import kernels
+
+    @njit(cache=False)
+    def run(b, sign_of, gather, y, rows, K, P, K2, F, twist, sign, pick, out):
+        r = kernels.gather_state(b, sign_of, gather, y).reshape(-1, 3)
+        f = kernels.chain_forces(r, rows, K, P, K2, F, twist, sign).reshape(-1)
+        for k in range(pick.shape[0]):
+            out[k] = f[pick[k]]
+
+    d, m = problem.dofs, problem.model
+    assert problem.links is None and d.share_k.size == 0 and not m.kappa
+    rows, sign = m._kernel_args(d.particles)
+    pick = np.asarray(d.rows if d.particles.size == d.N else d.local, np.int64)
+    consts = (float(m.K), float(m.P), float(m.K2), float(m.F), bool(m.TWISTED_PRESSURE), sign, pick)
+
+    def rhs(y: np.ndarray) -> np.ndarray:
+        out = np.empty(d.n)
+        run(d.b, d.sign_of, d._st["gather"], np.asarray(y, float), rows, *consts, out)
+        return out
+
+    return rhs
+
+
+def prototypes(problems: dict[str, Problem], starts: dict[str, np.ndarray], rounds: int) -> str:
+    """relax with (a) the fused rhs, (b) no per-step topology check (full ring): medians, same process."""
+    from ringchain_ida.model import planar
+
+    cases: dict[str, Callable[[], object]] = {}
+    for sym, p in problems.items():
+        fast = Problem(p.model, p.constraints)
+        fast.rhs = fused_rhs(fast)
+        for s, r in starts.items():
+            y0 = p.free(r)
+            a, b = relax(p, y0, tol=STEADY_TOL), relax(fast, y0, tol=STEADY_TOL)
+            assert a.t == b.t and np.array_equal(a.y, b.y), "the fused rhs changes the trajectory"
+            cases[f"{sym}|{s}|relax"] = lambda p=p, y0=y0: relax(p, y0, tol=STEADY_TOL)
+            cases[f"{sym}|{s}|fused rhs"] = lambda p=fast, y0=y0: relax(p, y0, tol=STEADY_TOL)
+            if sym == "none":
+
+                def unchecked(p=p, y0=y0):
+                    check = planar.PairMeeting.topology_error
+                    planar.PairMeeting.topology_error = lambda self, r: None
+                    try:
+                        return relax(p, y0, tol=STEADY_TOL)
+                    finally:
+                        planar.PairMeeting.topology_error = check
+
+                cases[f"{sym}|{s}|no topology check"] = unchecked
+    times = interleaved(cases, rounds)
+    rows = []
+    for k, v in times.items():
+        sym, s, what = k.split("|")
+        if what != "relax":
+            base = times[f"{sym}|{s}|relax"]
+            ratio = med([x / y for x, y in zip(base, v, strict=True)])
+            rows.append([sym, s, what, fmt_time(med(base)), fmt_time(med(v)), f"{ratio:.2f}"])
+    return table(["unknowns", "start", "prototype", "relax", "with it", "relax / with it"], rows)
+
+
 def lambda_max(problem: Problem, ys: list[np.ndarray]) -> float:
     """|most negative eigenvalue| of the Jacobian (ARPACK), max over the given states."""
     out = 0.0
@@ -220,6 +307,9 @@ def main(argv: list[str] | None = None) -> int:
     )
     ap.add_argument("--no-euler", action="store_true", help="Euler: 50-step blocks, extrapolated only")
     ap.add_argument("--no-split", action="store_true", help="skip Newton's time split")
+    ap.add_argument(
+        "--prototypes", action="store_true", help="also time relax with model-code prototypes (fused rhs, no check)"
+    )
     ap.add_argument("--quick", action="store_true", help="tiny size for the test suite")
     a = ap.parse_args(argv)
     if a.quick:
@@ -266,6 +356,10 @@ def main(argv: list[str] | None = None) -> int:
                 cases[f"{key}|cvode {ls}"] = lambda p=p, y0=y0, ls=ls: relax(
                     p, y0, tol=STEADY_TOL, linsolver=ls, t_max=1e9
                 )
+                alone = cvode_alone(p, y0, ls, rr.t)
+                assert alone.nfev == rr.stats["nfev"], (alone.nfev, rr.stats)  # the same steps
+                info[f"{key}|cvode {ls} alone"] = {"steps": rr.stats["steps"], "t": rr.t}
+                cases[f"{key}|cvode {ls} alone"] = lambda p=p, y0=y0, ls=ls, t=rr.t: cvode_alone(p, y0, ls, t)
             sol = scipy_bdf(p, y0)
             assert sol.status == 1, sol.message
             t_ev = float(sol.t_events[0][0])
@@ -306,7 +400,9 @@ def main(argv: list[str] | None = None) -> int:
             ref_new = T.get(f"quarter|{s}|newton")
             methods = (["newton", "newton+setup", "pipeline"] if sym == "quarter" else []) + [
                 "cvode sparse",
+                "cvode sparse alone",
                 "cvode band",
+                "cvode band alone",
                 "scipy BDF",
                 "euler",
             ]
@@ -327,7 +423,9 @@ def main(argv: list[str] | None = None) -> int:
                     "newton+setup": "KINSOL Newton incl. NewtonPolisher()",
                     "pipeline": "SteadySolver().solve (CVODE + KINSOL)",
                     "cvode sparse": "CVODE relax, sparse (analytic J)",
+                    "cvode sparse alone": "  CVODE alone, no root fns (floor)",
                     "cvode band": "CVODE relax, band (DQ J)",
+                    "cvode band alone": "  CVODE alone, no root fns (floor)",
                     "scipy BDF": "scipy solve_ivp BDF, sparse J, event",
                     "euler": "explicit Euler, dt = 0.9 x 2/abs(lam_max)",
                 }[m]
@@ -376,6 +474,8 @@ def main(argv: list[str] | None = None) -> int:
             if ls == "sparse":
                 TARGETS[f"BDF/CVODE {s}"] = (T[q + "|cvode sparse"], T[q + "|scipy BDF"], r, r >= 10)
             tr.append([s, f"scipy BDF / CVODE relax ({ls})", f"{r:.3g}", ">= 10", "met" if r >= 10 else "NOT met"])
+            r = T[q + "|scipy BDF"] / T[q + f"|cvode {ls} alone"]
+            tr.append([s, f"  scipy BDF / CVODE alone ({ls}): the floor", f"{r:.3g}", "", ""])
         for ours, name in ((q + "|newton", "Newton"), (q + "|pipeline", "pipeline")):
             r = T[q + "|scipy BDF"] / T[ours]
             tr.append([s, f"scipy BDF / {name}", f"{r:.3g}", "", ""])
@@ -399,6 +499,9 @@ def main(argv: list[str] | None = None) -> int:
         rows.append(["Python callbacks + checks (sum)", fmt_time(py), f"{100 * py / tot:.0f}%"])
         print(f"start {s} ({info['quarter|' + s + '|newton']['iters']} Newton it.):")
         print(table(["part", "median", "share"], rows))
+    if a.prototypes:
+        print("\nPrototypes of model-code changes (relax, sparse; ratios of interleaved runs, medians):")
+        print(prototypes(problems, starts, a.rounds))
     print("\n" + clock.line())
     return 0
 
