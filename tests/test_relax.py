@@ -37,13 +37,14 @@ def reference_steps(problem: Problem, y0: np.ndarray, t_max: float, count: int) 
     return np.array(ts), np.array(ys)
 
 
-def first_steady(problem: Problem, y0: np.ndarray, ts: np.ndarray, ys: np.ndarray) -> int:
-    """Index of the first step whose mean velocity passes the prefilter and whose residual is <= TOL."""
+def first_steady(problem: Problem, y0: np.ndarray, ts: np.ndarray, ys: np.ndarray) -> tuple[int, np.ndarray]:
+    """Index of the first step whose mean velocity passes the prefilter and whose residual is <= TOL,
+    and which steps pass the prefilter."""
     t_prev, y_prev = np.concatenate([[0.0], ts[:-1]]), np.concatenate([y0[None], ys[:-1]])
-    bound = PREFILTER * TOL * problem.model.force_scale * (ts - t_prev)
-    ok = (np.abs(ys - y_prev).max(axis=1) <= bound) & (np.array([problem.residual(y) for y in ys]) <= TOL)
+    slow = np.abs(ys - y_prev).max(axis=1) <= PREFILTER * TOL * problem.model.force_scale * (ts - t_prev)
+    ok = slow & (np.array([problem.residual(y) for y in ys]) <= TOL)
     assert ok.any()
-    return int(np.argmax(ok))
+    return int(np.argmax(ok)), slow
 
 
 @pytest.fixture(scope="module")
@@ -60,13 +61,14 @@ def test_stops_on_the_first_steady_step_end_and_observes_every_step(below) -> No
     rr = relax(problem, y0, tol=TOL, t_max=1e9, observer=lambda t, y: seen.append((t, y.copy())))
     assert rr.status == "steady" and rr.residual == problem.residual(rr.y) <= TOL
     ts, ys = reference_steps(problem, y0, 1e9, rr.stats["steps"] + 5)
-    k = first_steady(problem, y0, ts, ys)
+    k, slow = first_steady(problem, y0, ts, ys)
     assert rr.stats["steps"] == k + 1 > 10
     assert rr.t == ts[k] and np.array_equal(rr.y, ys[k])  # the step's end itself, not an interpolant
     assert len(seen) == k + 1  # every internal step, once, in order
     assert np.array_equal([t for t, _ in seen], ts[: k + 1])
     assert all(np.array_equal(y, ys[i]) for i, (_, y) in enumerate(seen))
-    assert 0 < rr.stats["residual_checks"] < rr.stats["steps"]  # behind the prefilter
+    # behind the prefilter, and the lower bound (|dy/dt| of the unknown that moved most) spares most of the rest
+    assert 1 <= rr.stats["residual_checks"] < slow[: k + 1].sum() // 2
     plain = relax(problem, y0, tol=TOL, t_max=1e9, events=False)
     assert plain.t == rr.t and np.array_equal(plain.y, rr.y)
 

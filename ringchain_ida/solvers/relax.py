@@ -195,7 +195,12 @@ class _Steps:
         self.problem, self.tracker, self.observer = problem, tracker, observer
         self.tol, self.t_max, self.max_steps = tol, t_max, max_steps
         self.n_events = (tracker.n if tracker is not None else 0) + 1
-        self.fprefilter = PREFILTER * tol * problem.model.force_scale
+        self.force_scale = problem.model.force_scale
+        self.fprefilter = PREFILTER * tol * self.force_scale
+        d = problem.dofs
+        self._rows = d.rows if problem.links is None else None  # dy_k/dt is force row rows[k] (3 m + c)
+        self._shared = np.zeros(d.n, bool)
+        self._shared[d.share_k] = True
         self._d = np.empty_like(y0)
         self.t, self.y = 0.0, y0  # the last step end (or root state after a pass): the prefilter's reference
         self.pending: tuple[float, np.ndarray, np.ndarray] | None = None  # (t, y, r) not yet committed
@@ -211,22 +216,25 @@ class _Steps:
         if t > self.t:  # a new step end
             self.commit()
             y = y.copy()  # CVODE's buffer
-            r = self.problem.full(y)
+            r = self.problem.full(y) if tracker is not None else None
             if tracker is not None:
                 ev[:-1] = tracker.values(y, r)
             self.steps += 1
-            self.stop = -1.0 if self._ends(t, y) else 1.0
+            self.stop = -1.0 if self._ends(t, y, r) else 1.0
             self.t, self.y, self.pending = t, y, (t, y, r)
         elif tracker is not None:
             ev[:-1] = tracker.values(y)
         ev[-1] = self.stop if t == self.t else 1.0
 
-    def _ends(self, t: float, y: np.ndarray) -> bool:
-        """The steady criterion (behind the prefilter), t_max or max_steps at the step end (t, y)."""
+    def _ends(self, t: float, y: np.ndarray, r: np.ndarray | None) -> bool:
+        """The steady test (behind the prefilter), t_max or max_steps at the step end (t, y); r: full(y) or None."""
         # The step's mean velocity |y - y_prev| / h bounds the residual within a factor PREFILTER as the
-        # state settles; only then is the residual itself evaluated (one right-hand side per check).
+        # state settles; only then is the residual itself evaluated (one right-hand side per check), unless
+        # the unknown that moved most already has |dy/dt| above tol (a lower bound of the residual).
         d = self._d
-        if np.abs(np.subtract(y, self.y, out=d), out=d).max() <= self.fprefilter * (t - self.t):
+        if np.abs(np.subtract(y, self.y, out=d), out=d).max() <= self.fprefilter * (t - self.t) and not self._above(
+            y, r, d
+        ):
             self.checks += 1
             self.checked = (y, self.problem.residual(y))
             if self.checked[1] <= self.tol:
@@ -239,6 +247,19 @@ class _Steps:
             self.reason = "max_steps"
             return True
         return False
+
+    def _above(self, y: np.ndarray, r: np.ndarray | None, d: np.ndarray) -> bool:
+        """|dy/dt| / force_scale > tol at the unknown k of largest |y - y_prev| (d), from the model's forces at
+        its particle alone: then the residual is above tol too.  Only where dy/dt is the force row of each
+        unknown (no links; a glued pair's shared unknown is never k)."""
+        if self._rows is None:
+            return False
+        k = int(np.argmax(d))
+        if self._shared[k]:
+            return False
+        row = int(self._rows[k])
+        f = self.problem.model.forces(self.problem.full(y) if r is None else r, np.array([row // 3]))
+        return abs(float(f[0, row % 3])) / self.force_scale > self.tol
 
     def commit(self) -> None:
         """The pending step end is a step of the trajectory: observer, the rule's memory."""
@@ -258,7 +279,8 @@ class _Steps:
         is dropped: CVODE's next root-function call there is a new step.
         """
         self.pending = None
-        self.tracker.accept(self.problem.full(y))
-        ends = self._ends(t, y)
+        r = self.problem.full(y)
+        self.tracker.accept(r)
+        ends = self._ends(t, y, r)
         self.t, self.y, self.stop = t, y, (-1.0 if ends else 1.0)
         return ends
