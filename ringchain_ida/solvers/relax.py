@@ -203,6 +203,7 @@ class _Steps:
         self._shared[d.share_k] = True
         self._d = np.empty_like(y0)
         self.t, self.y = 0.0, y0  # the last step end (or root state after a pass): the prefilter's reference
+        self.before = (self.t, self.y)  # the one before (a pass's root lies between the two)
         self.pending: tuple[float, np.ndarray, np.ndarray] | None = None  # (t, y, r) not yet committed
         self.stop = 1.0  # the stop function's value at self.t
         self.checked: tuple[np.ndarray | None, float] = (None, 0.0)  # the last residual evaluated, and where
@@ -221,6 +222,7 @@ class _Steps:
                 ev[:-1] = tracker.values(y, r)
             self.steps += 1
             self.stop = -1.0 if self._ends(t, y, r) else 1.0
+            self.before = (self.t, self.y)
             self.t, self.y, self.pending = t, y, (t, y, r)
         elif tracker is not None:
             ev[:-1] = tracker.values(y)
@@ -281,6 +283,7 @@ class _Steps:
         self.pending = None
         r = self.problem.full(y)
         self.tracker.accept(r)
+        self.t, self.y = self.before  # the prefilter's reference: the step's start
         ends = self._ends(t, y, r)
         self.t, self.y, self.stop = t, y, (-1.0 if ends else 1.0)
         return ends
