@@ -132,7 +132,15 @@ def _structure(
     indptr = np.searchsorted(pc, np.arange(n + 1))
     pattern = sp.csc_matrix((np.ones(ukey.size), pr.astype(np.int32), indptr.astype(np.int32)), shape=(n, n))
     gather = np.where(keep, col_of, n)  # y extended by one 0: fixed coordinates read it
+    # The coordinates that the forces at ``particles`` read (their stencil): the only ones the
+    # right-hand side needs of r (a quarter of r in the quarter symmetry).
+    near = np.unique(model.neighbours()[:, particles])
+    closure = (3 * near[:, None] + np.arange(3)[None, :]).reshape(-1)
     return dict(
+        closure=closure,
+        closure_gather=gather[closure],
+        closure_sign=sign_of[closure],
+        identity=np.arange(int(ukey.size), dtype=np.intp),
         rows=rows,
         col_of=col_of,
         sign_of=sign_of,
@@ -208,6 +216,8 @@ class DofMap:
     share_k: np.ndarray = field(default_factory=lambda: np.zeros(0, int), repr=False)  # shared unknowns
     share_rows: np.ndarray = field(default_factory=lambda: np.zeros(0, int), repr=False)  # their 2nd rows
     share_local: np.ndarray = field(default_factory=lambda: np.zeros(0, int), repr=False)
+    _buf: np.ndarray | None = field(default=None, repr=False, compare=False)  # ``state``'s buffer
+    _b_closure: np.ndarray | None = field(default=None, repr=False, compare=False)
 
     @property
     def n(self) -> int:
@@ -292,8 +302,35 @@ class DofMap:
         if blocks.shape[1] == self.N and self.particles.size != self.N:
             blocks = blocks[:, self.particles]
         st = self._st
-        vals = blocks.reshape(-1)[st["jac_src"]] * st["jac_w"]
-        return np.bincount(st["jac_slot"], weights=vals, minlength=st["n_slots"])
+        out = np.empty(st["n_slots"])
+        self.jacobian_into(blocks, out, st["identity"])
+        return out
+
+    def jacobian_into(self, blocks: np.ndarray, out: np.ndarray, dest: np.ndarray) -> None:
+        """Write S J A into ``out``: CSC entry k (of ``pattern``) at out[dest[k]], every other entry 0.
+
+        ``blocks``: ``jacobian_blocks`` at ``particles``.  One compiled pass (``kernels.scatter_blocks``);
+        with dest the band positions of the entries it fills a SUNDIALS band matrix in place.
+        """
+        st = self._st
+        kernels.scatter_blocks(np.ascontiguousarray(blocks), st["jac_src"], st["jac_w"], st["jac_slot"], dest, out)
+
+    def state(self, y: np.ndarray) -> np.ndarray:
+        """r = A y + b (N, 3) where the forces at ``particles`` read it (their stencil), in a buffer
+        that the next call overwrites: for right-hand sides, not to keep.  Elsewhere the buffer holds
+        the first y's state."""
+        buf = self._buf
+        if buf is None:
+            buf = self._buf = self.full(y)
+            return buf
+        st = self._st
+        cl = st["closure"]
+        if self._b_closure is None:
+            self._b_closure = self.b[cl]
+        kernels.gather_into(
+            buf.reshape(-1), cl, self._b_closure, st["closure_sign"], st["closure_gather"], np.asarray(y, float)
+        )
+        return buf
 
     def bandwidths(self) -> tuple[int, int]:
         """Lower and upper bandwidth (ml, mu) of S J A in this ordering."""

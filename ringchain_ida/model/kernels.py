@@ -98,20 +98,23 @@ def chain_blocks(
             u = (d0 / nd, d1 / nd, d2 / nd)
             s = sign[m] if twist else 1.0
             ex, ez, rho, rho2 = _normal(r, m, twist, s)
-            w = (-ez * u[1], ez * u[0] - ex * u[2], ex * u[1])  # e x u (e_y = 0)
+            w0, w1, w2 = -ez * u[1], ez * u[0] - ex * u[2], ex * u[1]  # e x u (e_y = 0)
             a = -P / nd
-            dg = np.empty((3, 3))
+            # dg = -(e x u) u^T + [e]_x-type terms (scalars: no per-particle allocation)
             for i in range(3):
+                wi = w0 if i == 0 else (w1 if i == 1 else w2)
                 for j in range(3):
-                    dg[i, j] = -w[i] * u[j]
-            dg[0, 1] -= ez
-            dg[1, 0] += ez
-            dg[1, 2] -= ex
-            dg[2, 1] += ex
-            for i in range(3):
-                for j in range(3):
-                    B[1, k, i, j] += dg[i, j] * a
-                    B[2, k, i, j] -= dg[i, j] * a
+                    g = -wi * u[j]
+                    if i == 0 and j == 1:
+                        g -= ez
+                    elif i == 1 and j == 0:
+                        g += ez
+                    elif i == 1 and j == 2:
+                        g -= ex
+                    elif i == 2 and j == 1:
+                        g += ex
+                    B[1, k, i, j] += g * a
+                    B[2, k, i, j] -= g * a
             if twist and rho > 0.0:
                 x, z = r[m, 0], r[m, 2]
                 r3 = rho**3
@@ -140,3 +143,24 @@ def gather_state(b: np.ndarray, sign: np.ndarray, index: np.ndarray, y: np.ndarr
         j = index[k]
         out[k] = b[k] + sign[k] * y[j] if j < n else b[k]
     return out
+
+
+@njit(cache=True, fastmath=False)
+def gather_into(out: np.ndarray, at: np.ndarray, b: np.ndarray, sign: np.ndarray, index: np.ndarray, y: np.ndarray) -> None:
+    """out[at[k]] = b[k] + sign[k] * y[index[k]] (index[k] = y.size: b[k] alone), in place."""
+    n = y.shape[0]
+    for k in range(at.shape[0]):
+        j = index[k]
+        out[at[k]] = b[k] + sign[k] * y[j] if j < n else b[k]
+
+
+@njit(cache=True, fastmath=False)
+def scatter_blocks(
+    blocks: np.ndarray, src: np.ndarray, w: np.ndarray, slot: np.ndarray, dest: np.ndarray, out: np.ndarray
+) -> None:
+    """out = 0, then out[dest[slot[e]]] += w[e] * blocks.flat[src[e]]: S J A's entries summed into their
+    storage positions (CSC data with dest = identity, or a band matrix's column-major storage)."""
+    flat = blocks.reshape(-1)
+    out[:] = 0.0
+    for e in range(src.shape[0]):
+        out[dest[slot[e]]] += w[e] * flat[src[e]]

@@ -140,7 +140,7 @@ class Problem:
 
     def free_motion(self, y: np.ndarray) -> np.ndarray:
         """S f(A y + b): the motion of the unknowns without the links (the 'free motion')."""
-        return self.dofs.reduce_forces(self.model.forces(self.full(y), self.dofs.particles))
+        return self.dofs.reduce_forces(self.model.forces(self.dofs.state(y), self.dofs.particles))
 
     def rhs(self, y: np.ndarray) -> np.ndarray:
         """dy/dt = S f(A y + b), projected onto the links if there are any."""
@@ -149,7 +149,17 @@ class Problem:
 
     def jac(self, y: np.ndarray) -> np.ndarray:
         """CSC data of d(dy/dt)/dy on ``self.pattern`` (S J A without links)."""
-        return self.jac_at(self.full(y))
+        return self.jac_at(self.dofs.state(y) if self.links is None else self.full(y))
+
+    def jac_into(self, y: np.ndarray, out: np.ndarray, dest: np.ndarray) -> None:
+        """The Jacobian written in place: CSC entry k of ``jac(y)`` at out[dest[k]], the rest of out 0
+        (e.g. straight into a SUNDIALS band matrix's storage)."""
+        if self.links is None:
+            blocks = self.model.jacobian_blocks(self.dofs.state(y), self.dofs.particles)
+            self.dofs.jacobian_into(blocks, out, dest)
+        else:
+            out[:] = 0.0
+            out[dest] = self.jac(y)
 
     def jac_at(self, r: np.ndarray) -> np.ndarray:
         """CSC data of the Jacobian at the full state r (for a sector, r is the symmetric state)."""

@@ -68,14 +68,13 @@ class NewtonPolisher:
             u = core.N_VGetArrayPointer(uv)
             f = self.problem.rhs(u)
             core.N_VGetArrayPointer(fv)[:] = f
-            self._last_u[:], self._last_f[:] = u, f  # the final residual without another rhs call
+            self._last_u[:] = u  # the final residual without another rhs call
+            self._last_f = f
             return 0
 
         def jacfn(uv, fv, J, _ud, _t1, _t2):
             self.njev += 1
-            data = core.SUNBandMatrix_Data(J)
-            data[:] = 0.0
-            data[self._band_index] = self.problem.jac(core.N_VGetArrayPointer(uv))
+            self.problem.jac_into(core.N_VGetArrayPointer(uv), core.SUNBandMatrix_Data(J), self._band_index)
             return 0
 
         self._sysfn, self._jacfn = sysfn, jacfn
@@ -93,6 +92,8 @@ class NewtonPolisher:
             if flag < 0:
                 raise SolverError("polish (KINSOL)", flag, f"{name} failed")
         self.strategy = kinsol.KIN_LINESEARCH if line_search else kinsol.KIN_NONE
+        self.step = core.N_VNew_Serial(n, self.ctx)  # the extra step's solution and right-hand side
+        self.minus_f = core.N_VNew_Serial(n, self.ctx)
         self.uscale = core.N_VNew_Serial(n, self.ctx)
         self.fscale = core.N_VNew_Serial(n, self.ctx)
         self._set_scales()
@@ -155,16 +156,19 @@ class NewtonPolisher:
 
         Near a fold the Jacobian is nearly singular and a residual at ``ftol`` still moves the
         state by ftol / lambda_min; this step removes that.  Kept only if it lowers the residual.
+        The step is KINSOL's full Newton step y - J(y)^-1 f(y), taken here with the same band
+        solver: one Jacobian, one LU and one rhs (f(y) is the last one KINSOL evaluated).
         """
-        ua = core.N_VGetArrayPointer(self.u)
-        ua[:] = y
-        kinsol.KINSetFuncNormTol(self.mem, max(1e-3 * res, 1e-15))
-        kinsol.KINSetNumMaxIters(self.mem, 1)
-        try:
-            kinsol.KINSol(self.mem, self.u, kinsol.KIN_NONE, self.uscale, self.fscale)
-        finally:
-            kinsol.KINSetFuncNormTol(self.mem, self.ftol)
-            kinsol.KINSetNumMaxIters(self.mem, self.max_iters)
-        y2 = core.N_VGetArrayPointer(self.u).copy()
-        res2 = self.problem.residual(y2)
+        f = self._last_f if np.array_equal(y, self._last_u) else self.problem.rhs(y)
+        self.njev += 1
+        self.problem.jac_into(y, core.SUNBandMatrix_Data(self.A), self._band_index)
+        if core.SUNLinSolSetup(self.LS, self.A):
+            return y, res
+        np.negative(f, out=core.N_VGetArrayPointer(self.minus_f))
+        if core.SUNLinSolSolve(self.LS, self.A, self.step, self.minus_f, 0.0):
+            return y, res
+        y2 = y + core.N_VGetArrayPointer(self.step)
+        self.nfev += 1
+        f2 = self.problem.rhs(y2)
+        res2 = float(np.max(np.abs(f2)) / self.problem.model.force_scale)
         return (y2, res2) if res2 < res else (y, res)
