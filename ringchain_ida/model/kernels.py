@@ -146,7 +146,9 @@ def gather_state(b: np.ndarray, sign: np.ndarray, index: np.ndarray, y: np.ndarr
 
 
 @njit(cache=True, fastmath=False)
-def gather_into(out: np.ndarray, at: np.ndarray, b: np.ndarray, sign: np.ndarray, index: np.ndarray, y: np.ndarray) -> None:
+def gather_into(
+    out: np.ndarray, at: np.ndarray, b: np.ndarray, sign: np.ndarray, index: np.ndarray, y: np.ndarray
+) -> None:
     """out[at[k]] = b[k] + sign[k] * y[index[k]] (index[k] = y.size: b[k] alone), in place."""
     n = y.shape[0]
     for k in range(at.shape[0]):
