@@ -112,35 +112,35 @@ def _structure(
     rows = 3 * reps[free_rc[:, 0]] + free_rc[:, 1]
     share_rows = np.array([3 * q + c for q, c, _ in shares], int)
     share_k = np.array([col_index[rep_of[p], c] for _, c, p in shares], int)
-    particles = np.unique(np.concatenate([rows // 3, share_rows // 3]))
+    owner = np.zeros(N, bool)
+    owner[rows // 3] = True
+    owner[share_rows // 3] = True
+    particles = np.flatnonzero(owner)  # sorted
     local = np.searchsorted(particles, rows // 3) * 3 + rows % 3
     share_local = np.searchsorted(particles, share_rows // 3) * 3 + share_rows % 3
     # The sparse map from the Jacobian blocks of the active particles to S J A (CSC order).
-    frow, fcol = full_pattern(model.neighbours(), particles)
-    row_inv = -np.ones(3 * N, int)
+    row_inv = -np.ones(3 * N, np.intp)
     row_inv[rows] = np.arange(n)
     row_w = np.ones(3 * N)
     if shares:  # a shared unknown's equation is the mean of its two rows
         row_inv[share_rows] = share_k
         row_w[share_rows] = row_w[rows[share_k]] = 0.5
-    k, l = row_inv[frow], col_of[fcol]
-    ok = (k >= 0) & (l >= 0)
-    src = np.flatnonzero(ok)
-    k, l, w = k[ok], l[ok], sign_of[fcol[ok]] * row_w[frow[ok]]
-    ukey, slot = np.unique(l * n + k, return_inverse=True)
-    pr, pc = ukey % n, ukey // n
-    indptr = np.searchsorted(pc, np.arange(n + 1))
-    pattern = sp.csc_matrix((np.ones(ukey.size), pr.astype(np.int32), indptr.astype(np.int32)), shape=(n, n))
+    nbr = np.ascontiguousarray(model.neighbours(), dtype=np.intp)
+    src, k, l, w = kernels.block_entries(nbr, particles, row_inv, np.asarray(col_of, np.intp), sign_of, row_w)
+    slot, indptr, indices = kernels.csc_slots(k, l, n)
+    pattern = sp.csc_matrix((np.ones(indices.size), indices, indptr), shape=(n, n))
     gather = np.where(keep, col_of, n)  # y extended by one 0: fixed coordinates read it
     # The coordinates that the forces at ``particles`` read (their stencil): the only ones the
     # right-hand side needs of r (a quarter of r in the quarter symmetry).
-    near = np.unique(model.neighbours()[:, particles])
+    read = np.zeros(N, bool)
+    read[nbr[:, particles]] = True
+    near = np.flatnonzero(read)
     closure = (3 * near[:, None] + np.arange(3)[None, :]).reshape(-1)
     return dict(
         closure=closure,
         closure_gather=gather[closure],
         closure_sign=sign_of[closure],
-        identity=np.arange(int(ukey.size), dtype=np.intp),
+        identity=np.arange(indices.size, dtype=np.intp),
         rows=rows,
         col_of=col_of,
         sign_of=sign_of,
@@ -151,10 +151,10 @@ def _structure(
         b_src=b_src,
         b_sign=b_sign,
         gather=gather,
-        jac_slot=slot.astype(np.intp),
-        jac_src=src.astype(np.intp),
+        jac_slot=slot,
+        jac_src=src,
         jac_w=w,
-        n_slots=int(ukey.size),
+        n_slots=int(indices.size),
         share_k=share_k,
         share_rows=share_rows,
         share_local=share_local,

@@ -166,3 +166,89 @@ def scatter_blocks(
     out[:] = 0.0
     for e in range(src.shape[0]):
         out[dest[slot[e]]] += w[e] * flat[src[e]]
+
+
+@njit(cache=True, fastmath=False)
+def block_entries(
+    nbr: np.ndarray,
+    particles: np.ndarray,
+    row_inv: np.ndarray,
+    col_of: np.ndarray,
+    sign_of: np.ndarray,
+    row_w: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The entries of ``jacobian_blocks`` (S, n, 3, 3) at ``particles`` that S J A keeps, in flat order:
+    (flat index, unknown row k, unknown column l, weight sign_of[col] * row_w[row])."""
+    S = nbr.shape[0]
+    n = particles.shape[0]
+    cnt = 0  # first pass: how many
+    for s in range(S):
+        for p in range(n):
+            m, q = particles[p], nbr[s, particles[p]]
+            for i in range(3):
+                if row_inv[3 * m + i] >= 0:
+                    for j in range(3):
+                        if col_of[3 * q + j] >= 0:
+                            cnt += 1
+    src = np.empty(cnt, np.intp)
+    kk = np.empty(cnt, np.intp)
+    ll = np.empty(cnt, np.intp)
+    ww = np.empty(cnt)
+    cnt = 0
+    for s in range(S):
+        for p in range(n):
+            m = particles[p]
+            q = nbr[s, m]
+            for i in range(3):
+                k = row_inv[3 * m + i]
+                if k < 0:
+                    continue
+                for j in range(3):
+                    l = col_of[3 * q + j]
+                    if l < 0:
+                        continue
+                    src[cnt] = ((s * n + p) * 3 + i) * 3 + j
+                    kk[cnt] = k
+                    ll[cnt] = l
+                    ww[cnt] = sign_of[3 * q + j] * row_w[3 * m + i]
+                    cnt += 1
+    return src, kk, ll, ww
+
+
+@njit(cache=True, fastmath=False)
+def csc_slots(k: np.ndarray, l: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Entries (k[e], l[e]) of an n x n matrix, duplicates summed: the position (slot) of each in CSC
+    order (columns, then rows, ascending), with the pattern's indptr and row indices.  O(entries + n):
+    a counting sort by column, then an insertion sort of each (short) column."""
+    ne = k.shape[0]
+    start = np.zeros(n + 1, np.intp)
+    for e in range(ne):
+        start[l[e] + 1] += 1
+    for c in range(n):
+        start[c + 1] += start[c]
+    fill = start[:-1].copy()
+    order = np.empty(ne, np.intp)
+    for e in range(ne):
+        order[fill[l[e]]] = e
+        fill[l[e]] += 1
+    slot = np.empty(ne, np.intp)
+    indices = np.empty(ne, np.int32)
+    indptr = np.zeros(n + 1, np.int32)
+    ns = 0
+    for c in range(n):
+        a, b = start[c], start[c + 1]
+        for x in range(a + 1, b):  # sort the column's entries by row (stable)
+            e = order[x]
+            y = x - 1
+            while y >= a and k[order[y]] > k[e]:
+                order[y + 1] = order[y]
+                y -= 1
+            order[y + 1] = e
+        for x in range(a, b):
+            e = order[x]
+            if x == a or k[e] != k[order[x - 1]]:
+                indices[ns] = k[e]
+                ns += 1
+            slot[e] = ns - 1
+        indptr[c + 1] = ns
+    return slot, indptr, indices[:ns].copy()
