@@ -7,7 +7,7 @@ is row N/2.  Particle m sits at angle theta_m = 2 pi m / N on the initial circle
 
 The stencil is m, m + 1, m - 1 (mod N): the Jacobian is cyclic block-tridiagonal and
 banded in the interleaved order 1, N, 2, N-1, ...  A subclass supplies the vector e
-of the pressure term (``TWISTED_PRESSURE``: e_z or e_t) and its own pins (``_model_pins``).
+of the pressure term (``TWISTED_PRESSURE``: e_z or e_t) and its own pins (``_model_pin_mask``, ``_model_pin_values``).
 
 Optional bending (``kappa`` > 0, not in the paper; docs/bilayer.md section 2): the discrete
 curvature energy (kappa/2) sum |r_{m+1} - 2 r_m + r_{m-1}|^2 / a0^3 of ``bending``, with a0 the
@@ -30,6 +30,7 @@ from . import bending, geometry, kernels, theory
 from .base import Model, ParameterError
 
 _NO_SIGN = np.ones(1)
+_PIN_MASKS: dict[tuple, np.ndarray] = {}  # RingChain._pin_mask
 
 
 @functools.lru_cache(maxsize=64)
@@ -233,35 +234,68 @@ class RingChain(Model):
         return [0, self.N // 2]
 
     def pins(self, constraints: Any) -> tuple[np.ndarray, np.ndarray]:
-        """Frozen coordinates: the model's own (``_model_pins``), the contact holds, fixed X.
+        """Frozen coordinates: the model's own (``_model_pin_mask``), the contact holds, fixed X.
 
         The pair hold puts both forced particles on the axis, x = 0 (and z = 0), where the
         mirror symmetries make that their meeting point; where they do not (symmetry "half"
         or "none") the pair is glued instead (``shares``).  A site contact holds its particle
-        (and its mirror images) at x = z = 0 with y free.
+        (and its mirror images) at x = z = 0 with y free.  The mask is cached (read-only) per
+        everything it depends on (``_pin_mask``); the values are computed on every call.
         """
         N = self.N
-        mask = np.zeros((N, 3), bool)
         vals = np.zeros((N, 3))
-        self._model_pins(constraints, mask, vals)
+        self._model_pin_values(constraints, vals)  # first: it validates the constraints
+        mask = self._pin_mask(constraints)
+        if constraints.fixed_X is not None:  # x_1 = -x_{N/2+1} = X, y = z = 0
+            pair = self.pair
+            vals[pair] = 0.0
+            vals[0, 0], vals[N // 2, 0] = constraints.fixed_X, -constraints.fixed_X
+        return mask, vals
+
+    def _pin_mask(self, constraints: Any) -> np.ndarray:
+        """The pinned coordinates (N, 3) under ``constraints``, cached read-only: keyed on the sites,
+        stencil and symmetry group (``structure_key``), the clamp rule, the symmetry, the pair hold,
+        the held sites and whether X is fixed: everything the mask depends on."""
+        sites = tuple(sorted(c.sites[0] for c in getattr(constraints, "contacts", ()) if c.kind == "site"))
+        key = (
+            self.structure_key(),
+            self.clamp_rule,
+            constraints.symmetry,
+            bool(constraints.hold),
+            self._pair_glued(constraints),
+            sites,
+            constraints.fixed_X is not None,
+        )
+        mask = _PIN_MASKS.get(key)
+        if mask is not None:
+            return mask
+        N = self.N
+        mask = np.zeros((N, 3), bool)
+        self._model_pin_mask(constraints, mask)
         pair = self.pair
         if constraints.hold and not self._pair_glued(constraints):  # the pair on the axis: x = 0 (and z = 0)
             mask[pair, 0] = True
             mask[pair, 2] = True
-        sites = [c.sites[0] for c in getattr(constraints, "contacts", ()) if c.kind == "site"]
         if sites:
             _, group = self.symmetry_group(constraints.symmetry)
             images = np.unique([g[0][m] for g in group for m in sites])
             mask[images, 0] = True
             mask[images, 2] = True
-        if constraints.fixed_X is not None:  # x_1 = -x_{N/2+1} = X, y = z = 0
+        if constraints.fixed_X is not None:
             mask[pair] = True
-            vals[pair] = 0.0
-            vals[0, 0], vals[N // 2, 0] = constraints.fixed_X, -constraints.fixed_X
-        return mask, vals
+        mask.flags.writeable = False
+        if len(_PIN_MASKS) >= 64:
+            _PIN_MASKS.pop(next(iter(_PIN_MASKS)))
+        _PIN_MASKS[key] = mask
+        return mask
 
     @abstractmethod
-    def _model_pins(self, constraints: Any, mask: np.ndarray, vals: np.ndarray) -> None: ...
+    def _model_pin_mask(self, constraints: Any, mask: np.ndarray) -> None:
+        """Mark the model's own pinned coordinates (planar: every z; twist: the clamps of Eq. 7)."""
+
+    @abstractmethod
+    def _model_pin_values(self, constraints: Any, vals: np.ndarray) -> None:
+        """Write the values of the model's own pins (and check the constraints it needs)."""
 
     def _pair_glued(self, constraints: Any) -> bool:
         """The pair hold glues the pair (shared coordinates) rather than pinning it at x = 0: when

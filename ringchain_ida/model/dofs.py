@@ -161,8 +161,16 @@ def _structure(
     )
 
 
-def _canonical_sector(model: Model, symmetry: str, sector: tuple[int, int]) -> tuple[int, int]:
-    """The listed sector of ``symmetry`` with the same characters on its elements as ``sector``."""
+_SECTORS: dict[tuple, tuple[int, int]] = {}
+
+
+def _canonical_sector(model: Model, skey: tuple, symmetry: str, sector: tuple[int, int]) -> tuple[int, int]:
+    """The listed sector of ``symmetry`` with the same characters on its elements as ``sector``
+    (cached per ``skey`` = ``model.structure_key()``, which fixes the symmetry group)."""
+    key = (skey, symmetry, sector)
+    out = _SECTORS.get(key)
+    if out is not None:
+        return out
     _, group = model.symmetry_group(symmetry)
 
     def chars(s: tuple[int, int]) -> tuple[int, ...]:
@@ -171,7 +179,10 @@ def _canonical_sector(model: Model, symmetry: str, sector: tuple[int, int]) -> t
     want = chars(sector)
     for s in model.sectors(symmetry):
         if chars(s) == want:
-            return s
+            if len(_SECTORS) >= 256:
+                _SECTORS.clear()
+            _SECTORS[key] = tuple(s)
+            return _SECTORS[key]
     raise ValueError(f"sector {sector} is not a sector of symmetry {symmetry!r}")
 
 
@@ -237,17 +248,21 @@ class DofMap:
         shares = tuple(tuple(int(v) for v in s) for s in shares)
         pin_mask = np.zeros((N, 3), bool) if pin_mask is None else np.asarray(pin_mask, bool)
         pin_values = np.zeros((N, 3)) if pin_values is None else np.asarray(pin_values, float)
-        sector = _canonical_sector(model, symmetry, tuple(sector))
-        key = (model.structure_key(), symmetry, pin_mask.tobytes(), tuple(sector), shares)
+        skey = model.structure_key()
+        sector = _canonical_sector(model, skey, symmetry, tuple(sector))
+        key = (skey, symmetry, pin_mask.shape, pin_mask.tobytes(), sector, shares)
         st = _STRUCTURES.get(key)
         if st is None:
-            st = _structure(model, symmetry, pin_mask, tuple(sector), shares)
+            st = _structure(model, symmetry, pin_mask, sector, shares)
+            src = st["b_src"]
+            st["b_at"] = np.flatnonzero(src >= 0)  # the coordinates b fills, from the representatives' pins
+            st["b_from"], st["b_at_sign"] = src[st["b_at"]], st["b_sign"][st["b_at"]]
             if len(_STRUCTURES) >= _MAX_CACHED:
                 _STRUCTURES.pop(next(iter(_STRUCTURES)))
             _STRUCTURES[key] = st
         vals = pin_values[st["reps"]].reshape(-1)
-        src = st["b_src"]
-        b = np.where(src >= 0, st["b_sign"] * vals[np.maximum(src, 0)], 0.0)
+        b = np.zeros(3 * N)
+        b[st["b_at"]] = st["b_at_sign"] * vals[st["b_from"]]
         return cls(
             N,
             symmetry,

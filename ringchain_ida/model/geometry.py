@@ -35,12 +35,17 @@ def clamp_mask(N: int, rule: str = "symmetric") -> np.ndarray:
     raise ValueError(f"clamp rule must be one of {CLAMP_RULES}, got {rule!r}")
 
 
-def clamp_positions(r0: np.ndarray, phi0: float) -> np.ndarray:
-    """Eq. (7): x = x0 cos(phi0), z = +/- x0 sin(phi0), y = y0 (+ at the top, - at the bottom)."""
+def clamp_positions(r0: np.ndarray, phi0: float, sites: np.ndarray | None = None) -> np.ndarray:
+    """Eq. (7): x = x0 cos(phi0), z = +/- x0 sin(phi0), y = y0 (+ at the top, - at the bottom).
+
+    ``sites``: only those rows of r0 (the clamped ones), in their order; all if None.
+    """
     N = r0.shape[0]
+    m = np.arange(N) if sites is None else np.asarray(sites)
+    if sites is not None:
+        r0 = np.asarray(r0)[m]
     r = np.array(r0, float)
-    top = np.arange(N) < N // 2
-    sgn = np.where(top, 1.0, -1.0)
+    sgn = np.where(m < N // 2, 1.0, -1.0)
     r[:, 0] = r0[:, 0] * np.cos(phi0)
     r[:, 2] = sgn * r0[:, 0] * np.sin(phi0)
     return r

@@ -42,8 +42,11 @@ class PlanarChain(RingChain):
         mirror-symmetric states; blind to the translations of the full space)."""
         return 0.5 * abs(float(r[0, 0] - r[self.N // 2, 0]))
 
-    def _model_pins(self, constraints: Any, mask: np.ndarray, vals: np.ndarray) -> None:
+    def _model_pin_mask(self, constraints: Any, mask: np.ndarray) -> None:
         mask[:, 2] = True  # z = 0 (Eqs. 1-6)
+
+    def _model_pin_values(self, constraints: Any, vals: np.ndarray) -> None:
+        pass  # z = 0
 
     def _pair_glued(self, constraints: Any) -> bool:
         return constraints.symmetry in ("half", "none")

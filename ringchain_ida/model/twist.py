@@ -9,6 +9,7 @@ its contact point slides along the bond); a particle by x = z = 0 with y free.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 from typing import Any
@@ -31,6 +32,14 @@ BOND_Q = np.array([[0.0, 0.0, 0.0, 1.0], [0.0, 0.0, -1.0, 0.0], [0.0, -1.0, 0.0,
 def wrap(a):
     """Angles into [-pi, pi)."""
     return (np.asarray(a) + math.pi) % TWO_PI - math.pi
+
+
+@functools.lru_cache(maxsize=64)
+def clamp_sites(N: int, rule: str) -> np.ndarray:
+    """The clamped particles of Eq. (7) (``geometry.clamp_mask``) as sorted indices, cached read-only."""
+    m = np.flatnonzero(geometry.clamp_mask(N, rule))
+    m.flags.writeable = False
+    return m
 
 
 def pressure_sign(N: int) -> np.ndarray:
@@ -56,7 +65,10 @@ class TwistChain(RingChain):
         if self.N % 4:
             raise ParameterError(f"N must be divisible by 4 for the twist problem, got {self.N}")
 
-    def _model_pins(self, constraints: Any, mask: np.ndarray, vals: np.ndarray) -> None:
+    def _model_pin_mask(self, constraints: Any, mask: np.ndarray) -> None:
+        mask[clamp_sites(self.N, self.clamp_rule)] = True
+
+    def _model_pin_values(self, constraints: Any, vals: np.ndarray) -> None:
         if constraints.clamp_ref is None:
             raise ParameterError("the twist problem needs clamp_ref (the F=0 spheroid)")
         if self.clamp_rule != "symmetric" and constraints.symmetry != "none":
@@ -64,9 +76,8 @@ class TwistChain(RingChain):
                 f"clamp_rule {self.clamp_rule!r} breaks the mirror symmetry: "
                 "use the full-ring unknowns (solver.symmetry: none)"
             )
-        cm = geometry.clamp_mask(self.N, self.clamp_rule)
-        mask[cm] = True
-        vals[cm] = geometry.clamp_positions(np.asarray(constraints.clamp_ref), self.phi0)[cm]
+        cm = clamp_sites(self.N, self.clamp_rule)
+        vals[cm] = geometry.clamp_positions(np.asarray(constraints.clamp_ref), self.phi0, cm)
 
     def contact_geometry(self, constraints: Any) -> ContactGeometry:
         return AxisGeometry(self, constraints)
