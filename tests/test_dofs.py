@@ -172,6 +172,39 @@ def test_reduce_jacobian_is_S_J_A():
         assert np.abs(M.toarray() - dense).max() < 1e-14 * np.abs(dense).max()
 
 
+@pytest.mark.parametrize("twist", [False, True])
+@pytest.mark.parametrize("symmetry", ["quarter", "half", "none"])
+def test_fused_jacobian_equals_blocks_then_scatter(symmetry, twist):
+    """The chain's fused kernel (``jacobian_into``) gives exactly the blocks' scatter, in any storage
+    order (here: a reversed, spread-out one), with every other entry of the output zeroed."""
+    N = 32
+    rng = np.random.default_rng(5)
+    model = ring_chain(N=N, K=1.0, P=0.5, K_prime=25.0, twist=twist)
+    dm = DofMap.build(ring_chain(N=N), symmetry)
+    r = rng.standard_normal((N, 3))
+    ref = dm.reduce_jacobian(model.jacobian_blocks(r, dm.particles))
+    nnz = dm.pattern.nnz
+    dest = 2 * np.arange(nnz)[::-1].copy()
+    out = np.full(2 * nnz, np.nan)
+    model.jacobian_into(r, dm, out, dest)
+    assert np.array_equal(out[dest], ref) and not out[1::2].any()
+    J = full_jacobian(model, r).toarray()
+    M = dm.pattern.copy()
+    M.data = ref
+    assert np.abs(M.toarray() - J[dm.rows] @ dm.A.toarray()).max() < 1e-14 * np.abs(J).max()
+
+
+def test_state_buffer_holds_the_stencil():
+    """``DofMap.state`` (the rhs's reused buffer) equals ``full`` wherever the forces read it."""
+    N = 64
+    dm = DofMap.build(ring_chain(N=N), "quarter")
+    rng = np.random.default_rng(2)
+    read = np.unique(ring_chain(N=N).neighbours()[:, dm.particles])
+    for _ in range(3):
+        y = rng.standard_normal(dm.n)
+        assert np.array_equal(dm.state(y)[read], dm.full(y)[read])
+
+
 def test_quarter_needs_N_divisible_by_4():
     with pytest.raises(ValueError, match="divisible by 4"):
         DofMap.build(ring_chain(N=18), "quarter")

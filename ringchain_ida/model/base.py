@@ -14,8 +14,10 @@ any order the model chooses (the ring chain: row m = particle i = m + 1).
 Stencil.  ``neighbours()`` is an int array (S, n_sites): slot k of site j is the site
 nbr[k, j]; slot 0 is j itself.  A site may appear in several slots (contributions are
 summed).  ``jacobian_blocks(r, rows)`` has shape (S, len(rows), 3, 3), block k of row j
-being d f_j / d r_{nbr[k, j]}.  ``forces(r, rows)`` is dr/dt at ``rows`` (all if None),
-shape (len(rows), 3).  Only ``rows`` need be computed; every other row of r is read.
+being d f_j / d r_{nbr[k, j]} (``jacobian_into``: the same scattered into a reduced
+Jacobian).  ``forces(r, rows)`` is dr/dt at ``rows`` (all if None), shape (len(rows), 3).
+Only ``rows`` need be computed, and only the stencil's sites of r are read (``DofMap.state``
+fills no others).
 
 ``structure_key()`` is equal for models with the same sites and stencil (a cache key).
 
@@ -116,6 +118,13 @@ class Model(ABC):
 
     @abstractmethod
     def jacobian_blocks(self, r: np.ndarray, rows: np.ndarray | None = None) -> np.ndarray: ...
+
+    def jacobian_into(self, r: np.ndarray, dofs: Any, out: np.ndarray, dest: np.ndarray) -> None:
+        """S J A of ``dofs`` (a ``DofMap``) at r written in place: CSC entry k at out[dest[k]], the rest 0.
+
+        By default ``jacobian_blocks`` at ``dofs.particles``, scattered; a model may fuse the two.
+        """
+        dofs.jacobian_into(self.jacobian_blocks(r, dofs.particles), out, dest)
 
     @abstractmethod
     def band_position(self) -> np.ndarray: ...

@@ -351,6 +351,35 @@ class RingChain(Model):
             )
         return B
 
+    def jacobian_into(self, r: np.ndarray, dofs: Any, out: np.ndarray, dest: np.ndarray) -> None:
+        """``jacobian_blocks`` at ``dofs.particles`` scattered straight into S J A's storage (``Model``),
+        in one compiled pass without the blocks array (``kernels.chain_jacobian_into``)."""
+        cls = type(self)
+        if (
+            self.kappa
+            or cls.jacobian_blocks is not RingChain.jacobian_blocks
+            or cls.neighbours is not RingChain.neighbours
+        ):
+            super().jacobian_into(r, dofs, out, dest)  # bending (slots m +/- 2) or a subclass's own Jacobian
+            return
+        st = dofs._st
+        m, sign = self._kernel_args(dofs.particles)
+        kernels.chain_jacobian_into(
+            np.ascontiguousarray(r, dtype=float),
+            m,
+            float(self.K),
+            float(self.P),
+            self.K2,
+            self.TWISTED_PRESSURE,
+            sign,
+            st["jac_ptr"],
+            st["jac_loc"],
+            st["jac_w"],
+            st["jac_slot"],
+            dest,
+            out,
+        )
+
     def dG_dp(self, name: str, r: np.ndarray) -> np.ndarray | None:
         """d f / d F exactly (-e_x on i = 1, +e_x on i = N/2 + 1, Eq. 4); None for the others."""
         if name != "F":

@@ -126,7 +126,7 @@ def _structure(
         row_inv[share_rows] = share_k
         row_w[share_rows] = row_w[rows[share_k]] = 0.5
     nbr = np.ascontiguousarray(model.neighbours(), dtype=np.intp)
-    src, k, l, w = kernels.block_entries(nbr, particles, row_inv, np.asarray(col_of, np.intp), sign_of, row_w)
+    src, k, l, w, loc, ptr = kernels.block_entries(nbr, particles, row_inv, np.asarray(col_of, np.intp), sign_of, row_w)
     slot, indptr, indices = kernels.csc_slots(k, l, n)
     pattern = sp.csc_matrix((np.ones(indices.size), indices, indptr), shape=(n, n))
     gather = np.where(keep, col_of, n)  # y extended by one 0: fixed coordinates read it
@@ -154,6 +154,8 @@ def _structure(
         jac_slot=slot,
         jac_src=src,
         jac_w=w,
+        jac_loc=loc,
+        jac_ptr=ptr,
         n_slots=int(indices.size),
         share_k=share_k,
         share_rows=share_rows,

@@ -75,19 +75,42 @@ def chain_forces(
 
 
 @njit(cache=True, fastmath=False)
-def chain_blocks(
-    r: np.ndarray, rows: np.ndarray, K: float, P: float, K2: float, twist: bool, sign: np.ndarray
-) -> np.ndarray:
-    """The Jacobian blocks B (3, n, 3, 3) of ``chain_forces`` (module docstring)."""
+def _chain_jacobian(
+    r: np.ndarray,
+    rows: np.ndarray,
+    K: float,
+    P: float,
+    K2: float,
+    twist: bool,
+    sign: np.ndarray,
+    B: np.ndarray,
+    ptr: np.ndarray,
+    loc: np.ndarray,
+    w: np.ndarray,
+    slot: np.ndarray,
+    dest: np.ndarray,
+    out: np.ndarray,
+) -> None:
+    """The three blocks of each particle rows[k] (module docstring), then either stored as B[:, k]
+    (B of shape (3, n, 3, 3)) or, if B is empty, scattered: out[dest[slot[e]]] += w[e] * block entry
+    loc[e] (= s * 9 + 3 i + j) for e in ptr[k]:ptr[k + 1], out zeroed first.
+
+    One body for both (the physics once; in one function, as a call per particle would cost more
+    than the particle).  Each entry accumulates from zero in the order of the former array code."""
     N = r.shape[0]
-    n = rows.shape[0]
-    B = np.zeros((3, n, 3, 3))
-    for k in range(n):
+    to_blocks = B.size > 0
+    if not to_blocks:
+        out[:] = 0.0
+    blk = np.empty((3, 3, 3))
+    flat = blk.reshape(-1)
+    for k in range(rows.shape[0]):
         m = rows[k]
+        for i in range(27):
+            flat[i] = 0.0
         for c in range(3):
-            B[0, k, c, c] = -2.0 * K
-            B[1, k, c, c] = K
-            B[2, k, c, c] = K
+            blk[0, c, c] = -2.0 * K
+            blk[1, c, c] = K
+            blk[2, c, c] = K
         if P != 0.0:
             mp = m + 1 if m + 1 < N else 0
             mm = m - 1 if m > 0 else N - 1
@@ -95,26 +118,33 @@ def chain_blocks(
             d1 = r[mp, 1] - r[mm, 1]
             d2 = r[mp, 2] - r[mm, 2]
             nd = np.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
-            u = (d0 / nd, d1 / nd, d2 / nd)
+            u0, u1, u2 = d0 / nd, d1 / nd, d2 / nd
             s = sign[m] if twist else 1.0
             ex, ez, rho, rho2 = _normal(r, m, twist, s)
-            w0, w1, w2 = -ez * u[1], ez * u[0] - ex * u[2], ex * u[1]  # e x u (e_y = 0)
+            w0, w1, w2 = -ez * u1, ez * u0 - ex * u2, ex * u1  # e x u (e_y = 0)
             a = -P / nd
-            # dg = -(e x u) u^T + [e]_x-type terms (scalars: no per-particle allocation)
-            for i in range(3):
-                wi = w0 if i == 0 else (w1 if i == 1 else w2)
-                for j in range(3):
-                    g = -wi * u[j]
-                    if i == 0 and j == 1:
-                        g -= ez
-                    elif i == 1 and j == 0:
-                        g += ez
-                    elif i == 1 and j == 2:
-                        g -= ex
-                    elif i == 2 and j == 1:
-                        g += ex
-                    B[1, k, i, j] += g * a
-                    B[2, k, i, j] -= g * a
+            # dg/dd = -(e x u) u^T - [e]_x, [e]_x = ((0, -ez, 0), (ez, 0, -ex), (0, ex, 0)) (e_y = 0)
+            g00, g01, g02 = -w0 * u0, -w0 * u1 - ez, -w0 * u2
+            g10, g11, g12 = -w1 * u0 + ez, -w1 * u1, -w1 * u2 - ex
+            g20, g21, g22 = -w2 * u0, -w2 * u1 + ex, -w2 * u2
+            blk[1, 0, 0] += g00 * a
+            blk[1, 0, 1] += g01 * a
+            blk[1, 0, 2] += g02 * a
+            blk[1, 1, 0] += g10 * a
+            blk[1, 1, 1] += g11 * a
+            blk[1, 1, 2] += g12 * a
+            blk[1, 2, 0] += g20 * a
+            blk[1, 2, 1] += g21 * a
+            blk[1, 2, 2] += g22 * a
+            blk[2, 0, 0] -= g00 * a
+            blk[2, 0, 1] -= g01 * a
+            blk[2, 0, 2] -= g02 * a
+            blk[2, 1, 0] -= g10 * a
+            blk[2, 1, 1] -= g11 * a
+            blk[2, 1, 2] -= g12 * a
+            blk[2, 2, 0] -= g20 * a
+            blk[2, 2, 1] -= g21 * a
+            blk[2, 2, 2] -= g22 * a
             if twist and rho > 0.0:
                 x, z = r[m, 0], r[m, 2]
                 r3 = rho**3
@@ -122,16 +152,55 @@ def chain_blocks(
                 de00, de20 = s * z * x / r3, s * z * z / r3
                 de02, de22 = -s * x * x / r3, -s * x * z / r3
                 # [u]_x rows: (0, -u2, u1), (u2, 0, -u0), (-u1, u0, 0); ([u]_x de)[i, k] for k = 0, 2
-                B[0, k, 0, 0] += P * (u[1] * de20)
-                B[0, k, 0, 2] += P * (u[1] * de22)
-                B[0, k, 1, 0] += P * (u[2] * de00 + -u[0] * de20)
-                B[0, k, 1, 2] += P * (u[2] * de02 + -u[0] * de22)
-                B[0, k, 2, 0] += P * (-u[1] * de00)
-                B[0, k, 2, 2] += P * (-u[1] * de02)
+                blk[0, 0, 0] += P * (u1 * de20)
+                blk[0, 0, 2] += P * (u1 * de22)
+                blk[0, 1, 0] += P * (u2 * de00 + -u0 * de20)
+                blk[0, 1, 2] += P * (u2 * de02 + -u0 * de22)
+                blk[0, 2, 0] += P * (-u1 * de00)
+                blk[0, 2, 2] += P * (-u1 * de02)
         if K2 != 0.0:
-            B[0, k, 0, 0] -= K2
-            B[0, k, 2, 2] -= K2
+            blk[0, 0, 0] -= K2
+            blk[0, 2, 2] -= K2
+        if to_blocks:
+            for s_ in range(3):
+                for i in range(3):
+                    for j in range(3):
+                        B[s_, k, i, j] = blk[s_, i, j]
+        else:
+            for e in range(ptr[k], ptr[k + 1]):
+                out[dest[slot[e]]] += w[e] * flat[loc[e]]
+
+
+@njit(cache=True, fastmath=False)
+def chain_blocks(
+    r: np.ndarray, rows: np.ndarray, K: float, P: float, K2: float, twist: bool, sign: np.ndarray
+) -> np.ndarray:
+    """The Jacobian blocks B (3, n, 3, 3) of ``chain_forces`` (module docstring)."""
+    B = np.empty((3, rows.shape[0], 3, 3))
+    none_i = np.zeros(0, np.intp)
+    none_f = np.zeros(0)
+    _chain_jacobian(r, rows, K, P, K2, twist, sign, B, none_i, none_i, none_f, none_i, none_i, none_f)
     return B
+
+
+@njit(cache=True, fastmath=False)
+def chain_jacobian_into(
+    r: np.ndarray,
+    rows: np.ndarray,
+    K: float,
+    P: float,
+    K2: float,
+    twist: bool,
+    sign: np.ndarray,
+    ptr: np.ndarray,
+    loc: np.ndarray,
+    w: np.ndarray,
+    slot: np.ndarray,
+    dest: np.ndarray,
+    out: np.ndarray,
+) -> None:
+    """``chain_blocks`` scattered straight into S J A's storage, particle by particle (``_chain_jacobian``)."""
+    _chain_jacobian(r, rows, K, P, K2, twist, sign, np.zeros((0, 0, 0, 0)), ptr, loc, w, slot, dest, out)
 
 
 @njit(cache=True, fastmath=False)
@@ -176,14 +245,16 @@ def block_entries(
     col_of: np.ndarray,
     sign_of: np.ndarray,
     row_w: np.ndarray,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """The entries of ``jacobian_blocks`` (S, n, 3, 3) at ``particles`` that S J A keeps, in flat order:
-    (flat index, unknown row k, unknown column l, weight sign_of[col] * row_w[row])."""
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The entries of ``jacobian_blocks`` (S, n, 3, 3) at ``particles`` that S J A keeps, particle by
+    particle (then slot, row, column): flat index, unknown row k, unknown column l, weight
+    sign_of[col] * row_w[row], the index s * 9 + 3 i + j in the particle's own blocks, and the
+    particles' first entries ``ptr`` (n + 1)."""
     S = nbr.shape[0]
     n = particles.shape[0]
     cnt = 0  # first pass: how many
-    for s in range(S):
-        for p in range(n):
+    for p in range(n):
+        for s in range(S):
             m, q = particles[p], nbr[s, particles[p]]
             for i in range(3):
                 if row_inv[3 * m + i] >= 0:
@@ -194,10 +265,12 @@ def block_entries(
     kk = np.empty(cnt, np.intp)
     ll = np.empty(cnt, np.intp)
     ww = np.empty(cnt)
+    loc = np.empty(cnt, np.intp)
+    ptr = np.zeros(n + 1, np.intp)
     cnt = 0
-    for s in range(S):
-        for p in range(n):
-            m = particles[p]
+    for p in range(n):
+        m = particles[p]
+        for s in range(S):
             q = nbr[s, m]
             for i in range(3):
                 k = row_inv[3 * m + i]
@@ -208,11 +281,13 @@ def block_entries(
                     if l < 0:
                         continue
                     src[cnt] = ((s * n + p) * 3 + i) * 3 + j
+                    loc[cnt] = (s * 3 + i) * 3 + j
                     kk[cnt] = k
                     ll[cnt] = l
                     ww[cnt] = sign_of[3 * q + j] * row_w[3 * m + i]
                     cnt += 1
-    return src, kk, ll, ww
+        ptr[p + 1] = cnt
+    return src, kk, ll, ww, loc, ptr
 
 
 @njit(cache=True, fastmath=False)

@@ -155,15 +155,15 @@ class Problem:
         """The Jacobian written in place: CSC entry k of ``jac(y)`` at out[dest[k]], the rest of out 0
         (e.g. straight into a SUNDIALS band matrix's storage)."""
         if self.links is None:
-            blocks = self.model.jacobian_blocks(self.dofs.state(y), self.dofs.particles)
-            self.dofs.jacobian_into(blocks, out, dest)
+            self.model.jacobian_into(self.dofs.state(y), self.dofs, out, dest)
         else:
             out[:] = 0.0
             out[dest] = self.jac(y)
 
     def jac_at(self, r: np.ndarray) -> np.ndarray:
         """CSC data of the Jacobian at the full state r (for a sector, r is the symmetric state)."""
-        data = self.dofs.reduce_jacobian(self.model.jacobian_blocks(r, self.dofs.particles))
+        data = np.empty(self.dofs.pattern.nnz)
+        self.model.jacobian_into(r, self.dofs, data, self.dofs._st["identity"])
         if self.links is None:
             return data
         y = self.free(r)
