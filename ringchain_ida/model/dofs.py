@@ -129,7 +129,11 @@ def _structure(
     src, k, l, w, loc, ptr = kernels.block_entries(nbr, particles, row_inv, np.asarray(col_of, np.intp), sign_of, row_w)
     slot, indptr, indices = kernels.csc_slots(k, l, n)
     pattern = sp.csc_matrix((np.ones(indices.size), indices, indptr), shape=(n, n))
-    gather = np.where(keep, col_of, n)  # y extended by one 0: fixed coordinates read it
+    # r = A y + b as a compact gather (``kernels.gather_full``): per coordinate the unknown it follows
+    # (-1: fixed, then r = b there) and its sign; 4 + 1 bytes instead of 3 x 8 per coordinate.
+    gather = np.where(keep, col_of, -1).astype(np.int32)
+    gather_sign = sign_of.astype(np.int8)
+    fixed_at = np.flatnonzero(~keep).astype(np.int32)
     # The coordinates that the forces at ``particles`` read (their stencil): the only ones the
     # right-hand side needs of r (a quarter of r in the quarter symmetry).
     read = np.zeros(N, bool)
@@ -137,9 +141,12 @@ def _structure(
     near = np.flatnonzero(read)
     closure = (3 * near[:, None] + np.arange(3)[None, :]).reshape(-1)
     return dict(
-        closure=closure,
+        closure=closure.astype(np.int32),
         closure_gather=gather[closure],
-        closure_sign=sign_of[closure],
+        closure_sign=gather_sign[closure],
+        closure_fixed=np.flatnonzero(~keep[closure]).astype(np.int32),  # positions in closure
+        gather_sign=gather_sign,
+        fixed_at=fixed_at,
         identity=np.arange(indices.size, dtype=np.intp),
         rows=rows,
         col_of=col_of,
@@ -229,6 +236,7 @@ class DofMap:
     share_k: np.ndarray = field(default_factory=lambda: np.zeros(0, int), repr=False)  # shared unknowns
     share_rows: np.ndarray = field(default_factory=lambda: np.zeros(0, int), repr=False)  # their 2nd rows
     share_local: np.ndarray = field(default_factory=lambda: np.zeros(0, int), repr=False)
+    b_fixed: np.ndarray | None = field(default=None, repr=False)  # b at the fixed coordinates (``full``)
     _buf: np.ndarray | None = field(default=None, repr=False, compare=False)  # ``state``'s buffer
     _b_closure: np.ndarray | None = field(default=None, repr=False, compare=False)
 
@@ -265,6 +273,7 @@ class DofMap:
         vals = pin_values[st["reps"]].reshape(-1)
         b = np.zeros(3 * N)
         b[st["b_at"]] = st["b_at_sign"] * vals[st["b_from"]]
+        b_fixed = b[st["fixed_at"]]  # b where r is fixed (0 wherever r follows an unknown)
         return cls(
             N,
             symmetry,
@@ -279,6 +288,7 @@ class DofMap:
             st["share_k"],
             st["share_rows"],
             st["share_local"],
+            b_fixed=b_fixed,
         )
 
     @property
@@ -296,7 +306,10 @@ class DofMap:
     # --- maps -------------------------------------------------------------------
     def full(self, y: np.ndarray) -> np.ndarray:
         """The full state r (N, 3) of the free vector y: b + A y as a gather (A has one +/-1 per row)."""
-        r = kernels.gather_state(self.b, self.sign_of, self._st["gather"], np.asarray(y, float))
+        st = self._st
+        if self.b_fixed is None:
+            self.b_fixed = self.b[st["fixed_at"]]
+        r = kernels.gather_full(st["gather"], st["gather_sign"], np.asarray(y, float), self.b_fixed)
         return r.reshape(self.N, 3)
 
     def free(self, r: np.ndarray) -> np.ndarray:
@@ -341,11 +354,15 @@ class DofMap:
             buf = self._buf = self.full(y)
             return buf
         st = self._st
-        cl = st["closure"]
         if self._b_closure is None:
-            self._b_closure = self.b[cl]
+            self._b_closure = self.b[st["closure"]][st["closure_fixed"]]
         kernels.gather_into(
-            buf.reshape(-1), cl, self._b_closure, st["closure_sign"], st["closure_gather"], np.asarray(y, float)
+            buf.reshape(-1),
+            st["closure"],
+            st["closure_gather"],
+            st["closure_sign"],
+            np.asarray(y, float),
+            self._b_closure,
         )
         return buf
 

@@ -204,25 +204,41 @@ def chain_jacobian_into(
 
 
 @njit(cache=True, fastmath=False)
-def gather_state(b: np.ndarray, sign: np.ndarray, index: np.ndarray, y: np.ndarray) -> np.ndarray:
-    """r = b + A y for A with one entry sign[k] in column index[k] per row (index[k] = y.size: none)."""
-    n = y.shape[0]
-    out = np.empty(b.shape[0])
-    for k in range(b.shape[0]):
+def gather_full(index: np.ndarray, sign: np.ndarray, y: np.ndarray, fixed: np.ndarray) -> np.ndarray:
+    """r = A y + b for A with one entry sign[k] in column index[k] per row (index[k] < 0: none, and then
+    r = b there: ``fixed`` lists b at those rows in order; b is 0 elsewhere).  0.0 + s y as b + s y was
+    (the same bits, also for -0.0)."""
+    out = np.empty(index.shape[0])
+    t = 0
+    for k in range(index.shape[0]):
         j = index[k]
-        out[k] = b[k] + sign[k] * y[j] if j < n else b[k]
+        if j >= 0:
+            out[k] = 0.0 + sign[k] * y[j]
+        else:
+            out[k] = fixed[t]
+            t += 1
     return out
 
 
 @njit(cache=True, fastmath=False)
 def gather_into(
-    out: np.ndarray, at: np.ndarray, b: np.ndarray, sign: np.ndarray, index: np.ndarray, y: np.ndarray
+    out: np.ndarray,
+    at: np.ndarray,
+    index: np.ndarray,
+    sign: np.ndarray,
+    y: np.ndarray,
+    fixed: np.ndarray,
 ) -> None:
-    """out[at[k]] = b[k] + sign[k] * y[index[k]] (index[k] = y.size: b[k] alone), in place."""
-    n = y.shape[0]
+    """``gather_full`` on the rows ``at`` only, in place: out[at[k]] = 0.0 + sign[k] y[index[k]], or the
+    next entry of ``fixed`` where index[k] < 0."""
+    t = 0
     for k in range(at.shape[0]):
         j = index[k]
-        out[at[k]] = b[k] + sign[k] * y[j] if j < n else b[k]
+        if j >= 0:
+            out[at[k]] = 0.0 + sign[k] * y[j]
+        else:
+            out[at[k]] = fixed[t]
+            t += 1
 
 
 @njit(cache=True, fastmath=False)
