@@ -96,8 +96,14 @@ class TimedProblem:
     def rhs(self, y: np.ndarray) -> np.ndarray:
         return self._timed("rhs", self._p.rhs, y)
 
+    def rhs_into(self, y: np.ndarray, out: np.ndarray) -> None:
+        self._timed("rhs", lambda v: self._p.rhs_into(v, out), y)
+
     def jac(self, y: np.ndarray) -> np.ndarray:
         return self._timed("jac", self._p.jac, y)
+
+    def jac_into(self, y: np.ndarray, out: np.ndarray, dest: np.ndarray) -> None:
+        self._timed("jac", lambda v: self._p.jac_into(v, out, dest), y)
 
     def residual(self, y: np.ndarray) -> float:
         return self._timed("residual", self._p.residual, y)
@@ -111,9 +117,10 @@ def timed_polisher(problem: Problem) -> tuple[NewtonPolisher, TimedProblem]:
     inner = pol._jacfn
 
     def jacfn(*args):
-        t0 = time.perf_counter()
+        t0, j0 = time.perf_counter(), tp.t["jac"]
         out = inner(*args)
         tp.t["jac_callback"] += time.perf_counter() - t0
+        tp.t["jac_in_callback"] += tp.t["jac"] - j0
         return out
 
     pol._timed_jacfn = jacfn  # keep alive
@@ -131,14 +138,14 @@ def newton_split(problem: Problem, y0: np.ndarray, rounds: int) -> dict[str, flo
         t0 = time.perf_counter()
         pol.solve(y0)
         total = time.perf_counter() - t0
-        fill = tp.t["jac_callback"] - tp.t["jac"]
+        fill = tp.t["jac_callback"] - tp.t["jac_in_callback"]
         parts["total"].append(total)
-        parts["rhs (KINSOL sysfn)"].append(tp.t["rhs"])
-        parts["jac (Problem.jac)"].append(tp.t["jac"])
-        parts["band fill + glue of jacfn"].append(fill)
+        parts["rhs (sysfn and the extra step)"].append(tp.t["rhs"])
+        parts["jac (Problem.jac_into, straight into the band)"].append(tp.t["jac"])
+        parts["glue of jacfn"].append(fill)
         parts["residual checks (outside KINSOL)"].append(tp.t["residual"])
         parts["SUNDIALS (KINSOL, band LU) + other glue"].append(
-            total - tp.t["rhs"] - tp.t["jac_callback"] - tp.t["residual"]
+            total - tp.t["rhs"] - tp.t["jac"] - fill - tp.t["residual"]
         )
     return {k: med(v) for k, v in parts.items()}
 

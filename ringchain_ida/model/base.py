@@ -119,6 +119,11 @@ class Model(ABC):
     @abstractmethod
     def jacobian_blocks(self, r: np.ndarray, rows: np.ndarray | None = None) -> np.ndarray: ...
 
+    def free_motion_into(self, dofs: Any, y: np.ndarray, out: np.ndarray) -> None:
+        """S f(A y + b) of ``dofs`` (a ``DofMap``) into out (dofs.n,).  By default ``forces`` at
+        ``dofs.particles`` of ``dofs.state(y)``, reduced; a model may fuse the three."""
+        out[:] = dofs.reduce_forces(self.forces(dofs.state(y), dofs.particles))
+
     def jacobian_into(self, r: np.ndarray, dofs: Any, out: np.ndarray, dest: np.ndarray) -> None:
         """S J A of ``dofs`` (a ``DofMap``) at r written in place: CSC entry k at out[dest[k]], the rest 0.
 

@@ -31,6 +31,7 @@ from .base import Model, ParameterError
 
 _NO_SIGN = np.ones(1)
 _PIN_MASKS: dict[tuple, np.ndarray] = {}  # RingChain._pin_mask
+_OWN_KERNELS: dict[type, bool] = {}  # RingChain._compiled, per class
 
 
 @functools.lru_cache(maxsize=64)
@@ -351,16 +352,47 @@ class RingChain(Model):
             )
         return B
 
+    def _compiled(self) -> bool:
+        """The compiled kernels are this model's forces and Jacobian: no bending, no subclass's own."""
+        cls = type(self)
+        own = _OWN_KERNELS.get(cls)
+        if own is None:
+            own = _OWN_KERNELS[cls] = all(
+                getattr(cls, name) is getattr(RingChain, name) for name in ("forces", "jacobian_blocks", "neighbours")
+            )
+        return own and not self.kappa
+
+    def free_motion_into(self, dofs: Any, y: np.ndarray, out: np.ndarray) -> None:
+        """S f(A y + b) in one compiled pass (``kernels.chain_free_motion_into``: the gather of r on the
+        stencil, ``forces``, the reduction), where no glued pair needs the mean of two forces."""
+        if not self._compiled() or dofs.share_k.size:
+            super().free_motion_into(dofs, y, out)
+            return
+        buf, at, index, gsign, fixed = dofs.state_args(y)
+        m, sign = self._kernel_args(dofs.particles)
+        kernels.chain_free_motion_into(
+            np.asarray(y, float),
+            at,
+            index,
+            gsign,
+            fixed,
+            buf,
+            m,
+            float(self.K),
+            float(self.P),
+            self.K2,
+            float(self.F),
+            self.TWISTED_PRESSURE,
+            sign,
+            dofs.local,
+            out,
+        )
+
     def jacobian_into(self, r: np.ndarray, dofs: Any, out: np.ndarray, dest: np.ndarray) -> None:
         """``jacobian_blocks`` at ``dofs.particles`` scattered straight into S J A's storage (``Model``),
         in one compiled pass without the blocks array (``kernels.chain_jacobian_into``)."""
-        cls = type(self)
-        if (
-            self.kappa
-            or cls.jacobian_blocks is not RingChain.jacobian_blocks
-            or cls.neighbours is not RingChain.neighbours
-        ):
-            super().jacobian_into(r, dofs, out, dest)  # bending (slots m +/- 2) or a subclass's own Jacobian
+        if not self._compiled():  # bending (slots m +/- 2) or a subclass's own Jacobian: blocks + scatter
+            super().jacobian_into(r, dofs, out, dest)
             return
         st = dofs._st
         m, sign = self._kernel_args(dofs.particles)
@@ -375,8 +407,7 @@ class RingChain(Model):
             st["jac_ptr"],
             st["jac_loc"],
             st["jac_w"],
-            st["jac_slot"],
-            dest,
+            dofs.targets(dest),
             out,
         )
 

@@ -239,6 +239,7 @@ class DofMap:
     b_fixed: np.ndarray | None = field(default=None, repr=False)  # b at the fixed coordinates (``full``)
     _buf: np.ndarray | None = field(default=None, repr=False, compare=False)  # ``state``'s buffer
     _b_closure: np.ndarray | None = field(default=None, repr=False, compare=False)
+    _targets: tuple | None = field(default=None, repr=False, compare=False)  # ``targets``' last
 
     @property
     def n(self) -> int:
@@ -343,7 +344,29 @@ class DofMap:
         with dest the band positions of the entries it fills a SUNDIALS band matrix in place.
         """
         st = self._st
-        kernels.scatter_blocks(np.ascontiguousarray(blocks), st["jac_src"], st["jac_w"], st["jac_slot"], dest, out)
+        kernels.scatter_blocks(np.ascontiguousarray(blocks), st["jac_src"], st["jac_w"], self.targets(dest), out)
+
+    def targets(self, dest: np.ndarray) -> np.ndarray:
+        """dest[slot of each block entry]: where each entry of the Jacobian blocks goes, for storage positions
+        ``dest`` of the CSC entries (the slots themselves for dest = ``identity``).  The last composition is
+        kept for the same ``dest`` object (a polisher's band index, which must not change in place)."""
+        st = self._st
+        if dest is st["identity"]:
+            return st["jac_slot"]
+        last = self._targets
+        if last is None or last[0] is not dest:
+            last = self._targets = (dest, np.asarray(dest)[st["jac_slot"]])
+        return last[1]
+
+    def state_args(self, y: np.ndarray) -> tuple[np.ndarray, ...]:
+        """(buffer, rows, columns, signs, fixed values) of ``state``'s gather (``kernels.gather_into``),
+        the buffer initialised from y on first use; for kernels that fuse the gather."""
+        if self._buf is None:
+            self._buf = self.full(y)
+        st = self._st
+        if self._b_closure is None:
+            self._b_closure = self.b[st["closure"]][st["closure_fixed"]]
+        return self._buf, st["closure"], st["closure_gather"], st["closure_sign"], self._b_closure
 
     def state(self, y: np.ndarray) -> np.ndarray:
         """r = A y + b (N, 3) where the forces at ``particles`` read it (their stencil), in a buffer

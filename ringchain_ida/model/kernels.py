@@ -43,9 +43,54 @@ def chain_forces(
     r: np.ndarray, rows: np.ndarray, K: float, P: float, K2: float, F: float, twist: bool, sign: np.ndarray
 ) -> np.ndarray:
     """dr/dt at particles ``rows`` of the full state r (N, 3); ``sign`` = s_i of Eq. (8) (twist only)."""
+    f = np.empty((rows.shape[0], 3))
+    _chain_forces(r, rows, K, P, K2, F, twist, sign, f)
+    return f
+
+
+@njit(cache=True, fastmath=False)
+def chain_free_motion_into(
+    y: np.ndarray,
+    at: np.ndarray,
+    index: np.ndarray,
+    gsign: np.ndarray,
+    fixed: np.ndarray,
+    buf: np.ndarray,
+    rows: np.ndarray,
+    K: float,
+    P: float,
+    K2: float,
+    F: float,
+    twist: bool,
+    sign: np.ndarray,
+    local: np.ndarray,
+    out: np.ndarray,
+) -> None:
+    """S f(A y + b) in one pass: r gathered on the stencil ``at`` into ``buf`` (N, 3) (``gather_into``),
+    the forces at ``rows`` (``chain_forces``), out[j] = f.flat[local[j]] (``DofMap.reduce_forces``)."""
+    gather_into(buf.reshape(-1), at, index, gsign, y, fixed)
+    f = np.empty((rows.shape[0], 3))
+    _chain_forces(buf, rows, K, P, K2, F, twist, sign, f)
+    flat = f.reshape(-1)
+    for j in range(local.shape[0]):
+        out[j] = flat[local[j]]
+
+
+@njit(cache=True, fastmath=False)
+def _chain_forces(
+    r: np.ndarray,
+    rows: np.ndarray,
+    K: float,
+    P: float,
+    K2: float,
+    F: float,
+    twist: bool,
+    sign: np.ndarray,
+    f: np.ndarray,
+) -> None:
+    """The body of ``chain_forces``, into f (len(rows), 3)."""
     N = r.shape[0]
     n = rows.shape[0]
-    f = np.empty((n, 3))
     half = N // 2
     for k in range(n):
         m = rows[k]
@@ -71,7 +116,6 @@ def chain_forces(
                 f[k, 0] -= F
             elif m == half:
                 f[k, 0] += F
-    return f
 
 
 @njit(cache=True, fastmath=False)
@@ -87,12 +131,11 @@ def _chain_jacobian(
     ptr: np.ndarray,
     loc: np.ndarray,
     w: np.ndarray,
-    slot: np.ndarray,
-    dest: np.ndarray,
+    target: np.ndarray,
     out: np.ndarray,
 ) -> None:
     """The three blocks of each particle rows[k] (module docstring), then either stored as B[:, k]
-    (B of shape (3, n, 3, 3)) or, if B is empty, scattered: out[dest[slot[e]]] += w[e] * block entry
+    (B of shape (3, n, 3, 3)) or, if B is empty, scattered: out[target[e]] += w[e] * block entry
     loc[e] (= s * 9 + 3 i + j) for e in ptr[k]:ptr[k + 1], out zeroed first.
 
     One body for both (the physics once; in one function, as a call per particle would cost more
@@ -168,7 +211,7 @@ def _chain_jacobian(
                         B[s_, k, i, j] = blk[s_, i, j]
         else:
             for e in range(ptr[k], ptr[k + 1]):
-                out[dest[slot[e]]] += w[e] * flat[loc[e]]
+                out[target[e]] += w[e] * flat[loc[e]]
 
 
 @njit(cache=True, fastmath=False)
@@ -179,7 +222,7 @@ def chain_blocks(
     B = np.empty((3, rows.shape[0], 3, 3))
     none_i = np.zeros(0, np.intp)
     none_f = np.zeros(0)
-    _chain_jacobian(r, rows, K, P, K2, twist, sign, B, none_i, none_i, none_f, none_i, none_i, none_f)
+    _chain_jacobian(r, rows, K, P, K2, twist, sign, B, none_i, none_i, none_f, none_i, none_f)
     return B
 
 
@@ -195,12 +238,12 @@ def chain_jacobian_into(
     ptr: np.ndarray,
     loc: np.ndarray,
     w: np.ndarray,
-    slot: np.ndarray,
-    dest: np.ndarray,
+    target: np.ndarray,
     out: np.ndarray,
 ) -> None:
-    """``chain_blocks`` scattered straight into S J A's storage, particle by particle (``_chain_jacobian``)."""
-    _chain_jacobian(r, rows, K, P, K2, twist, sign, np.zeros((0, 0, 0, 0)), ptr, loc, w, slot, dest, out)
+    """``chain_blocks`` scattered straight into S J A's storage, particle by particle (``_chain_jacobian``):
+    entry e of particle k (e in ptr[k]:ptr[k + 1]) adds w[e] * its block entry loc[e] to out[target[e]]."""
+    _chain_jacobian(r, rows, K, P, K2, twist, sign, np.zeros((0, 0, 0, 0)), ptr, loc, w, target, out)
 
 
 @njit(cache=True, fastmath=False)
@@ -242,15 +285,13 @@ def gather_into(
 
 
 @njit(cache=True, fastmath=False)
-def scatter_blocks(
-    blocks: np.ndarray, src: np.ndarray, w: np.ndarray, slot: np.ndarray, dest: np.ndarray, out: np.ndarray
-) -> None:
-    """out = 0, then out[dest[slot[e]]] += w[e] * blocks.flat[src[e]]: S J A's entries summed into their
-    storage positions (CSC data with dest = identity, or a band matrix's column-major storage)."""
+def scatter_blocks(blocks: np.ndarray, src: np.ndarray, w: np.ndarray, target: np.ndarray, out: np.ndarray) -> None:
+    """out = 0, then out[target[e]] += w[e] * blocks.flat[src[e]]: S J A's entries summed into their
+    storage positions (CSC data: target = the CSC slot; or a band matrix's column-major storage)."""
     flat = blocks.reshape(-1)
     out[:] = 0.0
     for e in range(src.shape[0]):
-        out[dest[slot[e]]] += w[e] * flat[src[e]]
+        out[target[e]] += w[e] * flat[src[e]]
 
 
 @njit(cache=True, fastmath=False)

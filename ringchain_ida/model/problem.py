@@ -140,12 +140,21 @@ class Problem:
 
     def free_motion(self, y: np.ndarray) -> np.ndarray:
         """S f(A y + b): the motion of the unknowns without the links (the 'free motion')."""
-        return self.dofs.reduce_forces(self.model.forces(self.dofs.state(y), self.dofs.particles))
+        out = np.empty(self.dofs.n)
+        self.model.free_motion_into(self.dofs, y, out)
+        return out
 
     def rhs(self, y: np.ndarray) -> np.ndarray:
         """dy/dt = S f(A y + b), projected onto the links if there are any."""
         s = self.free_motion(y)
         return s if self.links is None else self.links.project(y, s)
+
+    def rhs_into(self, y: np.ndarray, out: np.ndarray) -> None:
+        """``rhs(y)`` written into out (e.g. straight into a SUNDIALS vector)."""
+        if self.links is None:
+            self.model.free_motion_into(self.dofs, y, out)
+        else:
+            out[:] = self.rhs(y)
 
     def jac(self, y: np.ndarray) -> np.ndarray:
         """CSC data of d(dy/dt)/dy on ``self.pattern`` (S J A without links)."""

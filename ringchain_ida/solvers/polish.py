@@ -65,11 +65,10 @@ class NewtonPolisher:
 
         def sysfn(uv, fv, _):
             self.nfev += 1
-            u = core.N_VGetArrayPointer(uv)
-            f = self.problem.rhs(u)
-            core.N_VGetArrayPointer(fv)[:] = f
+            u, f = core.N_VGetArrayPointer(uv), core.N_VGetArrayPointer(fv)
+            self.problem.rhs_into(u, f)
             self._last_u[:] = u  # the final residual without another rhs call
-            self._last_f = f
+            self._last_f[:] = f
             return 0
 
         def jacfn(uv, fv, J, _ud, _t1, _t2):
@@ -128,10 +127,8 @@ class NewtonPolisher:
         # KINSOL tests the initial guess itself (flag KIN_INITIAL_GUESS_OK).
         flag = kinsol.KINSol(self.mem, self.u, self.strategy, self.uscale, self.fscale)
         y = core.N_VGetArrayPointer(self.u).copy()
-        if np.array_equal(y, self._last_u):
-            res = float(np.max(np.abs(self._last_f)) / problem.model.force_scale)
-        else:
-            res = problem.residual(y)
+        f = self._last_f if np.array_equal(y, self._last_u) else problem.rhs(y)
+        res = float(np.max(np.abs(f)) / problem.model.force_scale)
         _, iters = kinsol.KINGetNumNonlinSolvIters(self.mem)
         stats = {
             "newton_iters": int(iters),
@@ -147,19 +144,18 @@ class NewtonPolisher:
                 kinsol.KINGetReturnFlagName(flag) + f": residual {res:.2e} x force scale, asked {self.ftol:.0e}",
             )
         if self.extra_step and iters > 0 and res > 1e-13:
-            y, res = self._one_more_step(y, res)
+            y, res = self._one_more_step(y, res, f)
             stats["newton_iters"] += 1
         return PolishResult(y, res, stats)
 
-    def _one_more_step(self, y: np.ndarray, res: float) -> tuple[np.ndarray, float]:
+    def _one_more_step(self, y: np.ndarray, res: float, f: np.ndarray) -> tuple[np.ndarray, float]:
         """One further Newton step after convergence (quadratic: the residual drops to round-off).
 
         Near a fold the Jacobian is nearly singular and a residual at ``ftol`` still moves the
         state by ftol / lambda_min; this step removes that.  Kept only if it lowers the residual.
         The step is KINSOL's full Newton step y - J(y)^-1 f(y), taken here with the same band
-        solver: one Jacobian, one LU and one rhs (f(y) is the last one KINSOL evaluated).
+        solver: one Jacobian, one LU and one rhs (f = f(y), the last one KINSOL evaluated).
         """
-        f = self._last_f if np.array_equal(y, self._last_u) else self.problem.rhs(y)
         self.njev += 1
         self.problem.jac_into(y, core.SUNBandMatrix_Data(self.A), self._band_index)
         if core.SUNLinSolSetup(self.LS, self.A):
