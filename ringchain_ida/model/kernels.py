@@ -148,13 +148,15 @@ def _chain_jacobian(
     flat = blk.reshape(-1)
     for k in range(rows.shape[0]):
         m = rows[k]
-        for i in range(27):
-            flat[i] = 0.0
-        for c in range(3):
-            blk[0, c, c] = -2.0 * K
-            blk[1, c, c] = K
-            blk[2, c, c] = K
-        if P != 0.0:
+        # Slot 0 (d f_m / d r_m) in scalars, slots 1 and 2 (m + 1, m - 1) stored once each: every entry
+        # is the value the former accumulation from zero gave (0.0 + x where it added x to a zero).
+        b00 = b11 = b22 = -2.0 * K
+        b01 = b02 = b10 = b12 = b20 = b21 = 0.0
+        if P == 0.0:
+            for i in range(3):
+                for j in range(3):
+                    blk[1, i, j] = blk[2, i, j] = K if i == j else 0.0
+        else:
             mp = m + 1 if m + 1 < N else 0
             mm = m - 1 if m > 0 else N - 1
             d0 = r[mp, 0] - r[mm, 0]
@@ -166,28 +168,16 @@ def _chain_jacobian(
             ex, ez, rho, rho2 = _normal(r, m, twist, s)
             w0, w1, w2 = -ez * u1, ez * u0 - ex * u2, ex * u1  # e x u (e_y = 0)
             a = -P / nd
-            # dg/dd = -(e x u) u^T - [e]_x, [e]_x = ((0, -ez, 0), (ez, 0, -ex), (0, ex, 0)) (e_y = 0)
-            g00, g01, g02 = -w0 * u0, -w0 * u1 - ez, -w0 * u2
-            g10, g11, g12 = -w1 * u0 + ez, -w1 * u1, -w1 * u2 - ex
-            g20, g21, g22 = -w2 * u0, -w2 * u1 + ex, -w2 * u2
-            blk[1, 0, 0] += g00 * a
-            blk[1, 0, 1] += g01 * a
-            blk[1, 0, 2] += g02 * a
-            blk[1, 1, 0] += g10 * a
-            blk[1, 1, 1] += g11 * a
-            blk[1, 1, 2] += g12 * a
-            blk[1, 2, 0] += g20 * a
-            blk[1, 2, 1] += g21 * a
-            blk[1, 2, 2] += g22 * a
-            blk[2, 0, 0] -= g00 * a
-            blk[2, 0, 1] -= g01 * a
-            blk[2, 0, 2] -= g02 * a
-            blk[2, 1, 0] -= g10 * a
-            blk[2, 1, 1] -= g11 * a
-            blk[2, 1, 2] -= g12 * a
-            blk[2, 2, 0] -= g20 * a
-            blk[2, 2, 1] -= g21 * a
-            blk[2, 2, 2] -= g22 * a
+            # P dg/dd = -P (e x u) u^T / |d| - P [e]_x / |d|, [e]_x = ((0, -ez, 0), (ez, 0, -ex), (0, ex, 0))
+            g00, g01, g02 = (-w0 * u0) * a, (-w0 * u1 - ez) * a, (-w0 * u2) * a
+            g10, g11, g12 = (-w1 * u0 + ez) * a, (-w1 * u1) * a, (-w1 * u2 - ex) * a
+            g20, g21, g22 = (-w2 * u0) * a, (-w2 * u1 + ex) * a, (-w2 * u2) * a
+            blk[1, 0, 0], blk[1, 0, 1], blk[1, 0, 2] = K + g00, 0.0 + g01, 0.0 + g02
+            blk[1, 1, 0], blk[1, 1, 1], blk[1, 1, 2] = 0.0 + g10, K + g11, 0.0 + g12
+            blk[1, 2, 0], blk[1, 2, 1], blk[1, 2, 2] = 0.0 + g20, 0.0 + g21, K + g22
+            blk[2, 0, 0], blk[2, 0, 1], blk[2, 0, 2] = K - g00, 0.0 - g01, 0.0 - g02
+            blk[2, 1, 0], blk[2, 1, 1], blk[2, 1, 2] = 0.0 - g10, K - g11, 0.0 - g12
+            blk[2, 2, 0], blk[2, 2, 1], blk[2, 2, 2] = 0.0 - g20, 0.0 - g21, K - g22
             if twist and rho > 0.0:
                 x, z = r[m, 0], r[m, 2]
                 r3 = rho**3
@@ -195,15 +185,18 @@ def _chain_jacobian(
                 de00, de20 = s * z * x / r3, s * z * z / r3
                 de02, de22 = -s * x * x / r3, -s * x * z / r3
                 # [u]_x rows: (0, -u2, u1), (u2, 0, -u0), (-u1, u0, 0); ([u]_x de)[i, k] for k = 0, 2
-                blk[0, 0, 0] += P * (u1 * de20)
-                blk[0, 0, 2] += P * (u1 * de22)
-                blk[0, 1, 0] += P * (u2 * de00 + -u0 * de20)
-                blk[0, 1, 2] += P * (u2 * de02 + -u0 * de22)
-                blk[0, 2, 0] += P * (-u1 * de00)
-                blk[0, 2, 2] += P * (-u1 * de02)
+                b00 += P * (u1 * de20)
+                b02 += P * (u1 * de22)
+                b10 += P * (u2 * de00 + -u0 * de20)
+                b12 += P * (u2 * de02 + -u0 * de22)
+                b20 += P * (-u1 * de00)
+                b22 += P * (-u1 * de02)
         if K2 != 0.0:
-            blk[0, 0, 0] -= K2
-            blk[0, 2, 2] -= K2
+            b00 -= K2
+            b22 -= K2
+        blk[0, 0, 0], blk[0, 0, 1], blk[0, 0, 2] = b00, b01, b02
+        blk[0, 1, 0], blk[0, 1, 1], blk[0, 1, 2] = b10, b11, b12
+        blk[0, 2, 0], blk[0, 2, 1], blk[0, 2, 2] = b20, b21, b22
         if to_blocks:
             for s_ in range(3):
                 for i in range(3):
