@@ -81,7 +81,7 @@ def _structure(
     for img, sgn in group[1:]:
         self_map = img[reps] == reps
         forced_zero |= self_map[:, None] & (sgn[None, :] < 0)
-    rep_of = -np.ones(N, int)
+    rep_of = np.full(N, -1)
     rep_of[reps] = np.arange(reps.size)
     share_mask = np.zeros((reps.size, 3), bool)
     for q, c, p in shares:
@@ -93,19 +93,17 @@ def _structure(
     pos = (model.band_position() if not shares else _glued_position(model, shares))[reps[free_rc[:, 0]]]
     free_rc = free_rc[np.lexsort((free_rc[:, 1], pos))]
     n = free_rc.shape[0]
-    col_index = -np.ones((reps.size, 3), int)
+    col_index = np.full((reps.size, 3), -1)
     col_index[free_rc[:, 0], free_rc[:, 1]] = np.arange(n)
-    col_of = -np.ones(3 * N, int)
+    col_of = np.full(3 * N, -1)
     sign_of = np.zeros(3 * N)
-    b_src = -np.ones(3 * N, int)  # flat (rep, c) index whose pin value fills b, -1: none
+    b_src = np.full(3 * N, -1)  # flat (rep, c) index whose pin value fills b, -1: none
     b_sign = np.zeros(3 * N)
-    rc = np.arange(reps.size * 3).reshape(reps.size, 3)
-    for img, sgn in group:
-        flat = 3 * img[reps][:, None] + np.arange(3)[None, :]
-        col_of[flat] = col_index
-        sign_of[flat] = np.where(col_index >= 0, sgn[None, :], 0.0)
-        b_src[flat] = np.where(fixed & ~forced_zero & ~share_mask, rc, -1)
-        b_sign[flat] = np.where(fixed & ~forced_zero & ~share_mask, sgn[None, :], 0.0)
+    pinned = fixed & ~forced_zero & ~share_mask
+    for img, sgn in group:  # in the group's order: a later element overwrites an earlier one
+        kernels.place_images(
+            np.asarray(img, np.intp), np.asarray(sgn, float), reps, col_index, pinned, col_of, sign_of, b_src, b_sign
+        )
     for q, c, p in shares:
         col_of[3 * q + c], sign_of[3 * q + c] = col_index[rep_of[p], c], 1.0
     keep = col_of >= 0
@@ -119,7 +117,7 @@ def _structure(
     local = np.searchsorted(particles, rows // 3) * 3 + rows % 3
     share_local = np.searchsorted(particles, share_rows // 3) * 3 + share_rows % 3
     # The sparse map from the Jacobian blocks of the active particles to S J A (CSC order).
-    row_inv = -np.ones(3 * N, np.intp)
+    row_inv = np.full(3 * N, -1, np.intp)
     row_inv[rows] = np.arange(n)
     row_w = np.ones(3 * N)
     if shares:  # a shared unknown's equation is the mean of its two rows
@@ -131,7 +129,7 @@ def _structure(
     pattern = sp.csc_matrix((np.ones(indices.size), indices, indptr), shape=(n, n))
     # r = A y + b as a compact gather (``kernels.gather_full``): per coordinate the unknown it follows
     # (-1: fixed, then r = b there) and its sign; 4 + 1 bytes instead of 3 x 8 per coordinate.
-    gather = np.where(keep, col_of, -1).astype(np.int32)
+    gather = col_of.astype(np.int32)  # -1 where fixed
     gather_sign = sign_of.astype(np.int8)
     fixed_at = np.flatnonzero(~keep).astype(np.int32)
     # The coordinates that the forces at ``particles`` read (their stencil): the only ones the

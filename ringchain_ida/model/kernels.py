@@ -377,3 +377,33 @@ def csc_slots(k: np.ndarray, l: np.ndarray, n: int) -> tuple[np.ndarray, np.ndar
             slot[e] = ns - 1
         indptr[c + 1] = ns
     return slot, indptr, indices[:ns].copy()
+
+
+@njit(cache=True, fastmath=False)
+def place_images(
+    img: np.ndarray,
+    sgn: np.ndarray,
+    reps: np.ndarray,
+    col_index: np.ndarray,
+    pinned: np.ndarray,
+    col_of: np.ndarray,
+    sign_of: np.ndarray,
+    b_src: np.ndarray,
+    b_sign: np.ndarray,
+) -> None:
+    """One group element (image sites ``img``, coordinate signs ``sgn``) on the representatives' maps: at
+    the flat coordinate 3 img[reps[q]] + c, the unknown col_index[q, c] with its sign (0 if fixed), and
+    for a pinned coordinate the source 3 q + c of its value in b with the sign (-1, 0 otherwise)."""
+    for q in range(reps.shape[0]):
+        base = 3 * img[reps[q]]
+        for c in range(3):
+            k = base + c
+            col = col_index[q, c]
+            col_of[k] = col
+            sign_of[k] = sgn[c] if col >= 0 else 0.0
+            if pinned[q, c]:
+                b_src[k] = 3 * q + c
+                b_sign[k] = sgn[c]
+            else:
+                b_src[k] = -1
+                b_sign[k] = 0.0
