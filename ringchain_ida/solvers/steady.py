@@ -176,8 +176,9 @@ class SteadySolver:
             stages.append({"stage": "polish", "failed": str(exc)})
             return "failed", problem.full(y)
         stages.append({"stage": "polish", **pr.stats})
-        r = _recentred(problem, problem.full(pr.y), problem.full(y))
-        broken = contacts.violation(problem, r, ref=problem.full(y))
+        ref = problem.full(y)
+        r = _recentred(problem, problem.full(pr.y), ref)
+        broken = contacts.violation(problem, r, ref=ref)
         if broken is not None:
             return broken, r
         if self.options.verify:
