@@ -27,6 +27,7 @@ Jacobian S J A is banded (bandwidths from ``bandwidths``).
 
 from __future__ import annotations
 
+import sys
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -238,6 +239,7 @@ class DofMap:
     _buf: np.ndarray | None = field(default=None, repr=False, compare=False)  # ``state``'s buffer
     _b_closure: np.ndarray | None = field(default=None, repr=False, compare=False)
     _targets: tuple | None = field(default=None, repr=False, compare=False)  # ``targets``' last
+    _spare: np.ndarray | None = field(default=None, repr=False, compare=False)  # ``full``'s last result
 
     @property
     def n(self) -> int:
@@ -308,8 +310,14 @@ class DofMap:
         st = self._st
         if self.b_fixed is None:
             self.b_fixed = self.b[st["fixed_at"]]
-        r = kernels.gather_full(st["gather"], st["gather_sign"], np.asarray(y, float), self.b_fixed)
-        return r.reshape(self.N, 3)
+        out = self._spare
+        # The last result's memory again if nothing refers to it any more (no array, no view: the only
+        # references are this attribute, ``out`` and getrefcount's argument), else a new array: at
+        # N = 10^6 a fresh 24 MB array costs more in page faults than the gather itself.
+        if out is None or sys.getrefcount(out) > 3:
+            out = self._spare = np.empty(3 * self.N)
+        kernels.gather_full(st["gather"], st["gather_sign"], np.asarray(y, float), self.b_fixed, out)
+        return out.reshape(self.N, 3)
 
     def free(self, r: np.ndarray) -> np.ndarray:
         """The free vector y read off a full state r (its representative coordinates)."""

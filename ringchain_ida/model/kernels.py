@@ -240,11 +240,10 @@ def chain_jacobian_into(
 
 
 @njit(cache=True, fastmath=False)
-def gather_full(index: np.ndarray, sign: np.ndarray, y: np.ndarray, fixed: np.ndarray) -> np.ndarray:
+def gather_full(index: np.ndarray, sign: np.ndarray, y: np.ndarray, fixed: np.ndarray, out: np.ndarray) -> None:
     """r = A y + b for A with one entry sign[k] in column index[k] per row (index[k] < 0: none, and then
     r = b there: ``fixed`` lists b at those rows in order; b is 0 elsewhere).  0.0 + s y as b + s y was
-    (the same bits, also for -0.0)."""
-    out = np.empty(index.shape[0])
+    (the same bits, also for -0.0).  Into out (index.size,)."""
     t = 0
     for k in range(index.shape[0]):
         j = index[k]
@@ -253,7 +252,6 @@ def gather_full(index: np.ndarray, sign: np.ndarray, y: np.ndarray, fixed: np.nd
         else:
             out[k] = fixed[t]
             t += 1
-    return out
 
 
 @njit(cache=True, fastmath=False)
