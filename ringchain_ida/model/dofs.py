@@ -27,6 +27,7 @@ Jacobian S J A is banded (bandwidths from ``bandwidths``).
 
 from __future__ import annotations
 
+import sys
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -81,7 +82,7 @@ def _structure(
     for img, sgn in group[1:]:
         self_map = img[reps] == reps
         forced_zero |= self_map[:, None] & (sgn[None, :] < 0)
-    rep_of = -np.ones(N, int)
+    rep_of = np.full(N, -1)
     rep_of[reps] = np.arange(reps.size)
     share_mask = np.zeros((reps.size, 3), bool)
     for q, c, p in shares:
@@ -93,46 +94,59 @@ def _structure(
     pos = (model.band_position() if not shares else _glued_position(model, shares))[reps[free_rc[:, 0]]]
     free_rc = free_rc[np.lexsort((free_rc[:, 1], pos))]
     n = free_rc.shape[0]
-    col_index = -np.ones((reps.size, 3), int)
+    col_index = np.full((reps.size, 3), -1)
     col_index[free_rc[:, 0], free_rc[:, 1]] = np.arange(n)
-    col_of = -np.ones(3 * N, int)
+    col_of = np.full(3 * N, -1)
     sign_of = np.zeros(3 * N)
-    b_src = -np.ones(3 * N, int)  # flat (rep, c) index whose pin value fills b, -1: none
+    b_src = np.full(3 * N, -1)  # flat (rep, c) index whose pin value fills b, -1: none
     b_sign = np.zeros(3 * N)
-    rc = np.arange(reps.size * 3).reshape(reps.size, 3)
-    for img, sgn in group:
-        flat = 3 * img[reps][:, None] + np.arange(3)[None, :]
-        col_of[flat] = col_index
-        sign_of[flat] = np.where(col_index >= 0, sgn[None, :], 0.0)
-        b_src[flat] = np.where(fixed & ~forced_zero & ~share_mask, rc, -1)
-        b_sign[flat] = np.where(fixed & ~forced_zero & ~share_mask, sgn[None, :], 0.0)
+    pinned = fixed & ~forced_zero & ~share_mask
+    for img, sgn in group:  # in the group's order: a later element overwrites an earlier one
+        kernels.place_images(
+            np.asarray(img, np.intp), np.asarray(sgn, float), reps, col_index, pinned, col_of, sign_of, b_src, b_sign
+        )
     for q, c, p in shares:
         col_of[3 * q + c], sign_of[3 * q + c] = col_index[rep_of[p], c], 1.0
     keep = col_of >= 0
     rows = 3 * reps[free_rc[:, 0]] + free_rc[:, 1]
     share_rows = np.array([3 * q + c for q, c, _ in shares], int)
     share_k = np.array([col_index[rep_of[p], c] for _, c, p in shares], int)
-    particles = np.unique(np.concatenate([rows // 3, share_rows // 3]))
+    owner = np.zeros(N, bool)
+    owner[rows // 3] = True
+    owner[share_rows // 3] = True
+    particles = np.flatnonzero(owner)  # sorted
     local = np.searchsorted(particles, rows // 3) * 3 + rows % 3
     share_local = np.searchsorted(particles, share_rows // 3) * 3 + share_rows % 3
     # The sparse map from the Jacobian blocks of the active particles to S J A (CSC order).
-    frow, fcol = full_pattern(model.neighbours(), particles)
-    row_inv = -np.ones(3 * N, int)
+    row_inv = np.full(3 * N, -1, np.intp)
     row_inv[rows] = np.arange(n)
     row_w = np.ones(3 * N)
     if shares:  # a shared unknown's equation is the mean of its two rows
         row_inv[share_rows] = share_k
         row_w[share_rows] = row_w[rows[share_k]] = 0.5
-    k, l = row_inv[frow], col_of[fcol]
-    ok = (k >= 0) & (l >= 0)
-    src = np.flatnonzero(ok)
-    k, l, w = k[ok], l[ok], sign_of[fcol[ok]] * row_w[frow[ok]]
-    ukey, slot = np.unique(l * n + k, return_inverse=True)
-    pr, pc = ukey % n, ukey // n
-    indptr = np.searchsorted(pc, np.arange(n + 1))
-    pattern = sp.csc_matrix((np.ones(ukey.size), pr.astype(np.int32), indptr.astype(np.int32)), shape=(n, n))
-    gather = np.where(keep, col_of, n)  # y extended by one 0: fixed coordinates read it
+    nbr = np.ascontiguousarray(model.neighbours(), dtype=np.intp)
+    src, k, l, w, loc, ptr = kernels.block_entries(nbr, particles, row_inv, np.asarray(col_of, np.intp), sign_of, row_w)
+    slot, indptr, indices = kernels.csc_slots(k, l, n)
+    pattern = sp.csc_matrix((np.ones(indices.size), indices, indptr), shape=(n, n))
+    # r = A y + b as a compact gather (``kernels.gather_full``): per coordinate the unknown it follows
+    # (-1: fixed, then r = b there) and its sign; 4 + 1 bytes instead of 3 x 8 per coordinate.
+    gather = col_of.astype(np.int32)  # -1 where fixed
+    gather_sign = sign_of.astype(np.int8)
+    fixed_at = np.flatnonzero(~keep).astype(np.int32)
+    # The coordinates that the forces at ``particles`` read (their stencil): the only ones the
+    # right-hand side needs of r (a quarter of r in the quarter symmetry).
+    read = np.zeros(N, bool)
+    read[nbr[:, particles]] = True
+    near = np.flatnonzero(read)
+    closure = (3 * near[:, None] + np.arange(3)[None, :]).reshape(-1)
     return dict(
+        closure=closure.astype(np.int32),
+        closure_gather=gather[closure],
+        closure_sign=gather_sign[closure],
+        closure_fixed=np.flatnonzero(~keep[closure]).astype(np.int32),  # positions in closure
+        gather_sign=gather_sign,
+        fixed_at=fixed_at,
+        identity=np.arange(indices.size, dtype=np.intp),
         rows=rows,
         col_of=col_of,
         sign_of=sign_of,
@@ -143,18 +157,28 @@ def _structure(
         b_src=b_src,
         b_sign=b_sign,
         gather=gather,
-        jac_slot=slot.astype(np.intp),
-        jac_src=src.astype(np.intp),
+        jac_slot=slot,
+        jac_src=src,
         jac_w=w,
-        n_slots=int(ukey.size),
+        jac_loc=loc,
+        jac_ptr=ptr,
+        n_slots=int(indices.size),
         share_k=share_k,
         share_rows=share_rows,
         share_local=share_local,
     )
 
 
-def _canonical_sector(model: Model, symmetry: str, sector: tuple[int, int]) -> tuple[int, int]:
-    """The listed sector of ``symmetry`` with the same characters on its elements as ``sector``."""
+_SECTORS: dict[tuple, tuple[int, int]] = {}
+
+
+def _canonical_sector(model: Model, skey: tuple, symmetry: str, sector: tuple[int, int]) -> tuple[int, int]:
+    """The listed sector of ``symmetry`` with the same characters on its elements as ``sector``
+    (cached per ``skey`` = ``model.structure_key()``, which fixes the symmetry group)."""
+    key = (skey, symmetry, sector)
+    out = _SECTORS.get(key)
+    if out is not None:
+        return out
     _, group = model.symmetry_group(symmetry)
 
     def chars(s: tuple[int, int]) -> tuple[int, ...]:
@@ -163,7 +187,10 @@ def _canonical_sector(model: Model, symmetry: str, sector: tuple[int, int]) -> t
     want = chars(sector)
     for s in model.sectors(symmetry):
         if chars(s) == want:
-            return s
+            if len(_SECTORS) >= 256:
+                _SECTORS.clear()
+            _SECTORS[key] = tuple(s)
+            return _SECTORS[key]
     raise ValueError(f"sector {sector} is not a sector of symmetry {symmetry!r}")
 
 
@@ -208,6 +235,11 @@ class DofMap:
     share_k: np.ndarray = field(default_factory=lambda: np.zeros(0, int), repr=False)  # shared unknowns
     share_rows: np.ndarray = field(default_factory=lambda: np.zeros(0, int), repr=False)  # their 2nd rows
     share_local: np.ndarray = field(default_factory=lambda: np.zeros(0, int), repr=False)
+    b_fixed: np.ndarray | None = field(default=None, repr=False)  # b at the fixed coordinates (``full``)
+    _buf: np.ndarray | None = field(default=None, repr=False, compare=False)  # ``state``'s buffer
+    _b_closure: np.ndarray | None = field(default=None, repr=False, compare=False)
+    _targets: tuple | None = field(default=None, repr=False, compare=False)  # ``targets``' last
+    _spare: np.ndarray | None = field(default=None, repr=False, compare=False)  # ``full``'s last result
 
     @property
     def n(self) -> int:
@@ -227,17 +259,22 @@ class DofMap:
         shares = tuple(tuple(int(v) for v in s) for s in shares)
         pin_mask = np.zeros((N, 3), bool) if pin_mask is None else np.asarray(pin_mask, bool)
         pin_values = np.zeros((N, 3)) if pin_values is None else np.asarray(pin_values, float)
-        sector = _canonical_sector(model, symmetry, tuple(sector))
-        key = (model.structure_key(), symmetry, pin_mask.tobytes(), tuple(sector), shares)
+        skey = model.structure_key()
+        sector = _canonical_sector(model, skey, symmetry, tuple(sector))
+        key = (skey, symmetry, pin_mask.shape, pin_mask.tobytes(), sector, shares)
         st = _STRUCTURES.get(key)
         if st is None:
-            st = _structure(model, symmetry, pin_mask, tuple(sector), shares)
+            st = _structure(model, symmetry, pin_mask, sector, shares)
+            src = st["b_src"]
+            st["b_at"] = np.flatnonzero(src >= 0)  # the coordinates b fills, from the representatives' pins
+            st["b_from"], st["b_at_sign"] = src[st["b_at"]], st["b_sign"][st["b_at"]]
             if len(_STRUCTURES) >= _MAX_CACHED:
                 _STRUCTURES.pop(next(iter(_STRUCTURES)))
             _STRUCTURES[key] = st
         vals = pin_values[st["reps"]].reshape(-1)
-        src = st["b_src"]
-        b = np.where(src >= 0, st["b_sign"] * vals[np.maximum(src, 0)], 0.0)
+        b = np.zeros(3 * N)
+        b[st["b_at"]] = st["b_at_sign"] * vals[st["b_from"]]
+        b_fixed = b[st["fixed_at"]]  # b where r is fixed (0 wherever r follows an unknown)
         return cls(
             N,
             symmetry,
@@ -252,6 +289,7 @@ class DofMap:
             st["share_k"],
             st["share_rows"],
             st["share_local"],
+            b_fixed=b_fixed,
         )
 
     @property
@@ -269,8 +307,17 @@ class DofMap:
     # --- maps -------------------------------------------------------------------
     def full(self, y: np.ndarray) -> np.ndarray:
         """The full state r (N, 3) of the free vector y: b + A y as a gather (A has one +/-1 per row)."""
-        r = kernels.gather_state(self.b, self.sign_of, self._st["gather"], np.asarray(y, float))
-        return r.reshape(self.N, 3)
+        st = self._st
+        if self.b_fixed is None:
+            self.b_fixed = self.b[st["fixed_at"]]
+        out = self._spare
+        # The last result's memory again if nothing refers to it any more (no array, no view: the only
+        # references are this attribute, ``out`` and getrefcount's argument), else a new array: at
+        # N = 10^6 a fresh 24 MB array costs more in page faults than the gather itself.
+        if out is None or sys.getrefcount(out) > 3:
+            out = self._spare = np.empty(3 * self.N)
+        kernels.gather_full(st["gather"], st["gather_sign"], np.asarray(y, float), self.b_fixed, out)
+        return out.reshape(self.N, 3)
 
     def free(self, r: np.ndarray) -> np.ndarray:
         """The free vector y read off a full state r (its representative coordinates)."""
@@ -292,8 +339,61 @@ class DofMap:
         if blocks.shape[1] == self.N and self.particles.size != self.N:
             blocks = blocks[:, self.particles]
         st = self._st
-        vals = blocks.reshape(-1)[st["jac_src"]] * st["jac_w"]
-        return np.bincount(st["jac_slot"], weights=vals, minlength=st["n_slots"])
+        out = np.empty(st["n_slots"])
+        self.jacobian_into(blocks, out, st["identity"])
+        return out
+
+    def jacobian_into(self, blocks: np.ndarray, out: np.ndarray, dest: np.ndarray) -> None:
+        """Write S J A into ``out``: CSC entry k (of ``pattern``) at out[dest[k]], every other entry 0.
+
+        ``blocks``: ``jacobian_blocks`` at ``particles``.  One compiled pass (``kernels.scatter_blocks``);
+        with dest the band positions of the entries it fills a SUNDIALS band matrix in place.
+        """
+        st = self._st
+        kernels.scatter_blocks(np.ascontiguousarray(blocks), st["jac_src"], st["jac_w"], self.targets(dest), out)
+
+    def targets(self, dest: np.ndarray) -> np.ndarray:
+        """dest[slot of each block entry]: where each entry of the Jacobian blocks goes, for storage positions
+        ``dest`` of the CSC entries (the slots themselves for dest = ``identity``).  The last composition is
+        kept for the same ``dest`` object (a polisher's band index, which must not change in place)."""
+        st = self._st
+        if dest is st["identity"]:
+            return st["jac_slot"]
+        last = self._targets
+        if last is None or last[0] is not dest:
+            last = self._targets = (dest, np.asarray(dest)[st["jac_slot"]])
+        return last[1]
+
+    def state_args(self, y: np.ndarray) -> tuple[np.ndarray, ...]:
+        """(buffer, rows, columns, signs, fixed values) of ``state``'s gather (``kernels.gather_into``),
+        the buffer initialised from y on first use; for kernels that fuse the gather."""
+        if self._buf is None:
+            self._buf = self.full(y)
+        st = self._st
+        if self._b_closure is None:
+            self._b_closure = self.b[st["closure"]][st["closure_fixed"]]
+        return self._buf, st["closure"], st["closure_gather"], st["closure_sign"], self._b_closure
+
+    def state(self, y: np.ndarray) -> np.ndarray:
+        """r = A y + b (N, 3) where the forces at ``particles`` read it (their stencil), in a buffer
+        that the next call overwrites: for right-hand sides, not to keep.  Elsewhere the buffer holds
+        the first y's state."""
+        buf = self._buf
+        if buf is None:
+            buf = self._buf = self.full(y)
+            return buf
+        st = self._st
+        if self._b_closure is None:
+            self._b_closure = self.b[st["closure"]][st["closure_fixed"]]
+        kernels.gather_into(
+            buf.reshape(-1),
+            st["closure"],
+            st["closure_gather"],
+            st["closure_sign"],
+            np.asarray(y, float),
+            self._b_closure,
+        )
+        return buf
 
     def bandwidths(self) -> tuple[int, int]:
         """Lower and upper bandwidth (ml, mu) of S J A in this ordering."""

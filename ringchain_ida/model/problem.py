@@ -140,20 +140,39 @@ class Problem:
 
     def free_motion(self, y: np.ndarray) -> np.ndarray:
         """S f(A y + b): the motion of the unknowns without the links (the 'free motion')."""
-        return self.dofs.reduce_forces(self.model.forces(self.full(y), self.dofs.particles))
+        out = np.empty(self.dofs.n)
+        self.model.free_motion_into(self.dofs, y, out)
+        return out
 
     def rhs(self, y: np.ndarray) -> np.ndarray:
         """dy/dt = S f(A y + b), projected onto the links if there are any."""
         s = self.free_motion(y)
         return s if self.links is None else self.links.project(y, s)
 
+    def rhs_into(self, y: np.ndarray, out: np.ndarray) -> None:
+        """``rhs(y)`` written into out (e.g. straight into a SUNDIALS vector)."""
+        if self.links is None:
+            self.model.free_motion_into(self.dofs, y, out)
+        else:
+            out[:] = self.rhs(y)
+
     def jac(self, y: np.ndarray) -> np.ndarray:
         """CSC data of d(dy/dt)/dy on ``self.pattern`` (S J A without links)."""
-        return self.jac_at(self.full(y))
+        return self.jac_at(self.dofs.state(y) if self.links is None else self.full(y))
+
+    def jac_into(self, y: np.ndarray, out: np.ndarray, dest: np.ndarray) -> None:
+        """The Jacobian written in place: CSC entry k of ``jac(y)`` at out[dest[k]], the rest of out 0
+        (e.g. straight into a SUNDIALS band matrix's storage)."""
+        if self.links is None:
+            self.model.jacobian_into(self.dofs.state(y), self.dofs, out, dest)
+        else:
+            out[:] = 0.0
+            out[dest] = self.jac(y)
 
     def jac_at(self, r: np.ndarray) -> np.ndarray:
         """CSC data of the Jacobian at the full state r (for a sector, r is the symmetric state)."""
-        data = self.dofs.reduce_jacobian(self.model.jacobian_blocks(r, self.dofs.particles))
+        data = np.empty(self.dofs.pattern.nnz)
+        self.model.jacobian_into(r, self.dofs, data, self.dofs._st["identity"])
         if self.links is None:
             return data
         y = self.free(r)

@@ -65,17 +65,15 @@ class NewtonPolisher:
 
         def sysfn(uv, fv, _):
             self.nfev += 1
-            u = core.N_VGetArrayPointer(uv)
-            f = self.problem.rhs(u)
-            core.N_VGetArrayPointer(fv)[:] = f
-            self._last_u[:], self._last_f[:] = u, f  # the final residual without another rhs call
+            u, f = core.N_VGetArrayPointer(uv), core.N_VGetArrayPointer(fv)
+            self.problem.rhs_into(u, f)
+            self._last_u[:] = u  # the final residual without another rhs call
+            self._last_f[:] = f
             return 0
 
         def jacfn(uv, fv, J, _ud, _t1, _t2):
             self.njev += 1
-            data = core.SUNBandMatrix_Data(J)
-            data[:] = 0.0
-            data[self._band_index] = self.problem.jac(core.N_VGetArrayPointer(uv))
+            self.problem.jac_into(core.N_VGetArrayPointer(uv), core.SUNBandMatrix_Data(J), self._band_index)
             return 0
 
         self._sysfn, self._jacfn = sysfn, jacfn
@@ -93,6 +91,8 @@ class NewtonPolisher:
             if flag < 0:
                 raise SolverError("polish (KINSOL)", flag, f"{name} failed")
         self.strategy = kinsol.KIN_LINESEARCH if line_search else kinsol.KIN_NONE
+        self.step = core.N_VNew_Serial(n, self.ctx)  # the extra step's solution and right-hand side
+        self.minus_f = core.N_VNew_Serial(n, self.ctx)
         self.uscale = core.N_VNew_Serial(n, self.ctx)
         self.fscale = core.N_VNew_Serial(n, self.ctx)
         self._set_scales()
@@ -127,10 +127,8 @@ class NewtonPolisher:
         # KINSOL tests the initial guess itself (flag KIN_INITIAL_GUESS_OK).
         flag = kinsol.KINSol(self.mem, self.u, self.strategy, self.uscale, self.fscale)
         y = core.N_VGetArrayPointer(self.u).copy()
-        if np.array_equal(y, self._last_u):
-            res = float(np.max(np.abs(self._last_f)) / problem.model.force_scale)
-        else:
-            res = problem.residual(y)
+        f = self._last_f if np.array_equal(y, self._last_u) else problem.rhs(y)
+        res = float(np.max(np.abs(f)) / problem.model.force_scale)
         _, iters = kinsol.KINGetNumNonlinSolvIters(self.mem)
         stats = {
             "newton_iters": int(iters),
@@ -146,25 +144,27 @@ class NewtonPolisher:
                 kinsol.KINGetReturnFlagName(flag) + f": residual {res:.2e} x force scale, asked {self.ftol:.0e}",
             )
         if self.extra_step and iters > 0 and res > 1e-13:
-            y, res = self._one_more_step(y, res)
+            y, res = self._one_more_step(y, res, f)
             stats["newton_iters"] += 1
         return PolishResult(y, res, stats)
 
-    def _one_more_step(self, y: np.ndarray, res: float) -> tuple[np.ndarray, float]:
+    def _one_more_step(self, y: np.ndarray, res: float, f: np.ndarray) -> tuple[np.ndarray, float]:
         """One further Newton step after convergence (quadratic: the residual drops to round-off).
 
         Near a fold the Jacobian is nearly singular and a residual at ``ftol`` still moves the
         state by ftol / lambda_min; this step removes that.  Kept only if it lowers the residual.
+        The step is KINSOL's full Newton step y - J(y)^-1 f(y), taken here with the same band
+        solver: one Jacobian, one LU and one rhs (f = f(y), the last one KINSOL evaluated).
         """
-        ua = core.N_VGetArrayPointer(self.u)
-        ua[:] = y
-        kinsol.KINSetFuncNormTol(self.mem, max(1e-3 * res, 1e-15))
-        kinsol.KINSetNumMaxIters(self.mem, 1)
-        try:
-            kinsol.KINSol(self.mem, self.u, kinsol.KIN_NONE, self.uscale, self.fscale)
-        finally:
-            kinsol.KINSetFuncNormTol(self.mem, self.ftol)
-            kinsol.KINSetNumMaxIters(self.mem, self.max_iters)
-        y2 = core.N_VGetArrayPointer(self.u).copy()
-        res2 = self.problem.residual(y2)
+        self.njev += 1
+        self.problem.jac_into(y, core.SUNBandMatrix_Data(self.A), self._band_index)
+        if core.SUNLinSolSetup(self.LS, self.A):
+            return y, res
+        np.negative(f, out=core.N_VGetArrayPointer(self.minus_f))
+        if core.SUNLinSolSolve(self.LS, self.A, self.step, self.minus_f, 0.0):
+            return y, res
+        y2 = y + core.N_VGetArrayPointer(self.step)
+        self.nfev += 1
+        f2 = self.problem.rhs(y2)
+        res2 = float(np.max(np.abs(f2)) / self.problem.model.force_scale)
         return (y2, res2) if res2 < res else (y, res)
