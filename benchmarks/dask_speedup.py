@@ -3,7 +3,8 @@
     python benchmarks/dask_speedup.py [--config twist_phase] [--rounds 3] [--workers 2]
     python benchmarks/dask_speedup.py --quick     # critical_vs_P at N = 64 (test suite)
 
-One process: the config is loaded once; ``run_config(config)`` (serial) and
+One process: the config is loaded once and keeps its ``critical_vs`` panels (the map; other panels
+are serial studies); ``run_config(config)`` (serial) and
 ``run_config(config, executor=...)`` on a ``runner.executors.open_executor("dask", workers)``
 LocalCluster alternate for ``rounds`` rounds (the cluster stays up).  Reported: the cluster's
 start-up, the first dask run (cold workers: imports and numba cache loads in each worker),
@@ -31,6 +32,8 @@ def measure(config: str = "twist_phase", rounds: int = 3, workers: int = 2, over
     from ringchain_ida.runner.executors import open_executor
 
     cfg = load_config(ROOT / "configs" / f"{config}.yaml", list(overrides))
+    # the map alone: the config's other panels (twist_phase's fold curve and branch point) are serial studies
+    cfg = cfg.model_copy(update={"panels": [p for p in cfg.panels if p.kind == "critical_vs"]})
     t0 = time.perf_counter()
     serial0 = run_config(cfg)  # warm-up in this process (imports, numba caches)
     first_serial = time.perf_counter() - t0
