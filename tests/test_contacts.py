@@ -225,3 +225,51 @@ def test_planar_pair_meets_and_is_glued_off_the_mirrors():
     assert out.held and out.problem.dofs.share_k.size == 1
     assert out.r[0, 0] == out.r[N // 2, 0] and out.r[0, 1] == out.r[N // 2, 1] == 0.0
     assert math.isfinite(out.residual) and out.residual <= 1e-10
+
+
+def _segment_distance_brute(p: np.ndarray, a: int, b: int, k: int = 400) -> float:
+    s = np.linspace(0.0, 1.0, k)[:, None]
+    N = p.shape[0]
+    A = p[a] + s * (p[(a + 1) % N] - p[a])
+    B = p[b] + s * (p[(b + 1) % N] - p[b])
+    return float(np.min(np.linalg.norm(A[:, None, :] - B[None, :, :], axis=2)))
+
+
+def test_bond_clearance_is_the_nearest_non_adjacent_bonds_distance():
+    from ringchain_ida.model.planar import bond_clearance
+
+    rng = np.random.default_rng(3)
+    N = 40
+    th = np.linspace(0.0, 2.0 * np.pi, N, endpoint=False)
+    rad = 1.0 + 0.25 * np.cos(2 * th) + 0.02 * rng.standard_normal(N)  # a pinched, simple ring
+    p = np.stack([rad * np.cos(th), 0.35 * rad * np.sin(th)], axis=1)
+    brute = min(
+        _segment_distance_brute(p, a, b) for a in range(N) for b in range(a + 2, N) if not (a == 0 and b == N - 1)
+    )
+    c = bond_clearance(p)
+    assert c <= brute + 1e-12  # a lower bound ...
+    assert c >= brute - 5e-3 * brute  # ... and the distance itself (the brute force samples 400 points a bond)
+
+
+def test_topology_check_skips_only_what_cannot_cross(monkeypatch):
+    """Along a trajectory the full check runs only once a particle has moved half the bond clearance away
+    from the last state known simple; a crossing is still found."""
+    from ringchain_ida.model import planar
+
+    calls = []
+    full = planar.self_intersection
+    monkeypatch.setattr(planar, "self_intersection", lambda r: calls.append(1) or full(r))
+    m = make_model("planar", N=400, K=64.0, P=0.01)
+    geo = m.contact_geometry(Constraints(symmetry="none"))
+    th = np.linspace(0.0, 2.0 * np.pi, 400, endpoint=False)
+    circle = np.stack([np.cos(th), np.sin(th), 0 * th], axis=1)
+    assert geo.topology_error(circle) is None and len(calls) == 1
+    c = planar.bond_clearance(circle[:, :2])
+    nudged = circle.copy()
+    nudged[7, :2] += 0.49 * c / np.sqrt(2.0)  # moved less than c / 2: cannot cross
+    assert geo.topology_error(nudged) is None and len(calls) == 1
+    t8 = th + np.pi / 400
+    eight = np.stack([np.sin(2 * t8), np.sin(t8), 0 * t8], axis=1)  # far away, and crossing itself
+    assert "crosses itself" in geo.topology_error(eight) and len(calls) == 2
+    nudged[7, :2] += 0.02 * c  # now beyond c / 2 of the simple circle: checked again
+    assert geo.topology_error(nudged) is None and len(calls) == 3

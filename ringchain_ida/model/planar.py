@@ -76,6 +76,7 @@ class PairMeeting(ContactGeometry):
         self.open = not constraints.hold and constraints.fixed_X is None
         self.sigma: float | None = None
         self.check_every_step = constraints.symmetry != "quarter"  # both mirrors keep the ring simple
+        self._simple: tuple[np.ndarray, float] | None = None  # a state known simple, and its bond clearance
 
     def _dx(self, r: np.ndarray) -> float:
         return float(r[0, 0] - r[self.model.N // 2, 0])
@@ -105,8 +106,17 @@ class PairMeeting(ContactGeometry):
         return np.array([self.model.release_force(r) for _ in holds])
 
     def topology_error(self, r: np.ndarray) -> str | None:
+        """The crossing bonds, or None.  Exact and cheap along a trajectory: while every particle is within
+        half the bond clearance c of a state known simple (``bond_clearance``), no two non-adjacent bonds can
+        meet (each point of a bond moves at most delta, so their distance stays >= c - 2 delta > 0)."""
+        p = np.asarray(r, float)[:, :2]
+        if self._simple is not None and self._simple[0].shape == p.shape:
+            d = p - self._simple[0]
+            if 2.0 * math.sqrt(float(np.max(np.einsum("ij,ij->i", d, d)))) < self._simple[1]:
+                return None
         hit = self_intersection(r)
         if hit is None:
+            self._simple = (p.copy(), bond_clearance(p))
             return None
         a, b = hit
         N = self.model.N
@@ -114,6 +124,44 @@ class PairMeeting(ContactGeometry):
             f"the ring crosses itself: bond ({a + 1}, {(a + 1) % N + 1}) crosses bond ({b + 1}, {(b + 1) % N + 1}) "
             f"(particles i, 1-based)"
         )
+
+
+def bond_clearance(p: np.ndarray) -> float:
+    """A lower bound of the distance between any two non-adjacent bonds of the simple closed polygon p (N, 2).
+
+    Bonds whose midpoints lie within 2 L (L the longest bond) of each other: their exact distance (the
+    nearest of the four endpoint-to-segment distances; they do not cross); the others are farther than
+    |m_a - m_b| - L > L apart.  0 if two bonds touch.
+    """
+    from scipy.spatial import cKDTree
+
+    N = p.shape[0]
+    q = np.roll(p, -1, axis=0)
+    d = q - p
+    L = float(np.sqrt(np.einsum("ij,ij->i", d, d)).max())
+    pairs = cKDTree(0.5 * (p + q)).query_pairs(2.0 * L, output_type="ndarray")
+    if pairs.size == 0:
+        return L
+    i, j = pairs[:, 0], pairs[:, 1]
+    keep = ((j - i) % N != 1) & ((i - j) % N != 1)
+    i, j = i[keep], j[keep]
+    if i.size == 0:
+        return L
+
+    def point_segment(x: np.ndarray, a: np.ndarray, ab: np.ndarray) -> np.ndarray:
+        t = np.clip(np.einsum("ij,ij->i", x - a, ab) / np.maximum(np.einsum("ij,ij->i", ab, ab), 1e-300), 0.0, 1.0)
+        e = x - (a + t[:, None] * ab)
+        return np.sqrt(np.einsum("ij,ij->i", e, e))
+
+    dist = np.minimum.reduce(
+        [
+            point_segment(p[i], p[j], d[j]),
+            point_segment(q[i], p[j], d[j]),
+            point_segment(p[j], p[i], d[i]),
+            point_segment(q[j], p[i], d[i]),
+        ]
+    )
+    return float(min(L, dist.min()))
 
 
 def self_intersection(r: np.ndarray) -> tuple[int, int] | None:
