@@ -273,3 +273,12 @@ def test_topology_check_skips_only_what_cannot_cross(monkeypatch):
     assert "crosses itself" in geo.topology_error(eight) and len(calls) == 2
     nudged[7, :2] += 0.02 * c  # now beyond c / 2 of the simple circle: checked again
     assert geo.topology_error(nudged) is None and len(calls) == 3
+    # that clearance saved one check only: no new one is computed (it costs about two), so the next state is
+    # checked in full; after CLEARANCE_RETRY such checks a clearance is tried again and skips again
+    clear = planar.bond_clearance
+    tries = []
+    monkeypatch.setattr(planar, "bond_clearance", lambda p: tries.append(1) or clear(p))
+    for k in range(planar.CLEARANCE_RETRY):
+        assert geo.topology_error(circle) is None and len(calls) == 4 + k
+    assert tries == [1]
+    assert geo.topology_error(nudged * 0 + circle) is None and len(calls) == 3 + planar.CLEARANCE_RETRY

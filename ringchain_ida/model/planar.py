@@ -62,6 +62,9 @@ class PlanarChain(RingChain):
         return PairMeeting(self, constraints)
 
 
+CLEARANCE_RETRY = 8  # full checks between two tries of a clearance that did not pay
+
+
 class PairMeeting(ContactGeometry):
     """The planar contact: the forced pair meeting (``PlanarChain``).
 
@@ -77,6 +80,8 @@ class PairMeeting(ContactGeometry):
         self.sigma: float | None = None
         self.check_every_step = constraints.symmetry != "quarter"  # both mirrors keep the ring simple
         self._simple: tuple[np.ndarray, float] | None = None  # a state known simple, and its bond clearance
+        self._skipped = 0  # checks the current clearance has saved
+        self._unpaid = CLEARANCE_RETRY  # full checks since a clearance last paid for itself (first: compute one)
 
     def _dx(self, r: np.ndarray) -> float:
         return float(r[0, 0] - r[self.model.N // 2, 0])
@@ -108,15 +113,29 @@ class PairMeeting(ContactGeometry):
     def topology_error(self, r: np.ndarray) -> str | None:
         """The crossing bonds, or None.  Exact and cheap along a trajectory: while every particle is within
         half the bond clearance c of a state known simple (``bond_clearance``), no two non-adjacent bonds can
-        meet (each point of a bond moves at most delta, so their distance stays >= c - 2 delta > 0)."""
+        meet (each point of a bond moves at most delta, so their distance stays >= c - 2 delta > 0).
+
+        The clearance costs about two full checks, so it is computed again only while it pays: after it saved
+        two checks, else after ``CLEARANCE_RETRY`` full checks without one (large N: steps move particles farther
+        than the bond length, and the full check runs at every step).
+        """
         p = np.asarray(r, float)[:, :2]
         if self._simple is not None and self._simple[0].shape == p.shape:
             d = p - self._simple[0]
             if 2.0 * math.sqrt(float(np.max(np.einsum("ij,ij->i", d, d)))) < self._simple[1]:
+                self._skipped += 1
                 return None
         hit = self_intersection(r)
         if hit is None:
-            self._simple = (p.copy(), bond_clearance(p))
+            if self._simple is not None:
+                self._unpaid = 0 if self._skipped >= 2 else 1
+            else:
+                self._unpaid += 1
+            self._skipped = 0
+            if self._unpaid == 0 or self._unpaid > CLEARANCE_RETRY:
+                self._simple = (p.copy(), bond_clearance(p))
+            else:
+                self._simple = None
             return None
         a, b = hit
         N = self.model.N
