@@ -20,7 +20,8 @@ from ringchain_ida.solvers.bifurcation import (
     switch_branch,
 )
 from ringchain_ida.solvers.palc import pseudo_arclength
-from ringchain_ida.solvers.testfunctions import SingularityTest, det_sign
+from ringchain_ida.solvers.stability import det_sign
+from ringchain_ida.solvers.testfunctions import SingularityTest
 
 # --- normal forms in banded coordinates -------------------------------------------------------
 

@@ -47,10 +47,6 @@ class Contact:
         if self.kind not in ("site", "bond"):
             raise ParameterError(f"contact kind must be 'site' or 'bond', got {self.kind!r}")
 
-    def same_place(self, other: Contact) -> bool:
-        """The same hold (kind and sites), whatever its memory."""
-        return self.kind == other.kind and self.sites == other.sites
-
 
 @dataclass(frozen=True)
 class Link:

@@ -43,12 +43,12 @@ from sundials4py import kinsol
 from .bordered import BandLU, BorderedCorrector, KrylovNewton, finite_difference_Gp, new_context
 from .errors import SolverError
 from .palc import pseudo_arclength
+from .stability import det_sign
 from .testfunctions import (
     DENSE_MAX,
     Bordered,
     BorderedValue,
     SingularityTest,
-    det_sign,
     param_derivative,
     quadratic_coefficient,
 )

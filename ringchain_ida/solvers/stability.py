@@ -425,13 +425,18 @@ ZERO_RES = 1e-2
 
 
 def det_sign(J: sp.spmatrix, shift: float = 0.0) -> int:
-    """sign(det(J - shift I)) from its LAPACK band LU: the product of U's diagonal signs times the parity of
-    the row interchanges; 0 if it is singular to working precision."""
+    """sign(det(J - shift I)) from its band LU: the product of U's diagonal signs times the parity of the row
+    interchanges; 0 if it is singular to working precision.  The one determinant sign (labels, and the
+    brackets of ``bifurcation.locate_singular``: a second eigenvalue crossing can hide behind a pole of the
+    bordered test function, the determinant's sign cannot)."""
     J = sp.csc_matrix(J)
     J.sum_duplicates()
     sign = _band_det_sign(J.indptr, J.indices, J.data, shift)
     if sign is None:  # a wide band: SuperLU
-        lu = spla.splu((J - shift * sp.identity(J.shape[0], format="csc")).tocsc())
+        try:
+            lu = spla.splu((J - shift * sp.identity(J.shape[0], format="csc")).tocsc())
+        except RuntimeError:  # exactly singular
+            return 0
         d = lu.U.diagonal()
         return int(np.prod(np.sign(d))) * _parity(lu.perm_r) * _parity(lu.perm_c)
     return sign

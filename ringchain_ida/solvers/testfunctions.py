@@ -213,41 +213,6 @@ def param_derivative(
     return (at(h) - at(-h)) / (2.0 * h)
 
 
-def _perm_sign(perm: np.ndarray) -> int:
-    """The sign of a permutation (from its cycle count)."""
-    perm = np.asarray(perm)
-    seen = np.zeros(perm.size, bool)
-    sign = 1
-    for i in range(perm.size):
-        if not seen[i]:
-            j, length = i, 0
-            while not seen[j]:
-                seen[j] = True
-                j = perm[j]
-                length += 1
-            if length % 2 == 0:
-                sign = -sign
-    return sign
-
-
-def det_sign(M: sp.spmatrix) -> int:
-    """sign(det M) from a sparse LU (0 if exactly singular): its flips count simple real eigenvalues crossing 0.
-
-    The minimally augmented g follows the eigenvalue its borders track; a second eigenvalue crossing
-    close by can hide behind a pole of g = -1 / (c^T M^{-1} b).  The determinant's sign cannot.
-    """
-    M = sp.csc_matrix(M)
-    try:
-        lu = spla.splu(M, permc_spec="NATURAL", diag_pivot_thresh=1.0)
-    except RuntimeError:
-        return 0
-    d = lu.U.diagonal()
-    if np.any(d == 0.0):
-        return 0
-    neg = int(np.sum(d < 0.0))
-    return (-1) ** neg * _perm_sign(lu.perm_r) * _perm_sign(lu.perm_c)
-
-
 def dependence_bandwidth(m: int, n: int, q: int) -> sp.csr_matrix:
     """The dependence pattern "row i of M depends on y_k only for |k - i n/m| <= q" (m x n)."""
     centre = np.round(np.arange(m) * (n - 1) / max(m - 1, 1)).astype(int) if m != n else np.arange(m)
