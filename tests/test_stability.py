@@ -151,3 +151,52 @@ def test_sector_decomposition_equals_the_full_space_spectrum() -> None:
         sect = full_space_stability(s.problem, s.r, k=4)
         assert np.allclose(np.sort_complex(full.eigenvalues), np.sort_complex(sect.eigenvalues), atol=1e-10)
         assert not sect.stable and sect.sector == (-1, -1)  # odd under both mirrors, like a rotation about z
+
+
+def test_compiled_band_shift_invert_solves_like_a_dense_solve() -> None:
+    """``ShiftInvert`` (the compiled band LU and block solve behind every label's eigen-solve) against numpy on
+    random band matrices, with and without row interchanges, for blocks and single vectors."""
+    import scipy.sparse as sp
+
+    from ringchain_ida.solvers.stability import ShiftInvert
+
+    rng = np.random.default_rng(7)
+    for trial in range(60):
+        n, ml, mu = int(rng.integers(40, 90)), int(rng.integers(0, 5)), int(rng.integers(0, 5))
+        A = sum(np.diag(rng.standard_normal(n - abs(d)), d) for d in range(-ml, mu + 1))
+        if trial % 2:
+            A[np.abs(A) < 0.7] = 0.0  # small diagonal entries: partial pivoting swaps rows
+        sigma = 0.1 * float(rng.standard_normal())
+        M = A - sigma * np.eye(n)
+        si = ShiftInvert(sp.csc_matrix(A), sigma)
+        assert si.band is not None  # the compiled path, not the SuperLU fallback
+        B = rng.standard_normal((n, 5))
+        expect = np.linalg.solve(M, B)
+        scale = np.linalg.cond(M) * 1e-13
+        assert np.allclose(si.solve(B), expect, rtol=0, atol=scale * np.abs(expect).max())
+        assert np.allclose(si.solve(np.asfortranarray(B)), expect, rtol=0, atol=scale * np.abs(expect).max())
+        x = si.solve(B[:, 0])
+        assert x.shape == (n,) and np.allclose(x, expect[:, 0], rtol=0, atol=scale * np.abs(expect).max())
+
+
+def test_rigid_modes_are_the_motions_the_unknowns_represent() -> None:
+    """``rigid_modes`` (compiled) against its definition: v is kept iff full(free(v)) - b = v (no pinned coordinate
+    moves, every coordinate follows its unknown), in the symmetric and full unknowns of an open and a held state."""
+    from ringchain_ida.solvers.stability import RIGID, _rigid_candidates, rigid_modes
+
+    model = ring_chain(N=64, K=64.0, P=10 / 64, F=0.5)
+    s = steady_state(model)
+    seen = set()
+    for c in (s.problem.constraints, s.problem.constraints.with_(symmetry="none")):
+        for sec in model.sectors(c.symmetry):
+            pr = Problem(model, c.with_(sector=sec))
+            got = rigid_modes(pr, s.r)
+            for name, v in _rigid_candidates(s.r).items():
+                vy = pr.free(v)
+                back = pr.dofs.full(vy) - pr.dofs.b.reshape(v.shape)
+                ok = np.abs(back - v).max() <= 1e-12 * (1 + np.abs(v).max()) and np.linalg.norm(vy) > 0
+                assert (name in got) == ok, (c.symmetry, sec, name)
+                if ok:
+                    assert np.array_equal(got[name], vy)
+                    seen.add(name)
+    assert {"translation_x", "translation_y", "rotation_z"} <= seen <= set(RIGID)  # the planar ring's motions

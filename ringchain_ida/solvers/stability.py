@@ -58,7 +58,7 @@ class Stability:
         if self.modes is None:
             return None
         if not self._orthonormal:
-            self.modes, _ = np.linalg.qr(self.modes)
+            self.modes = _qr(self.modes)
             self._orthonormal = True
         return self.modes
 
@@ -93,42 +93,62 @@ class Stability:
 RIGID = ("translation_x", "translation_y", "translation_z", "rotation_z", "rotation_y", "rotation_x")
 
 
+def _rigid_stack(r: np.ndarray) -> np.ndarray:
+    """The rigid motions RIGID of the state r (N, 3) as per-site fields, stacked: (6, N, 3)."""
+    V = np.zeros((len(RIGID), r.shape[0], 3))
+    x, y, z = r[:, 0], r[:, 1], r[:, 2]
+    V[0, :, 0] = V[1, :, 1] = V[2, :, 2] = 1.0  # translations
+    V[3, :, 0], V[3, :, 1] = -y, x  # rotation about z
+    V[4, :, 0], V[4, :, 2] = z, -x  # about y
+    V[5, :, 1], V[5, :, 2] = -z, y  # about x
+    return V
+
+
 def _rigid_candidates(r: np.ndarray, names: tuple[str, ...] = RIGID) -> dict[str, np.ndarray]:
     """The rigid motions ``names`` of the state r (N, 3) as per-site fields: translations and rotations."""
-    N = r.shape[0]
-    x, y, z = r[:, 0], r[:, 1], r[:, 2]
-    cand = {}
-    for name in names:
-        v = np.zeros((N, 3))
-        axis = "xyz".index(name[-1])
-        if name.startswith("translation"):
-            v[:, axis] = 1.0
-        elif axis == 2:
-            v[:, 0], v[:, 1] = -y, x
-        elif axis == 1:
-            v[:, 0], v[:, 2] = z, -x
-        else:
-            v[:, 1], v[:, 2] = -z, y
-        cand[name] = v
-    return cand
+    V = _rigid_stack(r)
+    return {name: V[RIGID.index(name)] for name in names}
 
 
 def rigid_modes(problem: Problem, r: np.ndarray) -> dict[str, np.ndarray]:
-    """Rigid motions of r that the unknowns can represent exactly, as vectors in y."""
-    N = problem.model.n_sites
-    out = {}
+    """Rigid motions of r that the unknowns can represent exactly, as vectors in y.
+
+    v is representable when A A^+ v = v: no pinned coordinate moves, and every other coordinate k equals
+    sign_of[k] times the unknown it follows (``DofMap.full`` of ``free(v)``, minus b), all six at once."""
     dofs = problem.dofs
-    fixed = dofs.col_of < 0
-    for name, v in _rigid_candidates(r).items():
-        tol = 1e-12 * (1 + np.abs(v).max())
-        flat = v.reshape(-1)
-        if fixed.any() and np.abs(flat[fixed]).max() > tol:
-            continue  # moves a pinned coordinate: not a motion of these unknowns
-        vy = problem.free(v)
-        full = dofs.full(vy) - dofs.b.reshape(N, 3)
-        if np.linalg.norm(vy) > 0 and np.abs(full - v).max() <= tol:
-            out[name] = vy
-    return out
+    V = _rigid_stack(r).reshape(len(RIGID), -1)  # (6, 3N)
+    ok = _representable(V, dofs.col_of, dofs.sign_of, dofs.b, dofs.rows)
+    return {name: V[i, dofs.rows] for i, name in enumerate(RIGID) if ok[i]}
+
+
+@njit(cache=True)
+def _representable(
+    V: np.ndarray, col_of: np.ndarray, sign_of: np.ndarray, b: np.ndarray, rows: np.ndarray
+) -> np.ndarray:  # pragma: no cover - compiled
+    """Per row v of V (m, 3N): A A^+ v = v to 1e-12 (1 + max|v|), and A^+ v != 0.  A A^+ v is 0 at a pinned
+    coordinate (v may not move it) and sign_of[k] v[rows[col_of[k]]] - b[k] elsewhere (``DofMap.full`` of
+    ``DofMap.free(v)``, minus b)."""
+    m, n3 = V.shape
+    ok = np.ones(m, np.bool_)
+    for i in range(m):
+        tol = 0.0
+        for k in range(n3):
+            tol = max(tol, abs(V[i, k]))
+        tol = 1e-12 * (1.0 + tol)
+        for k in range(n3):
+            j = col_of[k]
+            back = 0.0 if j < 0 else sign_of[k] * V[i, rows[j]] - b[k]
+            if abs(back - V[i, k]) > tol:
+                ok[i] = False
+                break
+        if ok[i]:
+            nz = False
+            for j in range(rows.size):
+                if V[i, rows[j]] != 0.0:
+                    nz = True
+                    break
+            ok[i] = nz
+    return ok
 
 
 DENSE_MAX = 64  # unknowns up to which all eigenvalues are computed densely: O(n^3), 83 ms at n = 248
@@ -140,13 +160,18 @@ LEADING_K = 6  # eigenvalues sought near 0: with fewer, a positive one farther f
 
 
 _LAYOUTS: dict[tuple, tuple] = {}  # CSC pattern -> its LAPACK band layout (the patterns of a branch repeat)
+_LAST_LAYOUT: dict[str, tuple] = {}  # the last pattern's arrays (held, so their ids stay theirs) and layout
 
 
 def _band_layout(indptr: np.ndarray, indices: np.ndarray) -> tuple | None:
     """(flat index of each entry in LAPACK band storage, ml, mu) of a square CSC pattern; None if the band is wide."""
+    same = _LAST_LAYOUT.get("arrays")
+    if same is not None and same[0] is indptr and same[1] is indices:  # a branch's pattern again: no hashing
+        return same[2]
     key = (indptr.tobytes(), indices.tobytes())
     got = _LAYOUTS.get(key, False)
     if got is not False:
+        _LAST_LAYOUT["arrays"] = (indptr, indices, got)
         return got
     n = indptr.size - 1
     cols = np.repeat(np.arange(n), np.diff(indptr))
@@ -156,33 +181,28 @@ def _band_layout(indptr: np.ndarray, indices: np.ndarray) -> tuple | None:
     if len(_LAYOUTS) >= 32:
         _LAYOUTS.pop(next(iter(_LAYOUTS)))
     _LAYOUTS[key] = got
+    _LAST_LAYOUT["arrays"] = (indptr, indices, got)
     return got
 
 
-def _band_lu(indptr: np.ndarray, indices: np.ndarray, data: np.ndarray, sigma: float) -> tuple | None:
-    """LAPACK band LU (dgbtrf) of J - sigma I from J's CSC arrays: (lub, piv, ml, mu), or None (wide band,
-    or an exactly zero pivot)."""
-    lay = _band_layout(indptr, indices)
-    if lay is None:
-        return None
-    flat, ml, mu = lay
-    n = indptr.size - 1
-    ab = np.zeros((2 * ml + mu + 1, n))
-    ab.ravel()[flat] = data
-    ab[ml + mu] -= sigma  # the diagonal
-    lub, piv, info = sla.lapack.dgbtrf(ab, ml, mu, overwrite_ab=1)
-    return (lub, piv, ml, mu) if info == 0 else None
-
-
 @njit(cache=True)
-def _band_det_sign_kernel(
-    indptr: np.ndarray, indices: np.ndarray, data: np.ndarray, ml: int, mu: int, shift: float
+def _band_lu_kernel(
+    indptr: np.ndarray,
+    indices: np.ndarray,
+    data: np.ndarray,
+    ml: int,
+    mu: int,
+    shift: float,
+    ab: np.ndarray,
+    piv: np.ndarray,
 ) -> int:  # pragma: no cover - compiled
-    """sign(det(J - shift I)) of a banded CSC matrix: LU with partial pivoting in band storage, as LAPACK's
-    dgbtf2 (the same pivots), without its per-column BLAS calls; 0 at an exactly zero or non-finite pivot."""
+    """LU with partial pivoting of J - shift I (banded CSC) in band storage, as LAPACK's dgbtf2 (the same
+    pivots, the multipliers scaled by the pivot's reciprocal), without its per-column BLAS calls.
+
+    ``ab`` (n, 2 ml + mu + 1), zero on entry: row j holds column j, A[i, j] at ab[j, ml + mu + i - j]; ``piv[j]``
+    the row swapped with j.  Returns sign(det(J - shift I)), 0 at an exactly zero or non-finite pivot."""
     n = indptr.size - 1
     kv = ml + mu
-    ab = np.zeros((n, 2 * ml + mu + 1))  # column j of the band storage is row j here
     for j in range(n):
         for k in range(indptr[j], indptr[j + 1]):
             ab[j, kv + indices[k] - j] = data[k]
@@ -197,6 +217,7 @@ def _band_det_sign_kernel(
             v = abs(ab[j, kv + t])
             if v > best:
                 best, p = v, t
+        piv[j] = j + p
         if not (best > 0.0) or not np.isfinite(best):
             return 0
         ju = max(ju, min(j + mu + p, n - 1))
@@ -205,11 +226,12 @@ def _band_det_sign_kernel(
             for c in range(j, ju + 1):
                 a, b = kv + j - c, kv + j + p - c
                 ab[c, a], ab[c, b] = ab[c, b], ab[c, a]
-        piv = ab[j, kv]
-        if piv < 0.0:
+        pv = ab[j, kv]
+        if pv < 0.0:
             sign = -sign
+        rp = 1.0 / pv
         for t in range(1, km + 1):
-            ab[j, kv + t] /= piv
+            ab[j, kv + t] *= rp
         for c in range(j + 1, ju + 1):
             f = ab[c, kv + j - c]
             if f != 0.0:
@@ -218,17 +240,55 @@ def _band_det_sign_kernel(
     return sign
 
 
-def _band_det_sign(indptr: np.ndarray, indices: np.ndarray, data: np.ndarray, shift: float) -> int | None:
-    """sign(det(J - shift I)) from J's CSC arrays (``_band_det_sign_kernel``); None if the band is wide."""
+@njit(cache=True)
+def _band_solve_kernel(ab: np.ndarray, piv: np.ndarray, ml: int, mu: int, B: np.ndarray) -> None:  # pragma: no cover
+    """Solve (J - shift I) X = B in place (B (n, m)) with ``_band_lu_kernel``'s factors, as LAPACK's dgbtrs:
+    the row interchanges and L by columns, then U (ml + mu superdiagonals) by back substitution."""
+    n, m = B.shape
+    kv = ml + mu
+    for j in range(n - 1):
+        lm = min(ml, n - 1 - j)
+        p = piv[j]
+        if p != j:
+            for c in range(m):
+                B[j, c], B[p, c] = B[p, c], B[j, c]
+        for t in range(1, lm + 1):
+            lt = ab[j, kv + t]
+            if lt != 0.0:
+                for c in range(m):
+                    B[j + t, c] -= lt * B[j, c]
+    for j in range(n - 1, -1, -1):
+        d = ab[j, kv]
+        for c in range(m):
+            B[j, c] /= d
+        for t in range(1, min(kv, j) + 1):
+            u = ab[j, kv - t]  # U[j - t, j]
+            if u != 0.0:
+                for c in range(m):
+                    B[j - t, c] -= u * B[j, c]
+
+
+def _band_factor(indptr: np.ndarray, indices: np.ndarray, data: np.ndarray, shift: float) -> tuple | None:
+    """(sign det(J - shift I), ab, piv, ml, mu) of a banded CSC J (``_band_lu_kernel``); None if the band is wide."""
     lay = _band_layout(indptr, indices)
     if lay is None:
         return None
     _, ml, mu = lay
-    return int(_band_det_sign_kernel(indptr, indices, np.ascontiguousarray(data, float), ml, mu, float(shift)))
+    n = indptr.size - 1
+    ab = np.zeros((n, 2 * ml + mu + 1))
+    piv = np.empty(n, np.int64)
+    sign = _band_lu_kernel(indptr, indices, np.ascontiguousarray(data, float), ml, mu, float(shift), ab, piv)
+    return int(sign), ab, piv, ml, mu
+
+
+def _band_det_sign(indptr: np.ndarray, indices: np.ndarray, data: np.ndarray, shift: float) -> int | None:
+    """sign(det(J - shift I)) from J's CSC arrays (``_band_lu_kernel``); None if the band is wide."""
+    got = _band_factor(indptr, indices, data, shift)
+    return None if got is None else got[0]
 
 
 class ShiftInvert:
-    """(J - sigma I)^-1 applied to vectors or blocks: LAPACK band LU (dgbtrf/dgbtrs) on the banded pattern.
+    """(J - sigma I)^-1 applied to vectors or blocks: a compiled band LU (``_band_lu_kernel``) on the banded pattern.
 
     The unknowns' order makes J banded (``DofMap.bandwidths``), so the factorisation is O(n b^2) and each
     solve O(n b), with b ~ 10 whatever N; falls back to SuperLU when the band is wide.
@@ -237,16 +297,19 @@ class ShiftInvert:
     def __init__(self, J: sp.csc_matrix, sigma: float) -> None:
         J = J.tocsc()
         self.n, self.lu, self.band = J.shape[0], None, None
-        self.band = _band_lu(J.indptr, J.indices, J.data, sigma)
-        if self.band is None:
+        got = _band_factor(J.indptr, J.indices, J.data, sigma)
+        if got is not None and got[0] != 0:
+            self.band = got[1:]
+        else:
             self.lu = spla.splu((J - sigma * sp.identity(self.n, format="csc")).tocsc())
 
     def solve(self, B: np.ndarray) -> np.ndarray:
         if self.band is None:
             return self.lu.solve(B)
-        lub, piv, ml, mu = self.band
-        x, info = sla.lapack.dgbtrs(lub, ml, mu, B, piv)
-        return x
+        ab, piv, ml, mu = self.band
+        X = np.array(B, dtype=float, order="C")  # a copy, solved in place
+        _band_solve_kernel(ab, piv, ml, mu, X.reshape(self.n, -1))
+        return X
 
     def operator(self) -> spla.LinearOperator:
         return spla.LinearOperator((self.n, self.n), matvec=self.solve, dtype=float)
@@ -258,6 +321,21 @@ WARM_ITERS = 6
 WARM_TOL = 1e-9  # Ritz residual |J x - theta x| / |x| of the leading pair accepted, in units of rate_scale
 WARM_TOL_REST = 1e-4  # ... of the other kept pairs (they only order the spectrum; their values are far more
 #                       accurate than their residuals: Rayleigh-Ritz errors are quadratic in the residual)
+
+
+_GEQRF, _ORGQR = sla.lapack.get_lapack_funcs(("geqrf", "orgqr"), (np.zeros((1, 1)),))
+
+
+def _qr(B: np.ndarray) -> np.ndarray:
+    """The orthonormal factor Q of B = Q R (n x m, n >= m): LAPACK dgeqrf + dorgqr, as ``np.linalg.qr`` computes
+    it, without its per-call overhead (half of a 500 x 14 block's time)."""
+    qr, tau, _, info = _GEQRF(B)
+    if info:
+        raise np.linalg.LinAlgError(f"dgeqrf: info {info}")
+    q, _, info = _ORGQR(qr, tau, overwrite_a=1)
+    if info:
+        raise np.linalg.LinAlgError(f"dorgqr: info {info}")
+    return q
 
 
 def _warm_eigs(
@@ -272,16 +350,22 @@ def _warm_eigs(
         return None
     lu = ShiftInvert(J, sigma)
     Q = basis
-    for _ in range(WARM_ITERS):
-        Q, _ = np.linalg.qr(lu.solve(Q))
+    for it in range(WARM_ITERS):
+        Q = _qr(lu.solve(Q))
+        if it == 0:
+            continue  # one iteration from another point's subspace never reaches WARM_TOL (measured): no Ritz test
         JQ = J @ Q
-        theta, S = sla.eig(Q.T @ JQ)
+        theta, S = np.linalg.eig(Q.T @ JQ)
         order = np.argsort(np.abs(theta - sigma))[:kk]
-        X = Q @ S[:, order]
-        res = np.linalg.norm(JQ @ S[:, order] - X * theta[order], axis=0) / np.linalg.norm(X, axis=0)
-        lead = int(np.argmax(theta[order].real))
+        S, theta = S[:, order], theta[order]
+        lead = int(np.argmax(theta.real))
+        x = Q @ S[:, lead]
+        if np.linalg.norm(JQ @ S[:, lead] - theta[lead] * x) > WARM_TOL * scale * np.linalg.norm(x):
+            continue  # the leading pair first: the block's residuals only once it has converged
+        X = Q @ S
+        res = np.linalg.norm(JQ @ S - X * theta, axis=0) / np.linalg.norm(X, axis=0)
         if res[lead] <= WARM_TOL * scale and res.max() <= WARM_TOL_REST * scale:
-            return theta[order], Q
+            return theta, Q
     return None
 
 
@@ -338,7 +422,10 @@ def stability(
 
 def _jnorm(J: sp.csc_matrix) -> float:
     """max_j sum_i |J_ij|: the scale of 'J maps v to (nearly) zero'."""
-    return float(abs(J).sum(axis=0).max())
+    if not J.nnz:
+        return 0.0
+    c = np.concatenate(([0.0], np.cumsum(np.abs(J.data))))  # column sums from the CSC arrays, no copies of J
+    return float(np.max(c[J.indptr[1:]] - c[J.indptr[:-1]]))
 
 
 def _is_zero_mode(J: sp.csc_matrix, v: np.ndarray, jnorm: float) -> bool:
