@@ -15,7 +15,7 @@ from a fixed vector, so results are reproducible run to run.
 
 Along a branch (sweeps, scans, continuation) a label is warm-started from the previous
 point's (``warm=``): a block of shift-inverted subspace iteration from the previous point's
-invariant subspace (one sparse LU of J - sigma I, a few block solves, a small Rayleigh-Ritz
+invariant subspace (one compiled band LU of J - sigma I, a few block solves, a small Rayleigh-Ritz
 eigenproblem), accepted only when the leading Ritz pair has a residual |J x - theta x| <=
 1e-9 rate_scale |x| (the threshold of the stability verdict) and the other kept pairs 1e-4
 rate_scale, with MARGIN extra vectors beyond the kept ones; otherwise ARPACK runs as from
