@@ -109,26 +109,77 @@ class SectorBlock:
         return sp.csr_matrix((np.ones(ok.sum(), bool), (rows[ok], cols[ok])), shape=(sec.n, sym.n))
 
     def gradient(self, y: np.ndarray, p: float, v: np.ndarray, w: np.ndarray, step: float = 1e-6) -> np.ndarray:
-        """d(w.M(y, p) v)/dy with v, w fixed: two full-space Jacobians instead of a coloured difference of M.
+        """d(w.M(y, p) v)/dy with v, w fixed: two Jacobians' rows instead of a coloured difference of M.
 
         With W = S^T w and V = A v (the sector's row selection and map, as full vectors), w.M v = W.J(r) V,
         and as D^2 f is symmetric its gradient in r is [d/de J(r + e V)]^T W (one central difference);
-        r = A_sym y + b maps it to the symmetric unknowns (A_sym^T).
+        r = A_sym y + b maps it to the symmetric unknowns (A_sym^T).  Only the sector's rows of J are
+        computed (``_RowsTransposed``; W vanishes on the others), summed in the order of a full sparse
+        J^T W, so the result is the full product's bit for bit.
         """
         pr = self.problem(p)
         d = pr.dofs
         r = self.family.full(y, p)
         V = d.A @ np.asarray(v, float)
-        W = np.zeros(V.size)
-        W[d.rows] = w
         h = step * self.family.model.length_scale / max(float(np.max(np.abs(V))), 1e-300)
-        dJ = full_jacobian(pr.model, r + h * V.reshape(r.shape)) - full_jacobian(pr.model, r - h * V.reshape(r.shape))
-        return self.family.ref.dofs.A.T @ (dJ.T @ W) / (2.0 * h)
+        plan = _RowsTransposed.of(pr.model, d.rows)
+        if plan is None:  # a stencil with repeated sites: the full sparse product
+            W = np.zeros(V.size)
+            W[d.rows] = w
+            rp, rm = r + h * V.reshape(r.shape), r - h * V.reshape(r.shape)
+            dJ = full_jacobian(pr.model, rp) - full_jacobian(pr.model, rm)
+            return self.family.ref.dofs.A.T @ (dJ.T @ W) / (2.0 * h)
+        g = plan.difference_t(pr.model, r + h * V.reshape(r.shape), r - h * V.reshape(r.shape), w)
+        return self.family.ref.dofs.A.T @ g / (2.0 * h)
 
     def mode_full(self, v: np.ndarray, p: float) -> np.ndarray:
         """A sector vector as a perturbation of the full state (n_sites, 3)."""
         dofs = self.problem(p).dofs
         return (dofs.A @ np.asarray(v, float)).reshape(dofs.N, 3)
+
+
+class _RowsTransposed:
+    """(J(r+) - J(r-))^T W for W supported on given rows of the full Jacobian, from those rows' blocks only.
+
+    The terms are summed per column in increasing row order, as scipy's sparse J^T W sums them, which
+    makes the result equal to the full sparse product bit for bit (entries of W off the rows are 0).
+    Needs a stencil whose slots of a site are distinct sites (else ``of`` returns None).
+    """
+
+    _cache: dict[tuple, _RowsTransposed | None] = {}
+
+    def __init__(self, nbr: np.ndarray, rows: np.ndarray) -> None:
+        S = nbr.shape[0]
+        order = np.sort(np.asarray(rows, np.int64))
+        self.sites = np.unique(order // 3)
+        j = np.searchsorted(self.sites, order // 3)  # each row's site among self.sites
+        a = order % 3
+        k, b = np.meshgrid(np.arange(S), np.arange(3), indexing="ij")
+        k, b = k.ravel(), b.ravel()
+        ns = self.sites.size
+        # flat positions in jacobian_blocks(r, sites) (S, ns, 3, 3), rows ascending, then slots
+        self.take = (k[None, :] * ns * 9 + j[:, None] * 9 + a[:, None] * 3 + b[None, :]).ravel()
+        self.cols = (3 * nbr[k[None, :], self.sites[j][:, None]] + b[None, :]).ravel()
+        self.w_at = np.repeat(np.argsort(np.asarray(rows, np.int64), kind="stable"), S * 3)
+        self.n = 3 * nbr.shape[1]
+
+    @classmethod
+    def of(cls, model: Model, rows: np.ndarray) -> _RowsTransposed | None:
+        key = (model.structure_key(), np.asarray(rows).tobytes())
+        if key not in cls._cache:
+            nbr = np.asarray(model.neighbours())
+            s = np.sort(nbr, axis=0)
+            distinct = bool(np.all(s[1:] != s[:-1])) if nbr.shape[0] > 1 else True
+            if len(cls._cache) >= 16:
+                cls._cache.pop(next(iter(cls._cache)))
+            cls._cache[key] = cls(nbr, rows) if distinct else None
+        return cls._cache[key]
+
+    def difference_t(self, model: Model, r_plus: np.ndarray, r_minus: np.ndarray, w: np.ndarray) -> np.ndarray:
+        """(J(r_plus) - J(r_minus))^T W with W = w on the rows (in the rows' given order), 0 elsewhere."""
+        bp = model.jacobian_blocks(r_plus, self.sites).ravel()[self.take]
+        bm = model.jacobian_blocks(r_minus, self.sites).ravel()[self.take]
+        return np.bincount(self.cols, (bp - bm) * np.asarray(w, float)[self.w_at], minlength=self.n)
 
 
 def _grad1(block: SectorBlock) -> Callable:
