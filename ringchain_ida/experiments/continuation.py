@@ -48,11 +48,23 @@ class ModelFamily:
             raise ValueError(f"parameter must be one of {PARAMETERS}, got {parameter!r}")
         self.model, self.parameter, self.constraints = model, parameter, constraints
         self._cache: dict[float, Problem] = {}
-        self.ref = self.problem(getattr(model, parameter))
-        self.n = self.ref.dofs.n
+        self._ref: Problem | None = None
         d = model.dG_dp(parameter, model.initial_state())
         self.affine = d is not None
         self._dGdp = self.ref.reduce(d) if self.affine else None
+
+    @property
+    def ref(self) -> Problem:
+        """The problem at the model's own parameter value (built on first use: a family made only to
+        evaluate G elsewhere, e.g. at a difference step of a second parameter, never needs it)."""
+        if self._ref is None:
+            self._ref = self.problem(getattr(self.model, self.parameter))
+        return self._ref
+
+    @property
+    def n(self) -> int:
+        """The number of unknowns."""
+        return self.ref.dofs.n
 
     def problem(self, p: float) -> Problem:
         p = float(p)

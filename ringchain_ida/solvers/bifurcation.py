@@ -49,6 +49,7 @@ from .testfunctions import (
     Bordered,
     BorderedValue,
     SingularityTest,
+    _csc,
     param_derivative,
     quadratic_coefficient,
 )
@@ -259,7 +260,7 @@ class _Augmented:
 
     def linearize(self, u: np.ndarray) -> Bordered:
         y, ps = self.split(u)
-        Jm = sp.csc_matrix(self.J(y, *ps))
+        Jm = _csc(self.J(y, *ps))
         B = self.Gp(y, ps)
         tv = self.value(y, ps)
         gy, gp = self.test.gradient(y, ps, tv)

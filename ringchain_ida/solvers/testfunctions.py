@@ -52,6 +52,11 @@ MFun = Callable[..., sp.spmatrix]  # M(y, *params) -> (m, m) sparse, fixed patte
 GradFun = Callable[[np.ndarray, tuple, np.ndarray, np.ndarray], np.ndarray]  # (y, params, v, w) -> d(w.M v)/dy
 
 
+def _csc(M: sp.spmatrix) -> sp.csc_matrix:
+    """M as a scipy CSC matrix: M itself if it is one (no second wrapper and format check)."""
+    return M if type(M) is sp.csc_matrix else sp.csc_matrix(M)
+
+
 def _dense_lu(K: np.ndarray):
     """scipy's LU of a dense K; an exactly singular K raises SolverError."""
     with warnings.catch_warnings():
@@ -85,7 +90,7 @@ class Bordered:
         dense_max: int = DENSE_MAX,
         rtol: float = 1e-11,
     ) -> None:
-        self.M = sp.csc_matrix(M)
+        self.M = _csc(M)
         m = self.M.shape[0]
         self.B = np.asarray(B, float).reshape(m, -1)
         k = self.B.shape[1]
@@ -93,6 +98,7 @@ class Bordered:
         self.D = np.asarray(D, float).reshape(k, k)
         self.m, self.k, self.rtol = m, k, rtol
         self._lu = None
+        self._kn: float | None = None
         if m <= dense_max:
             self.mode = "dense"
             self._lu = _dense_lu(self._dense())
@@ -118,7 +124,12 @@ class Bordered:
             raise SolverError(STAGE, None, f"bordered matrix singular: {exc}") from exc
 
     def _knorm(self) -> float:
-        """max row sum of |K|."""
+        """max row sum of |K| (computed once)."""
+        if self._kn is None:
+            self._kn = self._row_sum_max()
+        return self._kn
+
+    def _row_sum_max(self) -> float:
         top = np.asarray(abs(self.M).sum(axis=1)).ravel() + np.abs(self.B).sum(axis=1)
         bottom = np.abs(self.C).sum(axis=0) + np.abs(self.D).sum(axis=1)
         return float(max(top.max(initial=0.0), bottom.max(initial=0.0)))
@@ -166,7 +177,7 @@ class Bordered:
             out = object.__new__(Bordered)
             out.M, out.B, out.C, out.D = self.M.T.tocsc(), self.C, self.B, self.D.T
             out.m, out.k, out.rtol, out.mode = self.m, self.k, self.rtol, "dense"
-            out._lu = _dense_lu(out._dense())
+            out._lu, out._kn = _dense_lu(out._dense()), None
             return out
         return Bordered(self.M.T, self.C, self.B, self.D.T, lu=lu, dense_max=dense_max, rtol=self.rtol)
 
@@ -311,11 +322,11 @@ class SingularityTest:
 
     def matrix(self, y: np.ndarray, params: Sequence[float]) -> sp.csc_matrix:
         self.counts["M"] += 1
-        return sp.csc_matrix(self.M(np.asarray(y, float), *params))
+        return _csc(self.M(np.asarray(y, float), *params))
 
     def initialize(self, y: np.ndarray, params: Sequence[float], M: sp.spmatrix | None = None) -> None:
         """Borders from the singular vectors of M's smallest singular value (dense SVD, or inverse iteration)."""
-        M = self.matrix(y, params) if M is None else sp.csc_matrix(M)
+        M = self.matrix(y, params) if M is None else _csc(M)
         m = M.shape[0]
         if m <= 400:
             U, _, Vt = np.linalg.svd(M.toarray())
@@ -343,7 +354,7 @@ class SingularityTest:
     # --- value and gradient ---------------------------------------------------------
     def value(self, y: np.ndarray, params: Sequence[float], M: sp.spmatrix | None = None) -> BorderedValue:
         params = tuple(float(p) for p in np.atleast_1d(params))
-        M = self.matrix(y, params) if M is None else sp.csc_matrix(M)
+        M = self.matrix(y, params) if M is None else _csc(M)
         if self.b is None:
             self.initialize(y, params, M)
         lu, lu_t = self._band(M.shape[0])
