@@ -814,7 +814,7 @@ def continue_singular_curve(
     stats = {"steps": 0, "rejected": 0}
 
     def add(z: np.ndarray, s_: float) -> BorderedValue:
-        tv = test.value(z[:n], (z[n], z[n + 1]))
+        tv = aug.value(z[:n], (float(z[n]), float(z[n + 1])))  # the corrector's last value if at z
         zs.append(z.copy())
         vs.append(tv.v.copy())
         gs.append(tv.g)

@@ -33,6 +33,7 @@ uses a dense LU.  Updating b <- w / |w|, c <- v / |v| keeps the orientation (b_o
 
 from __future__ import annotations
 
+import math
 import warnings
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -55,6 +56,14 @@ GradFun = Callable[[np.ndarray, tuple, np.ndarray, np.ndarray], np.ndarray]  # (
 def _csc(M: sp.spmatrix) -> sp.csc_matrix:
     """M as a scipy CSC matrix: M itself if it is one (no second wrapper and format check)."""
     return M if type(M) is sp.csc_matrix else sp.csc_matrix(M)
+
+
+def _well_conditioned(S: np.ndarray) -> bool:
+    """cond(S) < 1e14; a 1 x 1 S without the SVD (its condition number is 1, or inf / nan at 0 / nan)."""
+    if S.shape == (1, 1):
+        s = float(S[0, 0])
+        return s != 0.0 and math.isfinite(s)
+    return bool(np.linalg.cond(S) < 1e14)
 
 
 def _dense_lu(K: np.ndarray):
@@ -107,7 +116,7 @@ class Bordered:
             self.band = lu
             self.X = np.column_stack([lu.solve(self.B[:, j]) for j in range(k)])
             self.S = self.D - self.C.T @ self.X
-            if not (np.all(np.isfinite(self.X)) and np.linalg.cond(self.S) < 1e14):
+            if not (np.all(np.isfinite(self.X)) and _well_conditioned(self.S)):
                 self._sparse_lu()  # M numerically singular in a direction the borders do not fix
         else:
             self._sparse_lu()
@@ -140,7 +149,8 @@ class Bordered:
 
     def _eliminate(self, r_y: np.ndarray, r_q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         b = self.band.solve(r_y)
-        x_q = np.linalg.solve(self.S, r_q - self.C.T @ b)
+        rhs = r_q - self.C.T @ b
+        x_q = rhs / self.S[0, 0] if self.k == 1 else np.linalg.solve(self.S, rhs)  # LAPACK's 1 x 1 solve divides
         return b - self.X @ x_q, x_q
 
     def solve(self, r_y: np.ndarray, r_q, refine: int = 2, check: bool = True) -> tuple[np.ndarray, np.ndarray]:
