@@ -268,12 +268,12 @@ class DofMap:
             src = st["b_src"]
             st["b_at"] = np.flatnonzero(src >= 0)  # the coordinates b fills, from the representatives' pins
             st["b_from"], st["b_at_sign"] = src[st["b_at"]], st["b_sign"][st["b_at"]]
+            st["b_flat"] = 3 * st["reps"][st["b_from"] // 3] + st["b_from"] % 3  # into pin_values.ravel()
             if len(_STRUCTURES) >= _MAX_CACHED:
                 _STRUCTURES.pop(next(iter(_STRUCTURES)))
             _STRUCTURES[key] = st
-        vals = pin_values[st["reps"]].reshape(-1)
         b = np.zeros(3 * N)
-        b[st["b_at"]] = st["b_at_sign"] * vals[st["b_from"]]
+        b[st["b_at"]] = st["b_at_sign"] * pin_values.reshape(-1)[st["b_flat"]]
         b_fixed = b[st["fixed_at"]]  # b where r is fixed (0 wherever r follows an unknown)
         return cls(
             N,

@@ -41,13 +41,15 @@ def clamp_positions(r0: np.ndarray, phi0: float, sites: np.ndarray | None = None
     ``sites``: only those rows of r0 (the clamped ones), in their order; all if None.
     """
     N = r0.shape[0]
-    m = np.arange(N) if sites is None else np.asarray(sites)
-    if sites is not None:
-        r0 = np.asarray(r0)[m]
-    r = np.array(r0, float)
+    if sites is None:
+        m, r = np.arange(N), np.array(r0, float)
+    else:
+        m = np.asarray(sites)
+        r = np.asarray(r0, float)[m]  # a copy already
+    x0 = r[:, 0].copy()
     sgn = np.where(m < N // 2, 1.0, -1.0)
-    r[:, 0] = r0[:, 0] * np.cos(phi0)
-    r[:, 2] = sgn * r0[:, 0] * np.sin(phi0)
+    r[:, 0] = x0 * np.cos(phi0)
+    r[:, 2] = sgn * x0 * np.sin(phi0)
     return r
 
 
