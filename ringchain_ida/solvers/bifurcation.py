@@ -240,6 +240,7 @@ class _Augmented:
         self.rows_p = np.zeros((extra_rows, n_params))
         self.rows_0 = np.zeros(extra_rows)
         self._tv: tuple[bytes, BorderedValue] | None = None
+        self._lin: tuple[bytes, tuple] | None = None  # (u, borders' version) -> (J, G_p, g_y, g_p) there
         self.dense_max = dense_max
 
     def split(self, u: np.ndarray) -> tuple[np.ndarray, tuple]:
@@ -259,11 +260,19 @@ class _Augmented:
         return np.concatenate([g, [tv.g], rows])
 
     def linearize(self, u: np.ndarray) -> Bordered:
+        """The Jacobian at u; J, G_p and g's gradient are reused from the last call at the same u (and
+        borders), e.g. a tangent at the point where a rejected polishing step linearised: only the
+        linear rows differ."""
         y, ps = self.split(u)
-        Jm = _csc(self.J(y, *ps))
-        B = self.Gp(y, ps)
-        tv = self.value(y, ps)
-        gy, gp = self.test.gradient(y, ps, tv)
+        key = np.asarray(u, float).tobytes() + bytes(str(self.test.version), "ascii")
+        if self._lin is not None and self._lin[0] == key:
+            Jm, B, gy, gp = self._lin[1]
+        else:
+            Jm = _csc(self.J(y, *ps))
+            B = self.Gp(y, ps)
+            tv = self.value(y, ps)
+            gy, gp = self.test.gradient(y, ps, tv)
+            self._lin = (key, (Jm, B, gy, gp))
         C = np.column_stack([gy, self.rows_y])
         D = np.vstack([gp[None, :], self.rows_p])
         return Bordered(Jm, B, C, D, lu=self.newton.lu, dense_max=self.dense_max)
