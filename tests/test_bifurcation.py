@@ -21,7 +21,7 @@ from ringchain_ida.solvers.bifurcation import (
 )
 from ringchain_ida.solvers.palc import pseudo_arclength
 from ringchain_ida.solvers.stability import det_sign
-from ringchain_ida.solvers.testfunctions import SingularityTest
+from ringchain_ida.solvers.testfunctions import Bordered, SingularityTest, _well_conditioned
 
 # --- normal forms in banded coordinates -------------------------------------------------------
 
@@ -418,3 +418,54 @@ def test_branch_switching_refuses_a_two_dimensional_kernel() -> None:
 
     with pytest.raises(ValueError, match="no simple kernel"):
         switch_branch(G, J, lambda y, p: y.copy(), np.zeros(2), 0.0, np.array([1.0, 0.0]))
+
+
+def test_one_by_one_schur_complement_fast_path() -> None:
+    """The 1 x 1 Schur complement's shortcuts decide and solve as LAPACK does."""
+    assert _well_conditioned(np.array([[2.5]])) and not _well_conditioned(np.array([[0.0]]))
+    assert not _well_conditioned(np.array([[np.nan]]))
+    assert not _well_conditioned(np.array([[1.0, 1.0], [1.0, 1.0]])) and _well_conditioned(np.eye(2))
+    rng = np.random.default_rng(5)
+    n = 80
+    M = _tridiag(n, 0.3, rng.uniform(1.0, 2.0, n), -0.2)
+    b, c = rng.standard_normal(n), rng.standard_normal(n)
+    from ringchain_ida.solvers.bordered import BandLU, new_context
+
+    K = Bordered(M, b, c, np.zeros((1, 1)), lu=BandLU(new_context(), n), dense_max=0)
+    assert K.mode == "band"
+    r_y, r_q = rng.standard_normal(n), np.array([0.7])
+    x_y, x_q = K._eliminate(r_y, r_q)
+    bb = K.band.solve(r_y)
+    ref_q = np.linalg.solve(K.S, r_q - K.C.T @ bb)
+    assert np.array_equal(x_q, ref_q) and np.array_equal(x_y, bb - K.X @ ref_q)
+
+
+def test_linearisation_reused_at_the_same_point_with_other_rows() -> None:
+    """A second linearisation at the same u (new arclength rows) evaluates J, G_p and g's gradient once."""
+    G, J, Gp, _, _ = _mixed(lambda x, p, q: p + q * x - x**2, lambda x, p, q: q - 2 * x, lambda x, p, q: [1.0, x])
+    calls = {"J": 0}
+
+    def Jc(y, *p):
+        calls["J"] += 1
+        return J(y, *p)
+
+    from ringchain_ida.solvers.bifurcation import _augmented
+
+    n = 30
+    y0 = np.linspace(0.1, 0.2, n)
+    ps = (0.3, 0.5)
+    kw = dict(grad=None, dependence=None, grad_p=None, f_scale=1.0, g_scale=None)
+    ys, psc, lo = np.ones(n), np.ones(2), np.full(2, -np.inf)
+    aug, _ = _augmented(G, Jc, Gp, None, y0, ps, ys, psc, lo, 1e-10, 10, 0, 1, **kw)
+    aug.test.initialize(y0, ps)
+    u = np.concatenate([y0, ps])
+    aug.rows_y, aug.rows_p = np.ones((n, 1)), np.ones((1, 2))
+    K1 = aug.linearize(u)
+    j1 = calls["J"]
+    aug.rows_y, aug.rows_p = np.full((n, 1), 2.0), np.full((1, 2), 3.0)
+    K2 = aug.linearize(u)
+    assert calls["J"] == j1  # no new J (nor G_p, gradient) at the same point
+    assert np.array_equal(K2.C[:, 0], K1.C[:, 0]) and np.array_equal(K2.C[:, 1], np.full(n, 2.0))
+    aug.test.set_borders(aug.test.b, aug.test.c)  # new borders: g's gradient is stale, so it is recomputed
+    aug.linearize(u)
+    assert calls["J"] > j1

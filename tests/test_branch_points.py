@@ -20,6 +20,7 @@ from ringchain_ida.experiments.continuation import continue_model
 from ringchain_ida.experiments.states import start_state
 from ringchain_ida.experiments.studies import critical_study
 from ringchain_ida.model.chain import mirror_group
+from ringchain_ida.model.dofs import full_jacobian
 from ringchain_ida.solvers.testfunctions import SingularityTest, probe_dependence
 
 N_TWIST = 128
@@ -63,6 +64,40 @@ def test_sector_dependence_from_the_stencil_contains_the_probed_one(twist) -> No
     ref, _ = test.gradient(b.states[5], (b.p[5],), tv)
     got = -blk.gradient(b.states[5], b.p[5], tv.v, tv.w)
     assert np.max(np.abs(got - ref)) < 1e-6 * np.max(np.abs(ref))
+
+
+def test_sector_gradient_from_its_rows_is_the_full_sparse_product_bit_for_bit(twist) -> None:
+    """``SectorBlock.gradient`` computes only the sector's rows of the two Jacobians (``_RowsTransposed``):
+    it must equal (J(r+) - J(r-))^T W of the two full sparse Jacobians exactly, in every sector."""
+    model, cont, _ = twist
+    seg = cont.segments[0]
+    b = seg.branch
+    y, p = b.states[5], b.p[5]
+    rng = np.random.default_rng(3)
+    for sec in model.sectors("quarter")[1:]:
+        blk = bf.SectorBlock(seg.family, sec)
+        d = blk.problem(p).dofs
+        v, w = rng.standard_normal(d.n), rng.standard_normal(d.n)
+        r = seg.family.full(y, p)
+        V = d.A @ v
+        W = np.zeros(V.size)
+        W[d.rows] = w
+        h = 1e-6 * model.length_scale / np.max(np.abs(V))
+        dJ = full_jacobian(model, r + h * V.reshape(r.shape)) - full_jacobian(model, r - h * V.reshape(r.shape))
+        ref = seg.family.ref.dofs.A.T @ (dJ.T @ W) / (2.0 * h)
+        assert np.array_equal(blk.gradient(y, p, v, w), ref), sec
+
+
+def test_rows_transposed_refuses_a_stencil_with_a_repeated_site() -> None:
+    class Repeated:  # a stencil whose slots 1 and 2 are the same site (a ring of 2 sites)
+        def structure_key(self):
+            return ("repeated", 2)
+
+        def neighbours(self):
+            return np.array([[0, 1], [1, 0], [1, 0]])
+
+    assert bf._RowsTransposed.of(Repeated(), np.arange(6)) is None
+    assert bf._RowsTransposed.of(ring_chain(N=64, K=64.0, P=0.01), np.arange(6)) is not None
 
 
 def test_twist_branch_point_sectors_mode_and_second_method(twist) -> None:
