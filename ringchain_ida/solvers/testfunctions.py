@@ -33,6 +33,7 @@ uses a dense LU.  Updating b <- w / |w|, c <- v / |v| keeps the orientation (b_o
 
 from __future__ import annotations
 
+import math
 import warnings
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -50,6 +51,19 @@ DENSE_MAX = 64  # m <= DENSE_MAX: dense LU of the bordered matrix
 
 MFun = Callable[..., sp.spmatrix]  # M(y, *params) -> (m, m) sparse, fixed pattern
 GradFun = Callable[[np.ndarray, tuple, np.ndarray, np.ndarray], np.ndarray]  # (y, params, v, w) -> d(w.M v)/dy
+
+
+def _csc(M: sp.spmatrix) -> sp.csc_matrix:
+    """M as a scipy CSC matrix: M itself if it is one (no second wrapper and format check)."""
+    return M if type(M) is sp.csc_matrix else sp.csc_matrix(M)
+
+
+def _well_conditioned(S: np.ndarray) -> bool:
+    """cond(S) < 1e14; a 1 x 1 S without the SVD (its condition number is 1, or inf / nan at 0 / nan)."""
+    if S.shape == (1, 1):
+        s = float(S[0, 0])
+        return s != 0.0 and math.isfinite(s)
+    return bool(np.linalg.cond(S) < 1e14)
 
 
 def _dense_lu(K: np.ndarray):
@@ -85,7 +99,7 @@ class Bordered:
         dense_max: int = DENSE_MAX,
         rtol: float = 1e-11,
     ) -> None:
-        self.M = sp.csc_matrix(M)
+        self.M = _csc(M)
         m = self.M.shape[0]
         self.B = np.asarray(B, float).reshape(m, -1)
         k = self.B.shape[1]
@@ -93,6 +107,7 @@ class Bordered:
         self.D = np.asarray(D, float).reshape(k, k)
         self.m, self.k, self.rtol = m, k, rtol
         self._lu = None
+        self._kn: float | None = None
         if m <= dense_max:
             self.mode = "dense"
             self._lu = _dense_lu(self._dense())
@@ -101,7 +116,7 @@ class Bordered:
             self.band = lu
             self.X = np.column_stack([lu.solve(self.B[:, j]) for j in range(k)])
             self.S = self.D - self.C.T @ self.X
-            if not (np.all(np.isfinite(self.X)) and np.linalg.cond(self.S) < 1e14):
+            if not (np.all(np.isfinite(self.X)) and _well_conditioned(self.S)):
                 self._sparse_lu()  # M numerically singular in a direction the borders do not fix
         else:
             self._sparse_lu()
@@ -118,7 +133,12 @@ class Bordered:
             raise SolverError(STAGE, None, f"bordered matrix singular: {exc}") from exc
 
     def _knorm(self) -> float:
-        """max row sum of |K|."""
+        """max row sum of |K| (computed once)."""
+        if self._kn is None:
+            self._kn = self._row_sum_max()
+        return self._kn
+
+    def _row_sum_max(self) -> float:
         top = np.asarray(abs(self.M).sum(axis=1)).ravel() + np.abs(self.B).sum(axis=1)
         bottom = np.abs(self.C).sum(axis=0) + np.abs(self.D).sum(axis=1)
         return float(max(top.max(initial=0.0), bottom.max(initial=0.0)))
@@ -129,7 +149,8 @@ class Bordered:
 
     def _eliminate(self, r_y: np.ndarray, r_q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         b = self.band.solve(r_y)
-        x_q = np.linalg.solve(self.S, r_q - self.C.T @ b)
+        rhs = r_q - self.C.T @ b
+        x_q = rhs / self.S[0, 0] if self.k == 1 else np.linalg.solve(self.S, rhs)  # LAPACK's 1 x 1 solve divides
         return b - self.X @ x_q, x_q
 
     def solve(self, r_y: np.ndarray, r_q, refine: int = 2, check: bool = True) -> tuple[np.ndarray, np.ndarray]:
@@ -166,7 +187,7 @@ class Bordered:
             out = object.__new__(Bordered)
             out.M, out.B, out.C, out.D = self.M.T.tocsc(), self.C, self.B, self.D.T
             out.m, out.k, out.rtol, out.mode = self.m, self.k, self.rtol, "dense"
-            out._lu = _dense_lu(out._dense())
+            out._lu, out._kn = _dense_lu(out._dense()), None
             return out
         return Bordered(self.M.T, self.C, self.B, self.D.T, lu=lu, dense_max=dense_max, rtol=self.rtol)
 
@@ -311,11 +332,11 @@ class SingularityTest:
 
     def matrix(self, y: np.ndarray, params: Sequence[float]) -> sp.csc_matrix:
         self.counts["M"] += 1
-        return sp.csc_matrix(self.M(np.asarray(y, float), *params))
+        return _csc(self.M(np.asarray(y, float), *params))
 
     def initialize(self, y: np.ndarray, params: Sequence[float], M: sp.spmatrix | None = None) -> None:
         """Borders from the singular vectors of M's smallest singular value (dense SVD, or inverse iteration)."""
-        M = self.matrix(y, params) if M is None else sp.csc_matrix(M)
+        M = self.matrix(y, params) if M is None else _csc(M)
         m = M.shape[0]
         if m <= 400:
             U, _, Vt = np.linalg.svd(M.toarray())
@@ -343,7 +364,7 @@ class SingularityTest:
     # --- value and gradient ---------------------------------------------------------
     def value(self, y: np.ndarray, params: Sequence[float], M: sp.spmatrix | None = None) -> BorderedValue:
         params = tuple(float(p) for p in np.atleast_1d(params))
-        M = self.matrix(y, params) if M is None else sp.csc_matrix(M)
+        M = self.matrix(y, params) if M is None else _csc(M)
         if self.b is None:
             self.initialize(y, params, M)
         lu, lu_t = self._band(M.shape[0])
