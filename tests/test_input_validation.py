@@ -7,6 +7,7 @@ large N, and ``--set model.KEY`` against the panels' own values.
 from __future__ import annotations
 
 import copy
+import os
 import resource
 import subprocess
 import sys
@@ -302,24 +303,37 @@ def test_alias_bomb_is_refused_quickly_with_bounded_memory(tmp_path):
     def cap() -> None:
         resource.setrlimit(resource.RLIMIT_AS, (limit, limit))  # a blow-up fails here instead of the machine
 
-    before = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
     t0 = time.monotonic()
-    proc = subprocess.run(
-        [sys.executable, "-m", "ringchain_ida", "run", str(path), "--out", str(tmp_path / "o")],
-        cwd=ROOT,
-        capture_output=True,
-        text=True,
-        timeout=60,
-        preexec_fn=cap,
-        env={"PYTHONPATH": str(ROOT), "PATH": "/usr/bin:/bin", "OMP_NUM_THREADS": "1"},
-    )
+    # The child's own peak RSS (os.wait4 on its pid), not RUSAGE_CHILDREN: that is the largest of every child
+    # the test process has waited for, earlier tests' subprocesses included.
+    with open(tmp_path / "stdout", "w") as out, open(tmp_path / "stderr", "w") as err:
+        child = subprocess.Popen(
+            [sys.executable, "-m", "ringchain_ida", "run", str(path), "--out", str(tmp_path / "o")],
+            cwd=ROOT,
+            stdout=out,
+            stderr=err,
+            text=True,
+            preexec_fn=cap,
+            env={"PYTHONPATH": str(ROOT), "PATH": "/usr/bin:/bin", "OMP_NUM_THREADS": "1"},
+        )
+        while True:
+            pid, status, usage = os.wait4(child.pid, os.WNOHANG)
+            if pid:
+                break
+            if time.monotonic() - t0 > 60:
+                child.kill()
+                os.wait4(child.pid, 0)
+                raise AssertionError("the alias bomb ran for over 60 s")
+            time.sleep(0.01)
+    child.returncode = os.waitstatus_to_exitcode(status)  # reaped here: Popen must not wait again
     wall = time.monotonic() - t0
-    peak_mb = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
+    peak_mb = usage.ru_maxrss / 1024
+    proc = subprocess.CompletedProcess(child.args, child.returncode, "", (tmp_path / "stderr").read_text())
     assert proc.returncode == 2, proc.stderr
     line = one_line(proc.stderr, "bomb.yaml", f"more than {MAX_NODES} values once its aliases are expanded")
     assert "lol" not in line
     assert wall < 20
-    assert before / 1024 <= peak_mb < 400, f"peak RSS {peak_mb:.0f} MB"
+    assert 0 < peak_mb < 400, f"peak RSS {peak_mb:.0f} MB"
     print(f"alias bomb: exit 2 in {wall:.2f} s, peak RSS {peak_mb:.0f} MB")
 
 
