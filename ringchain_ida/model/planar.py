@@ -14,6 +14,7 @@ from typing import Any
 
 import numpy as np
 
+from . import segments
 from .base import ContactGeometry, register
 from .chain import RingChain
 
@@ -145,75 +146,29 @@ class PairMeeting(ContactGeometry):
         )
 
 
+def _xy(r: np.ndarray) -> np.ndarray:
+    p = np.ascontiguousarray(np.asarray(r, float)[:, :2])
+    if not np.isfinite(p).all():
+        raise ValueError("data must be finite, check for nan or inf values")
+    return p
+
+
 def bond_clearance(p: np.ndarray) -> float:
     """A lower bound of the distance between any two non-adjacent bonds of the simple closed polygon p (N, 2).
 
-    Bonds whose midpoints lie within 2 L (L the longest bond) of each other: their exact distance (the
-    nearest of the four endpoint-to-segment distances; they do not cross); the others are farther than
-    |m_a - m_b| - L > L apart.  0 if two bonds touch.
+    min(L, the nearest non-adjacent bonds' distance), L the longest bond (each distance the nearest of the
+    four endpoint-to-segment distances; they do not cross): ``segments.clearance``, a compiled bond grid,
+    O(N).  0 if two bonds touch.
     """
-    from scipy.spatial import cKDTree
-
-    N = p.shape[0]
-    q = np.roll(p, -1, axis=0)
-    d = q - p
-    L = float(np.sqrt(np.einsum("ij,ij->i", d, d)).max())
-    pairs = cKDTree(0.5 * (p + q)).query_pairs(2.0 * L, output_type="ndarray")
-    if pairs.size == 0:
-        return L
-    i, j = pairs[:, 0], pairs[:, 1]
-    keep = ((j - i) % N != 1) & ((i - j) % N != 1)
-    i, j = i[keep], j[keep]
-    if i.size == 0:
-        return L
-
-    def point_segment(x: np.ndarray, a: np.ndarray, ab: np.ndarray) -> np.ndarray:
-        t = np.clip(np.einsum("ij,ij->i", x - a, ab) / np.maximum(np.einsum("ij,ij->i", ab, ab), 1e-300), 0.0, 1.0)
-        e = x - (a + t[:, None] * ab)
-        return np.sqrt(np.einsum("ij,ij->i", e, e))
-
-    dist = np.minimum.reduce(
-        [
-            point_segment(p[i], p[j], d[j]),
-            point_segment(q[i], p[j], d[j]),
-            point_segment(p[j], p[i], d[i]),
-            point_segment(q[j], p[i], d[i]),
-        ]
-    )
-    return float(min(L, dist.min()))
+    return float(segments.clearance(_xy(p)))
 
 
 def self_intersection(r: np.ndarray) -> tuple[int, int] | None:
-    """The first pair of bonds (a, a+1), (b, b+1) of the closed (x, y) polygon that properly cross, or None.
+    """The first pair (a < b, smallest a, then b) of bonds (a, a+1), (b, b+1) of the closed (x, y) polygon
+    that properly cross, or None.
 
-    Candidate pairs are the bonds whose midpoints lie within the longest bond of each other
-    (``scipy.spatial.cKDTree``), O(N log N); the crossing test is vectorised over them.
-    Bonds sharing a particle, and bonds that only touch (at a held contact), do not count.
+    ``segments.first_crossing``: a compiled bond grid, O(N), and the exact orientation test.  Bonds sharing
+    a particle, and bonds that only touch (at a held contact) or overlap collinearly, do not count.
     """
-    from scipy.spatial import cKDTree
-
-    p = np.asarray(r, float)[:, :2]
-    N = p.shape[0]
-    q = np.roll(p, -1, axis=0)
-    d = q - p
-    length = np.sqrt(np.einsum("ij,ij->i", d, d))
-    pairs = cKDTree(0.5 * (p + q)).query_pairs(float(length.max()) * (1.0 + 1e-9), output_type="ndarray")
-    if pairs.size == 0:
-        return None
-    i, j = pairs[:, 0], pairs[:, 1]
-    adjacent = ((j - i) % N == 1) | ((i - j) % N == 1) | (i == j)
-    i, j = i[~adjacent], j[~adjacent]
-    if i.size == 0:
-        return None
-
-    def orient(a, b, c):
-        return (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0])
-
-    o1, o2 = orient(p[i], q[i], p[j]), orient(p[i], q[i], q[j])
-    o3, o4 = orient(p[j], q[j], p[i]), orient(p[j], q[j], q[i])
-    cross = (o1 * o2 < 0) & (o3 * o4 < 0)
-    if not cross.any():
-        return None
-    k = int(np.flatnonzero(cross)[0])
-    a, b = sorted((int(i[k]), int(j[k])))
-    return a, b
+    a, b = segments.first_crossing(_xy(r))
+    return None if a < 0 else (int(a), int(b))
