@@ -146,13 +146,6 @@ class PairMeeting(ContactGeometry):
         )
 
 
-def _xy(r: np.ndarray) -> np.ndarray:
-    p = np.ascontiguousarray(np.asarray(r, float)[:, :2])
-    if not np.isfinite(p).all():
-        raise ValueError("data must be finite, check for nan or inf values")
-    return p
-
-
 def bond_clearance(p: np.ndarray) -> float:
     """A lower bound of the distance between any two non-adjacent bonds of the simple closed polygon p (N, 2).
 
@@ -160,7 +153,7 @@ def bond_clearance(p: np.ndarray) -> float:
     four endpoint-to-segment distances; they do not cross): ``segments.clearance``, a compiled bond grid,
     O(N).  0 if two bonds touch.
     """
-    return float(segments.clearance(_xy(p)))
+    return float(segments.clearance(p))
 
 
 def self_intersection(r: np.ndarray) -> tuple[int, int] | None:
@@ -170,5 +163,5 @@ def self_intersection(r: np.ndarray) -> tuple[int, int] | None:
     ``segments.first_crossing``: a compiled bond grid, O(N), and the exact orientation test.  Bonds sharing
     a particle, and bonds that only touch (at a held contact) or overlap collinearly, do not count.
     """
-    a, b = segments.first_crossing(_xy(r))
+    a, b = segments.first_crossing(r)
     return None if a < 0 else (int(a), int(b))
