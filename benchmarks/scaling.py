@@ -14,6 +14,7 @@ Python/numpy allocations, and ru_maxrss of the whole process), at N/2 and N.
 
     python benchmarks/scaling.py                 # about 10 minutes (N = 1000 ... 10^6)
     python benchmarks/scaling.py --quick         # tiny, for the test suite
+    python benchmarks/scaling.py --topology      # the full ring's relaxation: bond grid vs the former cKDTree check
 """
 
 from __future__ import annotations
@@ -33,6 +34,7 @@ import numpy as np
 from _common import Clock, fmt_time, interleaved, machine_line, med, nearby_states, table
 
 from ringchain_ida import Constraints, Problem, SteadySolver
+from ringchain_ida.model import planar
 from ringchain_ida.solvers.polish import NewtonPolisher
 from ringchain_ida.solvers.relax import relax
 
@@ -183,6 +185,170 @@ def run_child(N: int, case: str, fixed_P: bool) -> dict:
     return json.loads(res.stdout.strip().splitlines()[-1])
 
 
+# --- the topology check: the bond grid against the former cKDTree check ------------------
+def kdtree_self_intersection(r: np.ndarray) -> tuple[int, int] | None:
+    """The former ``planar.self_intersection`` (git 5b74b31): candidate pairs from a cKDTree of the bond
+    midpoints within the longest bond, O(N log N), crossing test vectorised over them."""
+    from scipy.spatial import cKDTree
+
+    p = np.asarray(r, float)[:, :2]
+    N = p.shape[0]
+    q = np.roll(p, -1, axis=0)
+    d = q - p
+    length = np.sqrt(np.einsum("ij,ij->i", d, d))
+    pairs = cKDTree(0.5 * (p + q)).query_pairs(float(length.max()) * (1.0 + 1e-9), output_type="ndarray")
+    if pairs.size == 0:
+        return None
+    i, j = pairs[:, 0], pairs[:, 1]
+    adjacent = ((j - i) % N == 1) | ((i - j) % N == 1) | (i == j)
+    i, j = i[~adjacent], j[~adjacent]
+    if i.size == 0:
+        return None
+
+    def orient(a, b, c):
+        return (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0])
+
+    o1, o2 = orient(p[i], q[i], p[j]), orient(p[i], q[i], q[j])
+    o3, o4 = orient(p[j], q[j], p[i]), orient(p[j], q[j], q[i])
+    cross = (o1 * o2 < 0) & (o3 * o4 < 0)
+    if not cross.any():
+        return None
+    k = int(np.flatnonzero(cross)[0])
+    a, b = sorted((int(i[k]), int(j[k])))
+    return a, b
+
+
+def kdtree_bond_clearance(p: np.ndarray) -> float:
+    """The former ``planar.bond_clearance`` (git 5b74b31): exact distances of the bonds whose midpoints
+    lie within 2 L of each other (a cKDTree), capped at L."""
+    from scipy.spatial import cKDTree
+
+    N = p.shape[0]
+    q = np.roll(p, -1, axis=0)
+    d = q - p
+    L = float(np.sqrt(np.einsum("ij,ij->i", d, d)).max())
+    pairs = cKDTree(0.5 * (p + q)).query_pairs(2.0 * L, output_type="ndarray")
+    if pairs.size == 0:
+        return L
+    i, j = pairs[:, 0], pairs[:, 1]
+    keep = ((j - i) % N != 1) & ((i - j) % N != 1)
+    i, j = i[keep], j[keep]
+    if i.size == 0:
+        return L
+
+    def point_segment(x: np.ndarray, a: np.ndarray, ab: np.ndarray) -> np.ndarray:
+        t = np.clip(np.einsum("ij,ij->i", x - a, ab) / np.maximum(np.einsum("ij,ij->i", ab, ab), 1e-300), 0.0, 1.0)
+        e = x - (a + t[:, None] * ab)
+        return np.sqrt(np.einsum("ij,ij->i", e, e))
+
+    dist = np.minimum.reduce(
+        [
+            point_segment(p[i], p[j], d[j]),
+            point_segment(q[i], p[j], d[j]),
+            point_segment(p[j], p[i], d[i]),
+            point_segment(q[j], p[i], d[i]),
+        ]
+    )
+    return float(min(L, dist.min()))
+
+
+CHECKS = {
+    "grid": (planar.self_intersection, planar.bond_clearance),
+    "cKDTree": (kdtree_self_intersection, kdtree_bond_clearance),
+}
+
+
+def use_check(name: str, counts: dict[str, int]) -> None:
+    """Install one topology check in ``planar`` (counting the full checks and clearances)."""
+    si, bc = CHECKS[name]
+
+    def full(r: np.ndarray) -> tuple[int, int] | None:
+        counts["checks"] += 1
+        return si(r)
+
+    def clear(p: np.ndarray) -> float:
+        counts["clearances"] += 1
+        return bc(p)
+
+    planar.self_intersection, planar.bond_clearance = full, clear
+
+
+def topology(Ns: list[int], rounds: int, linsolver: str) -> None:
+    """Full-ring CVODE relaxation (F 0.98 -> 1.0) with each check, rounds alternating in one process
+    (wall and CPU medians, same trajectory checked), and the check alone on the F = 0.98 state (cold
+    caches: a 64 MB array is swept before each call, as CVODE's work does between two steps)."""
+    junk = np.ones(8 * 2**20)
+    rows, alone, res = [], [], {}
+    try:
+        for N in Ns:
+            m1, _, r098, _ = nearby_states(N, 10.0 / N)
+            pf = Problem(m1, Constraints(symmetry="none"))
+            y = pf.free(r098)
+            out: dict[str, dict] = {}
+            for name in CHECKS:
+                counts = {"checks": 0, "clearances": 0}
+                use_check(name, counts)
+                st = relax(pf, y, tol=STEADY_TOL, t_max=1e9, linsolver=linsolver)
+                out[name] = {"steps": st.stats["steps"], "y": st.y, "w": [], "c": [], **counts}
+            same = np.array_equal(out["grid"]["y"], out["cKDTree"]["y"])
+            n_rounds = rounds if N <= 20000 else min(rounds, 3)
+            for r in range(n_rounds):
+                for name in list(CHECKS)[:: 1 if r % 2 == 0 else -1]:
+                    use_check(name, {"checks": 0, "clearances": 0})
+                    w0, c0 = time.perf_counter(), time.process_time()
+                    relax(pf, y, tol=STEADY_TOL, t_max=1e9, linsolver=linsolver)
+                    out[name]["w"].append(time.perf_counter() - w0)
+                    out[name]["c"].append(time.process_time() - c0)
+            res[N] = {k: (med(v["w"]), med(v["c"])) for k, v in out.items()}
+            g, k = out["grid"], out["cKDTree"]
+            rows.append(
+                [
+                    N,
+                    pf.dofs.n,
+                    f"{g['steps']} / {g['checks']} / {g['clearances']}",
+                    f"{fmt_time(res[N]['cKDTree'][0])} ({fmt_time(res[N]['cKDTree'][1])})",
+                    f"{fmt_time(res[N]['grid'][0])} ({fmt_time(res[N]['grid'][1])})",
+                    f"{res[N]['cKDTree'][0] / res[N]['grid'][0]:.2f} ({res[N]['cKDTree'][1] / res[N]['grid'][1]:.2f})",
+                    "yes" if same and (g["checks"], g["clearances"]) == (k["checks"], k["clearances"]) else "NO",
+                ]
+            )
+            fns = {
+                "grid check": CHECKS["grid"][0],
+                "cKDTree check": CHECKS["cKDTree"][0],
+                "grid clearance": CHECKS["grid"][1],
+                "cKDTree clearance": CHECKS["cKDTree"][1],
+            }
+            t: dict[str, list[float]] = {name: [] for name in fns}
+            for _ in range(15):
+                for name, fn in fns.items():
+                    junk += 1.0
+                    c0 = time.process_time()
+                    fn(r098 if "check" in name else r098[:, :2])
+                    t[name].append(time.process_time() - c0)
+            alone.append([N] + [fmt_time(med(v)) for v in t.values()])
+            print(f"  N = {N}: done", file=sys.stderr, flush=True)
+    finally:
+        planar.self_intersection, planar.bond_clearance = CHECKS["grid"]
+    print(
+        f"\nFull ring (symmetry none), CVODE {linsolver} relax F 0.98 -> 1.0, medians of alternating rounds: wall (CPU)"
+    )
+    print(
+        table(
+            ["N", "n", "steps / full checks / clearances", "cKDTree check", "bond grid", "ratio", "same steps"],
+            rows,
+        )
+    )
+    fits = []
+    for name in CHECKS:
+        for i, what in enumerate(("wall", "CPU")):
+            ts = [res[N][name][i] for N in Ns]
+            slope, ends = fit_exponent(Ns, ts)
+            fits.append([name, what, f"{slope:.3f}", f"{ends:.3f}"])
+    print(table(["check", "time", "exponent (LSQ)", "end to end"], fits))
+    print("\nThe check alone on the F = 0.98 state, cold caches (CPU, medians of 15):")
+    print(table(["N", "grid check", "cKDTree check", "grid clearance", "cKDTree clearance"], alone))
+
+
 # --- main --------------------------------------------------------------------------------
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -206,6 +372,12 @@ def main(argv: list[str] | None = None) -> int:
         help="N of the from-the-circle target (one subprocess per solve); none to skip",
     )
     ap.add_argument("--circle-rounds", type=int, default=2)
+    ap.add_argument(
+        "--topology",
+        action="store_true",
+        help="only the full ring's relaxation with the bond grid vs the former cKDTree check (--N, --rounds)",
+    )
+    ap.add_argument("--linsolver", default="sparse", help="CVODE's linear solver for --topology")
     ap.add_argument("--child", nargs=2, metavar=("N", "CASE"), help=argparse.SUPPRESS)
     a = ap.parse_args(argv)
     if a.child:
@@ -215,6 +387,10 @@ def main(argv: list[str] | None = None) -> int:
         a.N, a.rounds, a.full_ring_max, a.circle_N, a.circle_rounds = [64, 128], 1, 128, [512], 1
     clock = Clock()
     print(machine_line())
+    if a.topology:
+        topology(a.N if a.N else [1000, 10000, 100000], a.rounds, a.linsolver)
+        print(f"\ntimings: {clock.line()}")
+        return 0
     print(
         f"K = 64, F: 0.98 -> 1.0, P = {'0.01' if a.fixed_P else '10/N'}; quarter symmetry unless "
         f"'full ring'; medians of interleaved rounds\n"
