@@ -256,11 +256,15 @@ CHECKS = {
     "grid": (planar.self_intersection, planar.bond_clearance),
     "cKDTree": (kdtree_self_intersection, kdtree_bond_clearance),
 }
+TOPOLOGY_ERROR = planar.PairMeeting.topology_error
+VARIANTS = ["cKDTree", "grid", "none"]
 
 
 def use_check(name: str, counts: dict[str, int]) -> None:
-    """Install one topology check in ``planar`` (counting the full checks and clearances)."""
-    si, bc = CHECKS[name]
+    """Install one topology check in ``planar`` (counting the full checks and clearances); "none": no check
+    at all (the relaxation's floor)."""
+    planar.PairMeeting.topology_error = (lambda self, r: None) if name == "none" else TOPOLOGY_ERROR
+    si, bc = CHECKS["grid" if name == "none" else name]
 
     def full(r: np.ndarray) -> tuple[int, int] | None:
         counts["checks"] += 1
@@ -274,7 +278,7 @@ def use_check(name: str, counts: dict[str, int]) -> None:
 
 
 def topology(Ns: list[int], rounds: int, linsolver: str) -> None:
-    """Full-ring CVODE relaxation (F 0.98 -> 1.0) with each check, rounds alternating in one process
+    """Full-ring CVODE relaxation (F 0.98 -> 1.0) with each check and none, rounds rotated in one process
     (wall and CPU medians, same trajectory checked), and the check alone on the F = 0.98 state (cold
     caches: a 64 MB array is swept before each call, as CVODE's work does between two steps)."""
     junk = np.ones(8 * 2**20)
@@ -285,15 +289,15 @@ def topology(Ns: list[int], rounds: int, linsolver: str) -> None:
             pf = Problem(m1, Constraints(symmetry="none"))
             y = pf.free(r098)
             out: dict[str, dict] = {}
-            for name in CHECKS:
+            for name in VARIANTS:
                 counts = {"checks": 0, "clearances": 0}
                 use_check(name, counts)
                 st = relax(pf, y, tol=STEADY_TOL, t_max=1e9, linsolver=linsolver)
                 out[name] = {"steps": st.stats["steps"], "y": st.y, "w": [], "c": [], **counts}
-            same = np.array_equal(out["grid"]["y"], out["cKDTree"]["y"])
+            same = all(np.array_equal(out["grid"]["y"], out[v]["y"]) for v in VARIANTS)
             n_rounds = rounds if N <= 20000 else min(rounds, 3)
             for r in range(n_rounds):
-                for name in list(CHECKS)[:: 1 if r % 2 == 0 else -1]:
+                for name in VARIANTS[r % 3 :] + VARIANTS[: r % 3]:
                     use_check(name, {"checks": 0, "clearances": 0})
                     w0, c0 = time.perf_counter(), time.process_time()
                     relax(pf, y, tol=STEADY_TOL, t_max=1e9, linsolver=linsolver)
@@ -309,6 +313,7 @@ def topology(Ns: list[int], rounds: int, linsolver: str) -> None:
                     f"{fmt_time(res[N]['cKDTree'][0])} ({fmt_time(res[N]['cKDTree'][1])})",
                     f"{fmt_time(res[N]['grid'][0])} ({fmt_time(res[N]['grid'][1])})",
                     f"{res[N]['cKDTree'][0] / res[N]['grid'][0]:.2f} ({res[N]['cKDTree'][1] / res[N]['grid'][1]:.2f})",
+                    f"{fmt_time(res[N]['none'][0])} ({fmt_time(res[N]['none'][1])})",
                     "yes" if same and (g["checks"], g["clearances"]) == (k["checks"], k["clearances"]) else "NO",
                 ]
             )
@@ -329,17 +334,27 @@ def topology(Ns: list[int], rounds: int, linsolver: str) -> None:
             print(f"  N = {N}: done", file=sys.stderr, flush=True)
     finally:
         planar.self_intersection, planar.bond_clearance = CHECKS["grid"]
+        planar.PairMeeting.topology_error = TOPOLOGY_ERROR
     print(
         f"\nFull ring (symmetry none), CVODE {linsolver} relax F 0.98 -> 1.0, medians of alternating rounds: wall (CPU)"
     )
     print(
         table(
-            ["N", "n", "steps / full checks / clearances", "cKDTree check", "bond grid", "ratio", "same steps"],
+            [
+                "N",
+                "n",
+                "steps / full checks / clearances",
+                "cKDTree check",
+                "bond grid",
+                "ratio",
+                "no check (floor)",
+                "same steps",
+            ],
             rows,
         )
     )
     fits = []
-    for name in CHECKS:
+    for name in VARIANTS:
         for i, what in enumerate(("wall", "CPU")):
             ts = [res[N][name][i] for N in Ns]
             slope, ends = fit_exponent(Ns, ts)
