@@ -116,7 +116,7 @@ class PairMeeting(ContactGeometry):
         half the bond clearance c of a state known simple (``bond_clearance``), no two non-adjacent bonds can
         meet (each point of a bond moves at most delta, so their distance stays >= c - 2 delta > 0).
 
-        The clearance costs about two full checks, so it is computed again only while it pays: after it saved
+        The clearance costs 1.5-2 full checks, so it is computed again only while it pays: after it saved
         two checks, else after ``CLEARANCE_RETRY`` full checks without one (large N: steps move particles farther
         than the bond length, and the full check runs at every step).
         """
@@ -134,7 +134,7 @@ class PairMeeting(ContactGeometry):
                 self._unpaid += 1
             self._skipped = 0
             if self._unpaid == 0 or self._unpaid > CLEARANCE_RETRY:
-                self._simple = (p.copy(), bond_clearance(p))
+                self._simple = (p.copy(), bond_clearance(r))  # r: (N, 3), read without a copy
             else:
                 self._simple = None
             return None

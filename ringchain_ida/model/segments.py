@@ -315,8 +315,9 @@ def _grid(p: np.ndarray, pad: float, scale: float) -> tuple:
 
 
 def _points(p: np.ndarray) -> np.ndarray:
-    """p as float64 (N, >= 2) (its first two columns are read: a view, no copy, if it already is)."""
-    p = np.asarray(p, np.float64)
+    """p as C-contiguous float64 (N, >= 2), of which the kernels read the first two columns (no copy if it
+    already is; one compiled signature per kernel, each loaded once per process from the cache)."""
+    p = np.ascontiguousarray(p, np.float64)
     if p.ndim != 2 or p.shape[1] < 2:
         raise ValueError(f"expected (N, 2) or (N, 3) coordinates, got shape {p.shape}")
     return p
