@@ -335,9 +335,7 @@ def topology(Ns: list[int], rounds: int, linsolver: str) -> None:
     finally:
         planar.self_intersection, planar.bond_clearance = CHECKS["grid"]
         planar.PairMeeting.topology_error = TOPOLOGY_ERROR
-    print(
-        f"\nFull ring (symmetry none), CVODE {linsolver} relax F 0.98 -> 1.0, medians of alternating rounds: wall (CPU)"
-    )
+    print(f"\nFull ring (symmetry none), CVODE {linsolver} relax F 0.98 -> 1.0, medians of rotated rounds: wall (CPU)")
     print(
         table(
             [
