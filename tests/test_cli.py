@@ -576,3 +576,55 @@ def test_command_line_runs_blas_single_threaded_by_default() -> None:
     drop = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
     assert _python(code, drop).split()[-2:] == ["1", "1"]
     assert _python("import os; os.environ['OMP_NUM_THREADS'] = '2'\n" + code).split()[-1] == "2"
+
+
+def _module_run(tmp_path: Path, *argv: str):
+    import os
+    import subprocess
+
+    return subprocess.run(
+        [sys.executable, "-m", "ringchain_ida", *argv],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        cwd=tmp_path,
+        env=dict(os.environ),
+    )
+
+
+def test_python_m_exit_codes_files_and_messages(tmp_path) -> None:
+    """``python -m ringchain_ida`` (whose exit skips the teardown's garbage collection) returns the command's
+    exit code with every file written and every message printed: 0 and the results, 2 and one error line."""
+    cfg = write(tmp_path, REAL)
+    out = tmp_path / "out"
+    ok = _module_run(tmp_path, "run", str(cfg), "--quiet", "--out", str(out))
+    assert ok.returncode == 0, ok.stderr
+    assert ok.stdout.rstrip().splitlines()[-1].startswith("wall time ")  # the report, printed in full
+    folder = out / "radius"
+    summary = json.loads((folder / "summary.json").read_text())
+    assert summary["partial"] is False and summary["checks"][0]["status"] == "pass"
+    assert sorted(summary["files"]) == sorted(
+        p.name for p in folder.iterdir() if p.is_file() and p.name != "summary.json"
+    )
+    assert (folder / "radius.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    bad = _module_run(tmp_path, "run", str(tmp_path / "missing.yaml"), "--quiet", "--out", str(out))
+    assert bad.returncode == 2 and bad.stdout == ""
+    assert_one_error_line(bad.stderr, "missing.yaml")
+
+
+def test_python_m_freezes_the_gc_only_after_the_command() -> None:
+    """The command runs with the garbage collector on; only its exit switches it off (and atexit still runs)."""
+    code = (
+        "import atexit, gc, runpy, sys\n"
+        "import ringchain_ida.runner.cli as cli\n"
+        "real = cli.main\n"
+        "def main(argv=None):\n"
+        "    print('during', gc.isenabled())\n"
+        "    return 3\n"
+        "cli.main = main\n"
+        "atexit.register(lambda: print('atexit ran'))\n"
+        "sys.argv = ['ringchain_ida', 'list']\n"
+        "try:\n    runpy.run_module('ringchain_ida', run_name='__main__', alter_sys=True)\n"
+        "except SystemExit as e:\n    print('code', e.code, gc.isenabled(), gc.get_freeze_count() > 0)\n"
+    )
+    assert _python(code).split("\n") == ["during True", "code 3 False True", "atexit ran"]
