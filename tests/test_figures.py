@@ -354,3 +354,31 @@ def test_3d_views_have_equal_aspect(runs, tmp_path) -> None:
     np.testing.assert_allclose(box / box[2], spans / spans[2], rtol=1e-6)
     assert spans[2] > 2 * spans[0]  # it is slender
     plt.close(fig)
+
+
+@pytest.mark.parametrize("name", ["tiny_planar", "tiny_twist"])
+def test_render_writes_what_savefig_writes(runs, name, tmp_path, monkeypatch) -> None:
+    """``plots.render`` writes the canvas of ``draw.finish``'s last (real) draw instead of drawing the figure
+    again in ``savefig``: byte for byte the PNG ``savefig`` writes; with savefig rc settings it uses savefig."""
+    data, result = runs[name]
+    config = validate(data)
+    saves: list[str] = []
+    real_savefig = matplotlib.figure.Figure.savefig
+
+    def savefig(self, fname, *a, **k):
+        if str(fname).endswith(f"{config.name}.png") or str(fname).endswith("reference.png"):
+            saves.append(str(fname))  # (panels' own extra files are saved by savefig, as before)
+        return real_savefig(self, fname, *a, **k)
+
+    monkeypatch.setattr(matplotlib.figure.Figure, "savefig", savefig)
+    fig, _ = plots.figure(config, result, tmp_path)  # finish without raster, then savefig: the reference
+    fig.savefig(tmp_path / "reference.png", dpi=config.output.dpi)
+    plt.close(fig)
+    (tmp_path / "fast").mkdir()
+    png = plots.render(config, result, tmp_path / "fast")[0]
+    assert saves == [str(tmp_path / "reference.png")]  # render wrote its PNG without savefig
+    assert png.read_bytes() == (tmp_path / "reference.png").read_bytes()
+    monkeypatch.setitem(matplotlib.rcParams, "savefig.facecolor", "yellow")
+    (tmp_path / "rc").mkdir()
+    plots.render(config, result, tmp_path / "rc")
+    assert saves[-1] == str(tmp_path / "rc" / f"{config.name}.png")  # savefig, which honours the rc setting

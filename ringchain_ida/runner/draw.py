@@ -46,6 +46,7 @@ import matplotlib
 
 matplotlib.use("Agg")
 import numpy as np  # noqa: E402
+from matplotlib import cbook  # noqa: E402
 from matplotlib.ticker import FixedLocator, FuncFormatter, MaxNLocator, NullFormatter, NullLocator  # noqa: E402
 from matplotlib.transforms import ScaledTranslation  # noqa: E402
 
@@ -569,17 +570,26 @@ def _headroom(ax, renderer) -> bool:
     return False
 
 
-def finish(fig, *, layout: bool = True, rounds: int = 8) -> None:
+def finish(fig, *, layout: bool = True, rounds: int = 8, raster: bool = False) -> bool:
     """Make a drawn figure readable: titles fitted, no overlapping tick labels, no legend over data.
 
-    ``layout`` runs ``tight_layout`` each round (figures laid out by hand pass False).
+    ``layout`` runs ``tight_layout`` each round (figures laid out by hand pass False).  Each round
+    draws the figure to measure it; ``raster`` makes the draws after the first real Agg draws (as
+    ``savefig`` makes them), and the result is True when the last draw saw nothing to change, so
+    the canvas already holds the finished image (``plots.render`` writes it without drawing the
+    figure once more: the same pixels, and the same bytes, as ``savefig``).  Else False.
     """
-    for _ in range(rounds):
+    for i in range(rounds):
         if layout:
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore", UserWarning)
                 fig.tight_layout()
-        fig.draw_without_rendering()  # the layout (tick positions, text extents) without rasterising
+        rastered = raster and i > 0  # the first round nearly always changes something: no pixels for it
+        if rastered:
+            with cbook._setattr_cm(fig.canvas, _is_saving=True):  # as savefig draws
+                fig.canvas.draw()
+        else:
+            fig.draw_without_rendering()  # the layout (tick positions, text extents) without rasterising
         renderer = fig.canvas.get_renderer()
         changed = _fit_suptitle(fig, renderer)
         for ax in fig.axes:
@@ -587,12 +597,13 @@ def finish(fig, *, layout: bool = True, rounds: int = 8) -> None:
             changed |= _thin_ticks(ax, renderer)
         for ax in fig.axes:
             changed |= _place_legend(ax, renderer)
-        if not changed:
-            return
+        if not changed:  # (the checks leave the figure exactly as drawn: a legend tried elsewhere goes back)
+            return rastered
     if layout:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", UserWarning)
             fig.tight_layout()
+    return False
 
 
 def _sectors_text(secs) -> str:

@@ -14,6 +14,7 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")
+import matplotlib.image  # noqa: E402
 import matplotlib.pyplot as plt  # noqa: E402
 
 from ..experiments.base import ExperimentResult  # noqa: E402
@@ -45,6 +46,12 @@ def grid_slots(fig, n: int, max_columns: int = MAX_COLUMNS) -> list:
 
 def figure(config: Config, result: ExperimentResult, outdir: Path):
     """The config's figure, drawn and finished (``draw.finish``), and the extra files its panels wrote."""
+    fig, extra, _ = _figure(config, result, outdir)
+    return fig, extra
+
+
+def _figure(config: Config, result: ExperimentResult, outdir: Path, raster: bool = False):
+    """``figure``, and whether the Agg canvas holds the finished image (``raster``: see ``draw.finish``)."""
     outdir = Path(outdir)
     counts = [KINDS[p.kind].n_axes(p) for p in config.panels]
     n = sum(counts)
@@ -63,16 +70,34 @@ def figure(config: Config, result: ExperimentResult, outdir: Path):
     if result.partial:
         title += f"  (PARTIAL: {result.reason})"
     fig.suptitle(title, fontsize=10)
-    finish(fig)
-    return fig, extra
+    finished = finish(fig, raster=raster)
+    return fig, extra, finished
+
+
+def _plain_savefig() -> bool:
+    """Whether ``savefig`` writes the canvas as drawn (no rc setting of savefig's changes colours or box)."""
+    rc = matplotlib.rcParams
+    return (
+        rc["savefig.bbox"] is None
+        and not rc["savefig.transparent"]
+        and all(str(rc[f"savefig.{k}"]) == "auto" for k in ("facecolor", "edgecolor"))
+    )
 
 
 def render(config: Config, result: ExperimentResult, outdir: Path) -> list[Path]:
-    """Draw every panel of ``config`` into ``outdir/<name>.png`` (and .pdf if asked)."""
+    """Draw every panel of ``config`` into ``outdir/<name>.png`` (and .pdf if asked).
+
+    When ``draw.finish``'s last round was a real Agg draw that changed nothing, that canvas is
+    written as it is (what ``savefig`` does after drawing the figure twice more: the same bytes;
+    fig6 0.76 -> 0.59 s CPU for figure and PNG); else ``savefig``.
+    """
     outdir = Path(outdir)
-    fig, extra = figure(config, result, outdir)
+    fig, extra, finished = _figure(config, result, outdir, raster=True)
     paths = [outdir / f"{config.name}.png"]
-    fig.savefig(paths[0], dpi=config.output.dpi)
+    if finished and fig.dpi == config.output.dpi and _plain_savefig():
+        matplotlib.image.imsave(paths[0], fig.canvas.buffer_rgba(), format="png", origin="upper", dpi=fig.dpi)
+    else:
+        fig.savefig(paths[0], dpi=config.output.dpi)
     if config.output.pdf:
         paths.append(outdir / f"{config.name}.pdf")
         fig.savefig(paths[-1])
