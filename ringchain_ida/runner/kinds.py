@@ -11,14 +11,17 @@ from collections.abc import Callable
 from concurrent.futures import Executor
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from ..experiments import bifurcations, dynamics, full_space, spectra, studies
 from ..experiments.base import ExperimentResult
 from ..experiments.sweep import Perturbation
 from ..model.base import Model
 from ..solvers.steady import SteadySolver
-from . import draw, schema
+from . import schema
+
+if TYPE_CHECKING:
+    from .draw import View
 
 
 @dataclass
@@ -54,15 +57,21 @@ def _axes(fig, specs, projections: tuple[str | None, ...] = ()) -> list:
     return out
 
 
-def _simple(fn: Callable, projections: tuple[str | None, ...] = ()) -> Callable[..., list[Path]]:
-    def drawer(fig, specs, view: draw.View, outdir: Path, config) -> list[Path]:
-        fn(_axes(fig, specs, projections), view)
+def _simple(name: str, projections: tuple[str | None, ...] = ()) -> Callable[..., list[Path]]:
+    """The drawing of a one-function kind: ``draw.<name>(axes, view)`` (``draw``, and so matplotlib, is
+    imported when a figure is drawn, not when a panel is run: a helper process that only computes panels
+    never loads it)."""
+
+    def drawer(fig, specs, view: View, outdir: Path, config) -> list[Path]:
+        from . import draw
+
+        getattr(draw, name)(_axes(fig, specs, projections), view)
         return []
 
     return drawer
 
 
-def _draw_movie(fig, specs, view: draw.View, outdir: Path, config) -> list[Path]:
+def _draw_movie(fig, specs, view: View, outdir: Path, config) -> list[Path]:
     from .movie import draw_panel
 
     return draw_panel(
@@ -211,7 +220,7 @@ def _sweep_unknowns(panel, ctx: RunContext) -> tuple[SteadySolver, str]:
     return SteadySolver(ctx.solver.options.with_(symmetry=panel.symmetry)), panel.symmetry
 
 
-def _draw_full_space(fig, specs, view: draw.View, outdir: Path, config) -> list[Path]:
+def _draw_full_space(fig, specs, view: View, outdir: Path, config) -> list[Path]:
     from .draw_full import draw_full_space
 
     draw_full_space(_axes(fig, specs, (None, None, None, "3d")), view)
@@ -219,13 +228,13 @@ def _draw_full_space(fig, specs, view: draw.View, outdir: Path, config) -> list[
 
 
 KINDS: dict[str, PanelKind] = {
-    "radius_vs_P": PanelKind(schema.RadiusPanel, _radius, lambda p: 2, _simple(draw.draw_radius)),
-    "profiles": PanelKind(schema.ProfilesPanel, _profiles, lambda p: 2, _simple(draw.draw_profiles, (None, "3d"))),
-    "sweep": PanelKind(schema.SweepPanel, _sweep, lambda p: 1, _simple(draw.draw_sweep)),
-    "fixed_x": PanelKind(schema.FixedXPanel, _fixed_x, lambda p: 2 if p.curves else 1, _simple(draw.draw_fixed_x)),
-    "critical_vs": PanelKind(schema.CriticalPanel, _critical, lambda p: 1, _simple(draw.draw_critical)),
+    "radius_vs_P": PanelKind(schema.RadiusPanel, _radius, lambda p: 2, _simple("draw_radius")),
+    "profiles": PanelKind(schema.ProfilesPanel, _profiles, lambda p: 2, _simple("draw_profiles", (None, "3d"))),
+    "sweep": PanelKind(schema.SweepPanel, _sweep, lambda p: 1, _simple("draw_sweep")),
+    "fixed_x": PanelKind(schema.FixedXPanel, _fixed_x, lambda p: 2 if p.curves else 1, _simple("draw_fixed_x")),
+    "critical_vs": PanelKind(schema.CriticalPanel, _critical, lambda p: 1, _simple("draw_critical")),
     "movie": PanelKind(schema.MoviePanel, _movie, _movie_axes, _draw_movie),
-    "continuation": PanelKind(schema.ContinuationPanel, _continuation, lambda p: 1, _simple(draw.draw_continuation)),
+    "continuation": PanelKind(schema.ContinuationPanel, _continuation, lambda p: 1, _simple("draw_continuation")),
     "full_space": PanelKind(
         schema.FullSpacePanel,
         lambda p, c: full_space.full_space_study(
@@ -265,7 +274,7 @@ KINDS: dict[str, PanelKind] = {
             confirm_tol=p.confirm_tol,
         ),
         lambda p: 2,
-        _simple(draw.draw_branch_point),
+        _simple("draw_branch_point"),
     ),
     "fold_curve": PanelKind(
         schema.FoldCurvePanel,
@@ -287,12 +296,12 @@ KINDS: dict[str, PanelKind] = {
             progress=c.progress,
         ),
         lambda p: 1,
-        _simple(draw.draw_fold_curve),
+        _simple("draw_fold_curve"),
     ),
     "mode_spectrum": PanelKind(
         schema.ModeSpectrumPanel,
         lambda p, c: spectra.mode_spectrum(c.model, p.q_min, p.q_max, p.fit_q_min, p.fit_q_max),
         lambda p: 2,
-        _simple(draw.draw_mode_spectrum),
+        _simple("draw_mode_spectrum"),
     ),
 }
