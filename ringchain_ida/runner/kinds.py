@@ -7,13 +7,14 @@ it with ``n_axes`` and ``draw``.  A new panel kind is a schema class (``schema``
 
 from __future__ import annotations
 
+import importlib
 from collections.abc import Callable
 from concurrent.futures import Executor
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from ..experiments import bifurcations, dynamics, full_space, spectra, studies
+from ..experiments import studies
 from ..experiments.base import ExperimentResult
 from ..experiments.sweep import Perturbation
 from ..model.base import Model
@@ -22,6 +23,12 @@ from . import schema
 
 if TYPE_CHECKING:
     from .draw import View
+
+
+def _study(name: str):
+    """``experiments.<name>``, imported when a panel of its kind runs (a fig6 run never loads the
+    bifurcation, dynamics, full-space and spectrum studies: ~50 ms of imports)."""
+    return importlib.import_module(f"..experiments.{name}", __package__)
 
 
 @dataclass
@@ -179,7 +186,7 @@ def _critical(p, c: RunContext) -> ExperimentResult:
 
 def _movie(p, c: RunContext) -> ExperimentResult:
     a = absolute(p, c)
-    return dynamics.movie_study(
+    return _study("dynamics").movie_study(
         c.model,
         p.parameter,
         a["from_value"],
@@ -237,7 +244,7 @@ KINDS: dict[str, PanelKind] = {
     "continuation": PanelKind(schema.ContinuationPanel, _continuation, lambda p: 1, _simple("draw_continuation")),
     "full_space": PanelKind(
         schema.FullSpacePanel,
-        lambda p, c: full_space.full_space_study(
+        lambda p, c: _study("full_space").full_space_study(
             c.model,
             p.parameter,
             p.start,
@@ -257,7 +264,7 @@ KINDS: dict[str, PanelKind] = {
     ),
     "branch_point": PanelKind(
         schema.BranchPointPanel,
-        lambda p, c: bifurcations.branch_point_study(
+        lambda p, c: _study("bifurcations").branch_point_study(
             c.model,
             p.parameter,
             c.solver,
@@ -278,7 +285,7 @@ KINDS: dict[str, PanelKind] = {
     ),
     "fold_curve": PanelKind(
         schema.FoldCurvePanel,
-        lambda p, c: bifurcations.fold_curve_study(
+        lambda p, c: _study("bifurcations").fold_curve_study(
             c.model,
             p.parameter,
             p.second,
@@ -300,7 +307,7 @@ KINDS: dict[str, PanelKind] = {
     ),
     "mode_spectrum": PanelKind(
         schema.ModeSpectrumPanel,
-        lambda p, c: spectra.mode_spectrum(c.model, p.q_min, p.q_max, p.fit_q_min, p.fit_q_max),
+        lambda p, c: _study("spectra").mode_spectrum(c.model, p.q_min, p.q_max, p.fit_q_min, p.fit_q_max),
         lambda p: 2,
         _simple("draw_mode_spectrum"),
     ),
