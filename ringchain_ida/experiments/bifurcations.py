@@ -54,7 +54,7 @@ from ..solvers.bordered import BorderedCorrector
 from ..solvers.errors import SolverError
 from ..solvers.palc import Event, pseudo_arclength
 from ..solvers.stability import label as stability_label
-from ..solvers.stability import rigid_modes, stability
+from ..solvers.stability import rigid_modes, stability, zero_modes
 from ..solvers.steady import SteadySolver
 from .base import ExperimentResult, Table, no_progress, set_null
 from .continuation import Continuation, ModelFamily, Segment, continue_model
@@ -498,12 +498,7 @@ def switch(
     block = SectorBlock(fam, sec)
     y_star = pr.free(r)
     v = pr.free(block.mode_full(bp.mode, bp.p))
-    Jb = big.J(y_star, bp.p)
-    zero = [
-        name
-        for name, z in rigid_modes(pr, r).items()
-        if np.linalg.norm(Jb @ z) <= 1e-9 * float(abs(Jb).sum(axis=0).max()) * np.linalg.norm(z)
-    ]
+    zero = zero_modes(big.J(y_star, bp.p), rigid_modes(pr, r))
     if zero:
         raise ValueError(f"the space {sym!r} keeps the zero mode(s) {zero}: pin them to switch branches there")
 

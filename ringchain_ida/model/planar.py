@@ -147,7 +147,8 @@ class PairMeeting(ContactGeometry):
 
 
 def bond_clearance(p: np.ndarray) -> float:
-    """A lower bound of the distance between any two non-adjacent bonds of the simple closed polygon p (N, 2).
+    """A lower bound of the distance between any two non-adjacent bonds of the simple closed polygon p (N, 2),
+    or of the x, y columns of a state (N, 3).
 
     min(L, the nearest non-adjacent bonds' distance), L the longest bond (each distance the nearest of the
     four endpoint-to-segment distances; they do not cross): ``segments.clearance``, a compiled bond grid,

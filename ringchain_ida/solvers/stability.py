@@ -159,28 +159,25 @@ LEADING_K = 6  # eigenvalues sought near 0: with fewer, a positive one farther f
 #               two negative ones can be missed (seen with k = 2 on the twist branch near X -> 0)
 
 
-_LAYOUTS: dict[tuple, tuple] = {}  # CSC pattern -> its LAPACK band layout (the patterns of a branch repeat)
-_LAST_LAYOUT: dict[str, tuple] = {}  # the last pattern's arrays (held, so their ids stay theirs) and layout
+_LAYOUTS: dict[tuple, tuple] = {}  # CSC pattern -> its bandwidths (the patterns of a branch repeat)
+_LAST_LAYOUT: dict[str, tuple] = {}  # the last pattern's arrays (held, so their ids stay theirs) and bandwidths
 
 
-def _band_layout(indptr: np.ndarray, indices: np.ndarray) -> tuple | None:
-    """(flat index of each entry in LAPACK band storage, ml, mu) of a square CSC pattern; None if the band is wide."""
+def _band_layout(indptr: np.ndarray, indices: np.ndarray) -> tuple[int, int] | None:
+    """(ml, mu) of a square CSC pattern; None if the band is wide (ml + mu >= n / 4)."""
     same = _LAST_LAYOUT.get("arrays")
     if same is not None and same[0] is indptr and same[1] is indices:  # a branch's pattern again: no hashing
         return same[2]
     key = (indptr.tobytes(), indices.tobytes())
     got = _LAYOUTS.get(key, False)
-    if got is not False:
-        _LAST_LAYOUT["arrays"] = (indptr, indices, got)
-        return got
-    n = indptr.size - 1
-    cols = np.repeat(np.arange(n), np.diff(indptr))
-    d = indices - cols
-    ml, mu = (max(int(d.max()), 0), max(int(-d.min()), 0)) if d.size else (0, 0)
-    got = ((ml + mu + d) * n + cols, ml, mu) if ml + mu < n // 4 else None  # flat index into (2 ml + mu + 1, n)
-    if len(_LAYOUTS) >= 32:
-        _LAYOUTS.pop(next(iter(_LAYOUTS)))
-    _LAYOUTS[key] = got
+    if got is False:
+        n = indptr.size - 1
+        d = indices - np.repeat(np.arange(n), np.diff(indptr))
+        ml, mu = (max(int(d.max()), 0), max(int(-d.min()), 0)) if d.size else (0, 0)
+        got = (ml, mu) if ml + mu < n // 4 else None
+        if len(_LAYOUTS) >= 32:
+            _LAYOUTS.pop(next(iter(_LAYOUTS)))
+        _LAYOUTS[key] = got
     _LAST_LAYOUT["arrays"] = (indptr, indices, got)
     return got
 
@@ -273,7 +270,7 @@ def _band_factor(indptr: np.ndarray, indices: np.ndarray, data: np.ndarray, shif
     lay = _band_layout(indptr, indices)
     if lay is None:
         return None
-    _, ml, mu = lay
+    ml, mu = lay
     n = indptr.size - 1
     ab = np.zeros((n, 2 * ml + mu + 1))
     piv = np.empty(n, np.int64)
@@ -380,9 +377,8 @@ def stability(
     J = problem.jac_matrix_at(r).tocsc()
     n = J.shape[0]
     scale = problem.model.rate_scale
-    jnorm = _jnorm(J)
     rigid = rigid_modes(problem, r)
-    zero = [name for name, v in rigid.items() if _is_zero_mode(J, v, jnorm)]
+    zero = zero_modes(J, rigid)
     kk = min(k + len(zero), n - 2)
     start = modes = None
     method = "dense"
@@ -428,9 +424,14 @@ def _jnorm(J: sp.csc_matrix) -> float:
     return float(np.max(c[J.indptr[1:]] - c[J.indptr[:-1]]))
 
 
-def _is_zero_mode(J: sp.csc_matrix, v: np.ndarray, jnorm: float) -> bool:
-    """The rigid motion v (in the unknowns) is an exact zero mode: |J v| <= 1e-9 |J|_1 |v|."""
-    return bool(np.linalg.norm(J @ v) <= 1e-9 * jnorm * np.linalg.norm(v))
+def zero_modes(J: sp.spmatrix, modes: dict[str, np.ndarray]) -> list[str]:
+    """The names of the rigid motions ``modes`` (vectors in the unknowns, ``rigid_modes``) that are exact zero
+    modes of J: |J v| <= 1e-9 |J|_1 |v|.  The one zero-mode rule (labels, the steady solver, branch switching)."""
+    if not modes:
+        return []
+    J = J if isinstance(J, sp.csc_matrix) else sp.csc_matrix(J)
+    jnorm = _jnorm(J)
+    return [name for name, v in modes.items() if np.linalg.norm(J @ v) <= 1e-9 * jnorm * np.linalg.norm(v)]
 
 
 def _fixed_start(n: int) -> np.ndarray:
@@ -628,10 +629,8 @@ def _sector_det(pr: Problem, r: np.ndarray, d: SectorDet) -> tuple[int, bool]:
         v = pr.free(cand[name])
         if np.linalg.norm(J @ v) > ZERO_RES * abs(d.shift) * np.linalg.norm(v):
             return sign, False
-    if d.others:
-        jnorm = _jnorm(J)
-        if any(_is_zero_mode(J, pr.free(cand[name]), jnorm) for name in d.others):
-            return sign, False
+    if zero_modes(J, {name: pr.free(cand[name]) for name in d.others}):
+        return sign, False
     return sign, True
 
 

@@ -21,7 +21,7 @@ from .errors import SolverError
 from .options import SolverOptions
 from .polish import NewtonPolisher
 from .relax import relax
-from .stability import Stability, rigid_modes, stability
+from .stability import Stability, rigid_modes, stability, zero_modes
 
 
 @dataclass
@@ -232,13 +232,7 @@ def _translation_modes(problem: Problem, r: np.ndarray) -> list[int]:
     _REPRESENTABLE[key] = bool(cand) or (_REPRESENTABLE.get(key) or False)
     out = []
     if cand:
-        J = problem.jac_matrix_at(r)
-        jnorm = float(abs(J).sum(axis=0).max())
-        out = [
-            "xyz".index(name[-1])
-            for name, v in cand.items()
-            if np.linalg.norm(J @ v) <= 1e-9 * jnorm * np.linalg.norm(v)
-        ]
+        out = ["xyz".index(name[-1]) for name in zero_modes(problem.jac_matrix_at(r), cand)]
     problem._translations = out  # type: ignore[attr-defined]
     return out
 
