@@ -66,8 +66,7 @@ def _axes(fig, specs, projections: tuple[str | None, ...] = ()) -> list:
 
 def _simple(name: str, projections: tuple[str | None, ...] = ()) -> Callable[..., list[Path]]:
     """The drawing of a one-function kind: ``draw.<name>(axes, view)`` (``draw``, and so matplotlib, is
-    imported when a figure is drawn, not when a panel is run: a helper process that only computes panels
-    never loads it)."""
+    imported when a figure is drawn, not when a panel is run: computing panels never loads it)."""
 
     def drawer(fig, specs, view: View, outdir: Path, config) -> list[Path]:
         from . import draw

@@ -132,7 +132,7 @@ def cvode_setup(
         atol = rtol * problem.model.length_scale
 
     def rhsfn(t, y, yp):
-        yp[:] = problem.rhs(y)
+        problem.rhs_into(y, yp)  # straight into CVODE's vector (no temporary)
 
     opts: dict = dict(method="BDF", rtol=rtol, atol=atol, max_num_steps=max_steps)
     if linsolver == "auto":  # SuperLU's fill and setup grow faster than the band LU's O(n b^2) at large n
