@@ -91,3 +91,63 @@ def test_necked_state_held_above_and_released_below_the_threshold() -> None:
     below = sol.solve(model.with_(phi0=p_rel - 0.03), held_at(p_rel - 0.03), c.with_(hold=True))
     assert not below.held and below.X > 0.1 * model.circle_radius
     assert any(s["stage"] == "release" for s in below.stages)
+
+
+def _gaps_by_definition(geo, r: np.ndarray, dth: np.ndarray, sigma: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The contact gaps of ``AxisGeometry`` and the carried turns, written out: sigma x at the sites, and
+    pi - |t| with t = dth + wrap(d - dth), d the azimuth turned along each candidate bond (an end on the
+    axis takes its force's direction)."""
+    from ringchain_ida.model.twist import wrap
+
+    def az(s: np.ndarray) -> np.ndarray:
+        out = np.arctan2(r[s, 2], r[s, 0])
+        on = r[s, 0] ** 2 + r[s, 2] ** 2 <= (1e-12 * geo.model.length_scale) ** 2
+        f = geo.model.forces(r, s)
+        return np.where(on, np.arctan2(f[:, 2], f[:, 0]), out)
+
+    a, b = geo.bonds, (geo.bonds + 1) % geo.N
+    t = dth + wrap(wrap(az(b) - az(a)) - dth)
+    return np.r_[sigma * r[geo.sites, 0], np.pi - np.abs(t)], t
+
+
+@pytest.mark.parametrize("symmetry", ["quarter", "none"])
+def test_compiled_axis_gaps_and_memory_follow_their_definition(symmetry: str) -> None:
+    """``AxisGeometry.gaps``/``accept`` (one compiled pass, ``kernels.axis_gaps``) against the formula, on a
+    twisted state, after turns of a full revolution (the memory unwraps) and with a bond end on the axis."""
+    from ringchain_ida.model.twist import AxisGeometry
+
+    m = ring_chain(twist=True, N=N, K=64.0, P=0.01, K_prime=64.0, phi0=1.0)
+    r0, c = start_state(m, SteadySolver(), symmetry)
+    geo = AxisGeometry(m, c)
+    assert geo.bonds.size > 10
+    rng = np.random.default_rng(3)
+    r = r0 + 0.05 * m.length_scale * rng.standard_normal(r0.shape)
+    geo.gaps(r)  # starts the memory
+    for case in range(3):
+        r = r + 0.05 * m.length_scale * rng.standard_normal(r.shape)
+        if case == 2:  # an end of a candidate bond on the axis: the force's direction
+            r[geo.bonds[3], [0, 2]] = 0.0
+        dth, sigma = geo.dth.copy(), geo.sigma.copy()
+        geo.dth = dth + 2 * np.pi * rng.integers(-2, 3, dth.size)  # turns unwrapped by whole revolutions
+        want, t = _gaps_by_definition(geo, r, geo.dth, sigma)
+        np.testing.assert_allclose(geo.gaps(r), want, rtol=0, atol=1e-12)
+        geo.accept(r)
+        np.testing.assert_allclose(geo.dth, t, rtol=0, atol=1e-12)
+        x = r[geo.sites, 0]
+        np.testing.assert_array_equal(geo.sigma, np.where(np.abs(x) > 1e-12 * m.length_scale, np.sign(x), sigma))
+
+
+def test_clamp_pins_follow_the_reference_array_and_phi0() -> None:
+    """The clamps' pin values (cached per reference array) follow Eq. (7) for a new phi0 and for a new
+    reference, also one made after another reference was freed (an id may be reused)."""
+    model, r0, c, _ = _twist(0.3)
+    cm = clamp_mask(N)
+    top = np.arange(N) < N // 2
+    for k in range(4):
+        ref = r0 * (1.0 + 0.1 * k) if k else r0  # a new array each round (the old one freed)
+        ck = c.with_(clamp_ref=ref)
+        for phi0 in (0.3, 1.2):
+            _, vals = model.with_(phi0=phi0).pins(ck)  # a cache keyed on N alone would fail here
+            want = np.c_[ref[:, 0] * np.cos(phi0), ref[:, 1], np.where(top, 1.0, -1.0) * ref[:, 0] * np.sin(phi0)]
+            np.testing.assert_array_equal(vals[cm], want[cm])
+            assert not vals[~cm].any()

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from . import kernels
+
 
 def circle(N: int, R: float) -> np.ndarray:
     """N particles on a circle of radius R in z = 0, particle m at theta = 2 pi m / N."""
@@ -35,22 +37,28 @@ def clamp_mask(N: int, rule: str = "symmetric") -> np.ndarray:
     raise ValueError(f"clamp rule must be one of {CLAMP_RULES}, got {rule!r}")
 
 
+def clamp_rows(r0: np.ndarray, sites: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """What Eq. (7) needs of the reference r0 at the clamped ``sites``: (sites, x0, y0, +/- x0), + at the top."""
+    m = np.ascontiguousarray(sites, dtype=np.int64)
+    r = np.asarray(r0, float)
+    x0 = np.ascontiguousarray(r[m, 0])
+    return m, x0, np.ascontiguousarray(r[m, 1]), np.where(m < r.shape[0] // 2, 1.0, -1.0) * x0
+
+
+def clamp_into(out: np.ndarray, rows: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray], phi0: float) -> None:
+    """Eq. (7) written into the rows of out (N, 3) (``clamp_rows``): x = x0 cos(phi0), y = y0, z = +/- x0 sin(phi0)."""
+    kernels.clamp_into(out, *rows, float(np.cos(phi0)), float(np.sin(phi0)))
+
+
 def clamp_positions(r0: np.ndarray, phi0: float, sites: np.ndarray | None = None) -> np.ndarray:
     """Eq. (7): x = x0 cos(phi0), z = +/- x0 sin(phi0), y = y0 (+ at the top, - at the bottom).
 
     ``sites``: only those rows of r0 (the clamped ones), in their order; all if None.
     """
-    N = r0.shape[0]
-    if sites is None:
-        m, r = np.arange(N), np.array(r0, float)
-    else:
-        m = np.asarray(sites)
-        r = np.asarray(r0, float)[m]  # a copy already
-    x0 = r[:, 0].copy()
-    sgn = np.where(m < N // 2, 1.0, -1.0)
-    r[:, 0] = x0 * np.cos(phi0)
-    r[:, 2] = sgn * x0 * np.sin(phi0)
-    return r
+    r = np.array(r0, float)
+    m = np.arange(r.shape[0]) if sites is None else np.asarray(sites)
+    clamp_into(r, clamp_rows(r, m), phi0)
+    return r if sites is None else r[m]
 
 
 def neck_radius(r: np.ndarray) -> float:

@@ -405,3 +405,70 @@ def place_images(
             else:
                 b_src[k] = -1
                 b_sign[k] = 0.0
+
+
+# --- the twist's contact gaps (``twist.AxisGeometry``) ---------------------------------------------
+_PI = np.pi
+_TWO_PI = 2.0 * np.pi
+
+
+@njit(cache=True, fastmath=False)
+def axis_gaps(
+    r: np.ndarray,
+    sites: np.ndarray,
+    sigma: np.ndarray,
+    bonds: np.ndarray,
+    dth: np.ndarray,
+    N: int,
+    tiny: float,
+    turns: np.ndarray,
+    out: np.ndarray,
+    commit: bool,
+) -> bool:
+    """The twist's contact gaps in one pass (``twist.AxisGeometry``): out[k] = sigma_k x_k at the sites, then
+    pi - |t_j| per bond (a, a + 1 mod N), t_j = dth_j + wrap(d_j - dth_j) the turn followed continuously,
+    d_j = wrap(theta_{a+1} - theta_a), theta = atan2(z, x) the azimuth about y, wrap into [-pi, pi).
+    With ``commit`` (an accepted state) the memory is carried instead, in place: dth_j = t_j and
+    sigma_k = sign(x_k) where |x_k| > tiny.  False, with dth and sigma untouched, as soon as a bond end lies on
+    the axis (x^2 + z^2 <= tiny^2), whose azimuth is its force's direction: the caller then gives d as
+    ``turns`` (else an empty array)."""
+    ns = sites.shape[0]
+    tiny2 = tiny * tiny
+    given = turns.shape[0] == bonds.shape[0] and bonds.shape[0] > 0
+    for j in range(bonds.shape[0]):
+        if given:
+            out[ns + j] = turns[j]
+            continue
+        a = bonds[j]
+        b = a + 1 if a + 1 < N else 0
+        xa, za, xb, zb = r[a, 0], r[a, 2], r[b, 0], r[b, 2]
+        if xa * xa + za * za <= tiny2 or xb * xb + zb * zb <= tiny2:
+            return False
+        out[ns + j] = (np.arctan2(zb, xb) - np.arctan2(za, xa) + _PI) % _TWO_PI - _PI
+    for j in range(bonds.shape[0]):
+        t = dth[j] + ((out[ns + j] - dth[j] + _PI) % _TWO_PI - _PI)
+        if commit:
+            dth[j] = t
+        else:
+            out[ns + j] = _PI - abs(t)
+    for k in range(ns):
+        x = r[sites[k], 0]
+        if commit:
+            if abs(x) > tiny:
+                sigma[k] = 1.0 if x > 0.0 else -1.0
+        else:
+            out[k] = sigma[k] * x
+    return True
+
+
+@njit(cache=True, fastmath=False)
+def clamp_into(
+    out: np.ndarray, sites: np.ndarray, x0: np.ndarray, y0: np.ndarray, sx0: np.ndarray, c: float, s: float
+) -> None:
+    """Eq. (7) at the clamped sites (``geometry.clamp_into``): out[m] = (x0 c, y0, (+/- x0) s), c = cos(phi0),
+    s = sin(phi0); the products as numpy formed them (x0 * cos, then (sign x0) * sin)."""
+    for k in range(sites.shape[0]):
+        m = sites[k]
+        out[m, 0] = x0[k] * c
+        out[m, 1] = y0[k]
+        out[m, 2] = sx0[k] * s

@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from . import geometry
+from . import geometry, kernels
 from .base import ContactGeometry, ParameterError, register
 from .chain import RingChain, kernels_sign
 from .problem import Contact, Link
@@ -25,6 +25,8 @@ LET_GO = 1e-7
 """How far (x the length scale) a released site or bond is put off the axis, to its side: ten times
 CVODE's absolute tolerance (1e-8 x the length scale), so the side is not lost in the integration error."""
 TWO_PI = 2.0 * math.pi
+_NO_TURNS = np.zeros(0)
+_CLAMP_ROWS: dict[tuple, tuple[np.ndarray, tuple[np.ndarray, ...]]] = {}
 BOND_Q = np.array([[0.0, 0.0, 0.0, 1.0], [0.0, 0.0, -1.0, 0.0], [0.0, -1.0, 0.0, 0.0], [1.0, 0.0, 0.0, 0.0]])
 """g = v^T Q v / 2 = x_a z_b - z_a x_b for v = (x_a, z_a, x_b, z_b): the bond (a, b) meets the y axis."""
 
@@ -76,8 +78,21 @@ class TwistChain(RingChain):
                 f"clamp_rule {self.clamp_rule!r} breaks the mirror symmetry: "
                 "use the full-ring unknowns (solver.symmetry: none)"
             )
-        cm = clamp_sites(self.N, self.clamp_rule)
-        vals[cm] = geometry.clamp_positions(np.asarray(constraints.clamp_ref), self.phi0, cm)
+        geometry.clamp_into(vals, self._clamp_rows(constraints.clamp_ref), self.phi0)
+
+    def _clamp_rows(self, ref: np.ndarray) -> tuple[np.ndarray, ...]:
+        """``geometry.clamp_rows`` of the reference at the clamps, cached per reference array (the same
+        array object: a family's problems share it; references are never changed in place) so that a
+        new phi0 costs one compiled pass."""
+        key = (id(ref), self.N, self.clamp_rule)
+        hit = _CLAMP_ROWS.get(key)
+        if hit is not None:  # the entry keeps its array alive: no other array has this id meanwhile
+            return hit[1]
+        rows = geometry.clamp_rows(ref, clamp_sites(self.N, self.clamp_rule))
+        if len(_CLAMP_ROWS) >= 64:
+            _CLAMP_ROWS.pop(next(iter(_CLAMP_ROWS)))
+        _CLAMP_ROWS[key] = (ref, rows)  # the reference kept alive with its rows: its id is not reused
+        return rows
 
     def contact_geometry(self, constraints: Any) -> ContactGeometry:
         return AxisGeometry(self, constraints)
@@ -230,13 +245,20 @@ class AxisGeometry(ContactGeometry):
         a, b = self.bonds, (self.bonds + 1) % self.N
         return wrap(self._azimuth(r, b) - self._azimuth(r, a))
 
+    def _pass(self, r: np.ndarray, commit: bool) -> np.ndarray:
+        """The gaps (or, with ``commit``, the memory carried to r, in place) in one compiled pass
+        (``kernels.axis_gaps``); where a bond end lies on the axis the turns come from ``_bond_turns``."""
+        out = np.empty(self.sites.size + self.bonds.size)
+        tiny = 1e-12 * self.model.length_scale
+        args = (r, self.sites, self.sigma, self.bonds, self.dth, self.N, tiny)
+        if not kernels.axis_gaps(*args, _NO_TURNS, out, commit):
+            kernels.axis_gaps(*args, self._bond_turns(r), out, commit)
+        return out
+
     def gaps(self, r: np.ndarray) -> np.ndarray:
         if self.sigma is None:
             self._start(r)
-        site = self.sigma * r[self.sites, 0]
-        d = self._bond_turns(r)
-        dth = self.dth + wrap(d - self.dth)
-        return np.concatenate([site, math.pi - np.abs(dth)])
+        return self._pass(r, commit=False)
 
     def _start(self, r: np.ndarray) -> None:
         x = r[self.sites, 0]
@@ -276,11 +298,7 @@ class AxisGeometry(ContactGeometry):
         if self.sigma is None:
             self._start(r)
             return
-        x = r[self.sites, 0]
-        moved = np.abs(x) > 1e-12 * self.model.length_scale
-        self.sigma = np.where(moved, np.sign(x), self.sigma)
-        d = self._bond_turns(r)
-        self.dth = self.dth + wrap(d - self.dth)
+        self._pass(r, commit=True)
 
     def made(self, k: int, r: np.ndarray) -> Any:
         ns = self.sites.size
