@@ -247,3 +247,28 @@ def test_subgroup_spectrum_is_the_union_of_its_quarter_sectors(symmetry, sectors
         # match the two multisets (degenerate pairs make any sort order fragile)
         i, j = linear_sum_assignment(np.abs(sub[:, None] - union[None, :]))
         assert np.abs(sub[i] - union[j]).max() < 1e-9 * np.abs(union).max()
+
+
+def test_jacobian_matrices_share_the_pattern_not_the_entries() -> None:
+    """``Problem.jac_matrix_at`` (``problem.on_pattern``): the pattern's index arrays, a fresh entry array,
+    canonical (so scipy's in-place canonicalisation leaves the shared indices alone), equal to a validated
+    CSC matrix, and changing one matrix's entries changes neither the other nor the pattern."""
+    import scipy.sparse as sp
+
+    from ringchain_ida import Problem, ring_chain
+
+    pr = Problem(ring_chain(N=64, K=64.0, P=0.01, F=0.3))
+    r = pr.model.initial_state()
+    rng = np.random.default_rng(0)
+    r2 = r + 0.01 * rng.standard_normal(r.shape)
+    A, B = pr.jac_matrix_at(r), pr.jac_matrix_at(r2)
+    pat = pr.pattern
+    assert A.indices is pat.indices and A.indptr is pat.indptr and A.data is not B.data
+    assert A.has_canonical_format and A.shape == pat.shape
+    ref = sp.csc_matrix((pr.jac_at(r), pat.indices.copy(), pat.indptr.copy()), shape=pat.shape)
+    assert abs(A - ref).max() == 0.0
+    before = B.toarray()
+    A.sum_duplicates()
+    A.data *= 2.0
+    np.testing.assert_array_equal(B.toarray(), before)
+    assert np.all(pat.data == 1.0) and np.array_equal(pat.indices, ref.indices)

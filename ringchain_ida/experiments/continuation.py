@@ -21,7 +21,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from ..model.base import Model
-from ..model.problem import Constraints, Problem
+from ..model.problem import Constraints, Problem, on_pattern
 from ..solvers import contacts
 from ..solvers.bordered import BorderedCorrector
 from ..solvers.errors import SolverError
@@ -84,8 +84,7 @@ class ModelFamily:
     def J(self, y: np.ndarray, p: float) -> sp.csc_matrix:
         """dG/dy on the problem's pattern (its index arrays shared, not copied: the pattern never changes)."""
         pr = self.shape_problem(p)
-        pat = pr.pattern
-        return sp.csc_matrix((pr.jac(y), pat.indices, pat.indptr), shape=pat.shape)
+        return on_pattern(pr.pattern, pr.jac(y))
 
     def Gp(self, y: np.ndarray, p: float) -> np.ndarray:
         if self.affine:

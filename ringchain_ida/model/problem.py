@@ -16,6 +16,7 @@ exactly the constrained equilibria (f = M^-1 G^T mu, g = 0).
 
 from __future__ import annotations
 
+import copy
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -99,6 +100,16 @@ class Constraints:
         return replace(self, **changes)
 
 
+def on_pattern(pattern: sp.csc_matrix, data: np.ndarray) -> sp.csc_matrix:
+    """The CSC matrix with ``pattern``'s structure and entries ``data`` (pattern.nnz,): a shallow copy, so the
+    index arrays are shared, never validated again (15 us at N = 1000) nor copied.  Patterns are canonical,
+    so scipy's in-place ``sort_indices``/``sum_duplicates`` are no-ops on the result; nothing here writes
+    the index arrays of a Jacobian."""
+    J = copy.copy(pattern)
+    J.data = data
+    return J
+
+
 class Problem:
     """The reduced ODE of a ``Model`` under ``Constraints``.
 
@@ -179,10 +190,8 @@ class Problem:
         return self.jac_matrix_at(self.full(y))
 
     def jac_matrix_at(self, r: np.ndarray):
-        """The Jacobian at the full state r as a scipy CSC matrix."""
-        J = self.pattern.copy()
-        J.data = self.jac_at(r)
-        return J
+        """The Jacobian at the full state r as a scipy CSC matrix (``on_pattern``)."""
+        return on_pattern(self.pattern, self.jac_at(r))
 
     def link_speeds(self, y: np.ndarray) -> np.ndarray:
         """Per link, sign x dg/dt / |dg/dy| under the free motion: > 0 pulls it off the obstacle."""

@@ -33,7 +33,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from numba import njit
 
-from ..model.problem import Problem
+from ..model.problem import Problem, on_pattern
 
 
 @dataclass
@@ -619,7 +619,7 @@ def _sector_det(pr: Problem, r: np.ndarray, d: SectorDet) -> tuple[int, bool]:
     data = pr.jac_at(r)
     sign = _band_det_sign(pat.indptr, pat.indices, data, d.shift)
     names = d.zero_modes + d.others
-    J = sp.csc_matrix((data, pat.indices, pat.indptr), shape=pat.shape) if sign is None or names else None
+    J = on_pattern(pat, data) if sign is None or names else None
     if sign is None:
         sign = det_sign(J, d.shift)
     if not names:
