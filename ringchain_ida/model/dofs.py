@@ -304,6 +304,14 @@ class DofMap:
             self._st["A"] = A
         return A
 
+    def fixed_coordinates(self) -> np.ndarray:
+        """(3,) bool: whether any site has its x, y, z fixed (then no rigid translation along it is
+        representable); cached with the structure."""
+        out = self._st.get("fixed_xyz")
+        if out is None:
+            out = self._st["fixed_xyz"] = (self.col_of.reshape(-1, 3) < 0).any(axis=0)
+        return out
+
     # --- maps -------------------------------------------------------------------
     def full(self, y: np.ndarray) -> np.ndarray:
         """The full state r (N, 3) of the free vector y: b + A y as a gather (A has one +/-1 per row)."""

@@ -105,7 +105,7 @@ class NewtonPolisher:
     def retarget(self, problem: Problem) -> bool:
         """Point this polisher at another problem with the same unknowns; False if it can't."""
         a, b = self.problem.pattern, problem.pattern
-        if (
+        if a is not b and (  # the same cached structure shares its pattern: nothing to compare
             a.shape != b.shape
             or a.nnz != b.nnz
             or not (np.array_equal(a.indptr, b.indptr) and np.array_equal(a.indices, b.indices))

@@ -219,7 +219,7 @@ def _translation_modes(problem: Problem, r: np.ndarray) -> list[int]:
         return cache
     # A translation along c moves every site's c: the unknowns cannot represent it if any coordinate c
     # is fixed (``rigid_modes``' first test), which is decided on the structure alone, in O(N).
-    if (problem.dofs.col_of.reshape(-1, 3) < 0).any(axis=0).all():
+    if problem.dofs.fixed_coordinates().all():
         problem._translations = []  # type: ignore[attr-defined]
         return []
     key = id(problem.dofs.A)  # the A of a cached DofMap structure: which translations it can represent
