@@ -149,9 +149,13 @@ def test_pins_hold_their_values(symmetry):
         mask[img[[0, 5]]] |= mask[[0, 5]]
         vals[img[[0, 5]]] = vals[[0, 5]] * sgn
     dm = DofMap.build(ring_chain(N=N), symmetry, mask, vals)
+    want = vals.copy()
+    vals[:] = 7.0  # the caller reuses its array: the map keeps the values it was built with
     for _ in range(3):
-        r = dm.full(rng.standard_normal(dm.n))
-        assert np.array_equal(r[mask], vals[mask])
+        y = rng.standard_normal(dm.n)
+        r = dm.full(y)
+        assert np.array_equal(r[mask], want[mask])
+        np.testing.assert_array_equal(r.reshape(-1), dm.A @ y + dm.b)  # r = A y + b, b built on first use
     # No pinned coordinate is an unknown.
     assert not np.any(mask.reshape(-1)[dm.rows])
 

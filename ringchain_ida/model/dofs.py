@@ -225,7 +225,7 @@ class DofMap:
     N: int
     symmetry: str
     rows: np.ndarray  # flat index 3m + c of each unknown's own coordinate (S)
-    b: np.ndarray  # (3N,)
+    _pins: np.ndarray  # (3N,) the pin values read by ``b`` (built on first use: most problems need b_fixed only)
     col_of: np.ndarray  # (3N,) unknown that each full coordinate follows, -1 if fixed
     sign_of: np.ndarray  # (3N,) its sign
     particles: np.ndarray  # the particles owning an unknown (sorted)
@@ -236,6 +236,7 @@ class DofMap:
     share_rows: np.ndarray = field(default_factory=lambda: np.zeros(0, int), repr=False)  # their 2nd rows
     share_local: np.ndarray = field(default_factory=lambda: np.zeros(0, int), repr=False)
     b_fixed: np.ndarray | None = field(default=None, repr=False)  # b at the fixed coordinates (``full``)
+    _st_b: np.ndarray | None = field(default=None, repr=False, compare=False)  # ``b``, once built
     _buf: np.ndarray | None = field(default=None, repr=False, compare=False)  # ``state``'s buffer
     _b_closure: np.ndarray | None = field(default=None, repr=False, compare=False)
     _targets: tuple | None = field(default=None, repr=False, compare=False)  # ``targets``' last
@@ -244,6 +245,17 @@ class DofMap:
     @property
     def n(self) -> int:
         return self.rows.size
+
+    @property
+    def b(self) -> np.ndarray:
+        """r = A y + b: b (3N,) from the representatives' pins, mirrored (built on first use)."""
+        b = self._st_b
+        if b is None:
+            st = self._st
+            b = np.zeros(3 * self.N)
+            b[st["b_at"]] = st["b_at_sign"] * self._pins[st["b_flat"]]
+            self._st_b = b
+        return b
 
     @classmethod
     def build(
@@ -272,14 +284,20 @@ class DofMap:
             if len(_STRUCTURES) >= _MAX_CACHED:
                 _STRUCTURES.pop(next(iter(_STRUCTURES)))
             _STRUCTURES[key] = st
-        b = np.zeros(3 * N)
-        b[st["b_at"]] = st["b_at_sign"] * pin_values.reshape(-1)[st["b_flat"]]
-        b_fixed = b[st["fixed_at"]]  # b where r is fixed (0 wherever r follows an unknown)
+        if "fixed_from" not in st:  # b at the fixed coordinates straight from the pins (``b``, restricted)
+            at = np.full(3 * N, -1, np.intp)
+            at[st["b_at"]] = np.arange(st["b_at"].size)
+            k = at[st["fixed_at"]]
+            st["fixed_has"] = np.flatnonzero(k >= 0)
+            st["fixed_from"], st["fixed_sign"] = st["b_flat"][k[st["fixed_has"]]], st["b_at_sign"][k[st["fixed_has"]]]
+        flat = pin_values.reshape(-1).copy()  # kept for ``b``: the caller may reuse its array
+        b_fixed = np.zeros(st["fixed_at"].size)  # b where r is fixed (0 wherever r follows an unknown)
+        b_fixed[st["fixed_has"]] = st["fixed_sign"] * flat[st["fixed_from"]]
         return cls(
             N,
             symmetry,
             st["rows"],
-            b,
+            flat,
             st["col_of"],
             st["sign_of"],
             st["particles"],
