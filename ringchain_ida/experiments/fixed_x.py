@@ -48,6 +48,10 @@ stationary: the fixed-X condition pins whole sites, and only where the model's s
 other pinned coordinates force-free is v(X, p) = 0 a steady state of the model."""
 
 
+CACHE = 256
+"""States kept for warm starts and repeated (X, p): the branch stays while release and contact slope are solved."""
+
+
 class FoldDisagreement(RuntimeError):
     """The fixed-X fold and the continuation's fold differ by more than ``FOLD_RTOL`` (an error)."""
 
@@ -61,7 +65,8 @@ class FixedXScanner:
     base: Constraints
     solver: SteadySolver
     seed: np.ndarray
-    _cache: list[tuple[float, float, np.ndarray, SteadyState]] = field(default_factory=list)
+    _cache: list[SteadyState] = field(default_factory=list)  # oldest first, at most ``CACHE`` states
+    _keys: np.ndarray = field(default_factory=lambda: np.empty((0, 2)))  # (X, p) of each cached state
     evaluations: int = 0
     _last_label: Label | None = None
     _slope: float | None = None  # dv/dp when ``shortcut``
@@ -83,18 +88,19 @@ class FixedXScanner:
         return self._slope is not None
 
     def _guess(self, X: float, p: float) -> np.ndarray:
+        """The cached state nearest to (X, p) in |dX| + |dp| (the oldest of equals), else the seed."""
         if not self._cache:
             return self.seed
-        best = min(self._cache, key=lambda e: abs(e[0] - X) + abs(e[1] - p))
-        return best[2]
+        k = self._keys
+        return self._cache[int(np.argmin(np.abs(k[:, 0] - X) + np.abs(k[:, 1] - p)))].r
 
     def state(self, X: float, p: float) -> SteadyState:
         """The fixed-X steady state at neck radius X and parameter value p."""
         if self.shortcut:
             p = 0.0  # p acts on the pinned coordinates only: the state does not depend on it
-        for X_, p_, _, st_ in reversed(self._cache):
-            if X_ == X and p_ == p:  # solved already (e.g. a root, then labelled)
-                return st_
+        hit = np.flatnonzero((self._keys[:, 0] == X) & (self._keys[:, 1] == p))
+        if hit.size:  # solved already (e.g. a root, then labelled)
+            return self._cache[int(hit[-1])]
         m = self.model.with_(**{self.parameter: p})
         c = self.base.with_(fixed_X=float(X), hold=False)
         guess = self._guess(X, p)
@@ -103,9 +109,11 @@ class FixedXScanner:
             st = self.solver.polish_only(m, guess, c)
         except SolverError:
             st = self.solver.solve(m, guess, c)
-        self._cache.append((X, p, st.r, st))
-        if len(self._cache) > 256:  # keeps the branch while release and contact slope are solved (warm starts)
+        self._cache.append(st)
+        self._keys = np.vstack((self._keys, (X, p)))
+        if len(self._cache) > CACHE:
             self._cache.pop(0)
+            self._keys = self._keys[1:]
         return st
 
     def v(self, X: float, p: float) -> float:
