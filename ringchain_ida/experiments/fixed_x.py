@@ -21,7 +21,8 @@ branches are p*(X), the parameter value at which v(X, p) = 0, traced in X.
   pair only), the fixed-X states do not depend on p, so v(X, p) = v(X, 0) + p dv/dp
   exactly, dv/dp read from dG/dp at the pair coordinate, and p*(X) = -v(X, 0) / (dv/dp)
   (``shortcut``).  Otherwise (phi0; F of the bilayer, whose F acts on the outer pair
-  while the inner pair is pinned) p*(X) is a root in p per X.
+  while the inner pair is pinned) p*(X) is a root in p per X: bracketed next to its prediction from
+  the nearest branch points (``predict``), the first step the Newton step there, then Brent.
 """
 
 from __future__ import annotations
@@ -56,6 +57,32 @@ class FoldDisagreement(RuntimeError):
     """The fixed-X fold and the continuation's fold differ by more than ``FOLD_RTOL`` (an error)."""
 
 
+NEWTON_MARGIN = 0.1
+"""The first step of a root's bracket search beyond the Newton step from its guess (a fraction of it)."""
+
+
+def predict(pts: list[tuple[float, float]], X: float, bracket: tuple[float, float]) -> float:
+    """p*(X) predicted from the known branch points ``pts`` (X, p*) nearest to X, clipped into ``bracket``.
+
+    The quadratic through the three nearest points of distinct X, the line through two, or the one point.
+    """
+    near: list[tuple[float, float]] = []
+    for q in sorted(pts, key=lambda q: abs(q[0] - X)):
+        if all(q[0] != n[0] for n in near):
+            near.append(q)
+        if len(near) == 3:
+            break
+    (X1, p1), g = near[0], near[0][1]
+    if len(near) > 1:
+        X2, p2 = near[1]
+        d12 = (p2 - p1) / (X2 - X1)
+        g = p1 + d12 * (X - X1)
+        if len(near) > 2:
+            X3, p3 = near[2]
+            g += (X - X1) * (X - X2) * ((p3 - p1) / (X3 - X1) - d12) / (X3 - X2)
+    return min(max(g, bracket[0]), bracket[1])
+
+
 @dataclass
 class FixedXScanner:
     """Fixed-X steady states with warm starts from the nearest state solved so far."""
@@ -70,6 +97,7 @@ class FixedXScanner:
     evaluations: int = 0
     _last_label: Label | None = None
     _slope: float | None = None  # dv/dp when ``shortcut``
+    _dvdp: float | None = None  # dv/dp at the last root found (its secant), for the next first step
 
     def __post_init__(self) -> None:
         d = self.model.dG_dp(self.parameter, self.seed)
@@ -124,37 +152,66 @@ class FixedXScanner:
     def p_star(self, X: float, bracket: tuple[float, float], guess: float | None = None) -> float:
         """The parameter value at which X is stationary (v(X, p) = 0), NaN if none in ``bracket``.
 
-        With a ``guess`` (the neighbouring branch point) the root is bracketed locally,
-        stepping outward from the guess, so the branch is followed continuously even where
-        v(X, p) has further roots far away in p (states twisted past another turn).
+        With a ``guess`` (predicted from the neighbouring branch points, or the nearest one) the
+        root is bracketed locally, stepping outward from the guess, doubling, so the branch is
+        followed continuously even where v(X, p) has further roots far away in p (states twisted
+        past another turn).  The first step is the Newton step from the guess with dv/dp of the
+        last root found, plus ``NEWTON_MARGIN`` of it, on its side first (0.02 of the bracket,
+        the upper side first, before any root): Brent then starts from a bracket just wider
+        than the guess's error.
         """
         if self.shortcut:
             return -self.v(X, 0.0) / self._slope
         lo, hi = bracket
-        f = lambda p: self.v(X, p)  # noqa: E731
+        seen: list[tuple[float, float]] = []
+
+        def f(p: float) -> float:
+            v = self.v(X, p)
+            seen.append((p, v))
+            return v
+
         if guess is not None and lo <= guess <= hi:
-            h = 0.02 * (hi - lo)
             a, fa = guess, f(guess)
-            for _ in range(12):
-                for b in (min(a + h, hi), max(a - h, lo)):
-                    fb = f(b)
-                    if fa * fb <= 0:
-                        return float(brentq(f, min(a, b), max(a, b), xtol=1e-12, rtol=1e-13))
-                h *= 2.0
+            wide = 0.02 * (hi - lo)
+            h, side = wide, 1.0
+            if self._dvdp is not None and fa != 0:  # the Newton step from the guess, overshot by the margin
+                newton = -fa / self._dvdp
+                h, side = max((1.0 + NEWTON_MARGIN) * abs(newton), 1e-9 * (hi - lo)), float(np.sign(newton))
+            while True:
+                for b in (min(max(a + s * h, lo), hi) for s in (side, -side)):
+                    if fa * f(b) <= 0:
+                        return self._root(f, min(a, b), max(a, b), seen)
+                if a + h >= hi and a - h <= lo:
+                    return float("nan")  # both ends reached: no sign change in the bracket
+                h = max(2.0 * h, wide)
         flo, fhi = f(lo), f(hi)
         if flo * fhi > 0:
             return float("nan")
-        return float(brentq(f, lo, hi, xtol=1e-12, rtol=1e-13))
+        return self._root(f, lo, hi, seen)
+
+    def _root(self, f, a: float, b: float, seen: list[tuple[float, float]]) -> float:
+        """Brent's root in the bracket [a, b]; keeps dv/dp there (a secant) for the next first step."""
+        r = float(brentq(f, a, b, xtol=1e-12, rtol=1e-13))
+        vr = dict(seen).get(r)
+        far = [(p, v) for p, v in seen if abs(p - r) > 1e-9 * max(abs(r), 1.0)]
+        if vr is not None and far:
+            p, v = min(far, key=lambda q: abs(q[0] - r))
+            if v != vr:
+                self._dvdp = (v - vr) / (p - r)
+        return r
 
     def branch(self, Xs: np.ndarray, bracket: tuple[float, float], progress=None) -> np.ndarray:
-        """p*(X) along Xs, each root sought next to the previous one (continuation in X)."""
+        """p*(X) along Xs, each root sought next to its prediction from the previous ones (continuation in X)."""
         out = np.full(Xs.size, np.nan)
-        guess = bracket[0]  # the untwisted (unforced) state: p* = 0 at its own X
+        pts: list[tuple[float, float]] = []  # the converged branch points so far
         items = progress(range(Xs.size), total=Xs.size, desc="branch") if progress else range(Xs.size)
         for k in items:
-            out[k] = self.p_star(float(Xs[k]), bracket, guess)
+            X = float(Xs[k])
+            # the first point from the untwisted (unforced) state: p* = 0 at its own X
+            guess = predict(pts, X, bracket) if pts else bracket[0]
+            out[k] = self.p_star(X, bracket, guess)
             if np.isfinite(out[k]):
-                guess = out[k]
+                pts.append((X, float(out[k])))
         return out
 
     def zeros(self, p: float, Xs: np.ndarray, vs: np.ndarray) -> list[float]:
@@ -179,14 +236,7 @@ class FixedXScanner:
         i = int(np.argmax(np.where(np.isfinite(ps), ps, -np.inf)))
         if not (0 < i < ps.size - 1 and np.isfinite(ps[i - 1]) and np.isfinite(ps[i + 1])):
             raise ValueError(f"the maximum of p*(X) at X = {Xs[i]:.6g} is not bracketed by converged branch points")
-        lo, hi = Xs[i - 1], Xs[i + 1]
-        res = minimize_scalar(
-            lambda X: -self.p_star(X, bracket, float(ps[i])),
-            bounds=(min(lo, hi), max(lo, hi)),
-            method="bounded",
-            options={"xatol": xtol},
-        )
-        return float(res.x), float(-res.fun)
+        return refine_max(self, [(float(Xs[j]), float(ps[j])) for j in (i - 1, i, i + 1)], bracket, xtol)
 
     def release(self, bracket: tuple[float, float], guess: float | None = None) -> float:
         """The exact threshold p at which the held state (X = 0) is released: v(0, p) = 0."""
@@ -249,6 +299,27 @@ class FoldSearch:
 
 def _span(X: list[float]) -> str:
     return f"X in [{min(X):.6g}, {max(X):.6g}]"
+
+
+def refine_max(
+    sc: FixedXScanner, known: list[tuple[float, float]], bracket: tuple[float, float], xtol: float
+) -> tuple[float, float]:
+    """(X, p*) at the maximum of p*(X) between the outer two of three branch points ``known`` (X, p*).
+
+    Bounded Brent minimisation of -p*(X) to ``xtol`` in X; each root is predicted from the branch
+    points nearest to it (``predict``: the three given, then those the minimisation found).
+    """
+    pts = list(known)
+
+    def neg(X: float) -> float:
+        p = sc.p_star(X, bracket, predict(pts, X, bracket))
+        if np.isfinite(p):
+            pts.append((X, p))
+        return -p
+
+    (Xa, _), _, (Xb, _) = known
+    res = minimize_scalar(neg, bounds=(min(Xa, Xb), max(Xa, Xb)), method="bounded", options={"xatol": xtol})
+    return float(res.x), float(-res.fun)
 
 
 def bracket_fold(
@@ -355,11 +426,8 @@ def bracket_fold(
                 guess = p[-1] if np.isfinite(p[-1]) else guess
             out.extended += 1
             continue
-        hi_X, lo_X, p_i = pts_X[i - 1], pts_X[i + 1], pts_p[i]
-        res = minimize_scalar(
-            lambda x, g=p_i: -sc.p_star(x, bracket, g), bounds=(lo_X, hi_X), method="bounded", options={"xatol": xtol}
-        )
-        fX, fp = float(res.x), float(-res.fun)
+        hi_X, lo_X = pts_X[i - 1], pts_X[i + 1]
+        fX, fp = refine_max(sc, [(pts_X[j], pts_p[j]) for j in (i - 1, i, i + 1)], bracket, xtol)
         if not np.isfinite(fp) or fp < pts_p[i] - 1e-12 * max(abs(pts_p[i]), 1.0):
             fX, fp = pts_X[i], pts_p[i]  # Brent's end point no better than the scanned maximum
         out.fold_X, out.fold_p, out.subcritical = fX, fp, True
