@@ -457,7 +457,7 @@ class Switch:
             "contacts": self.contacts,
             "returns": self.returns,
             "branches": {str(s): {"points": len(b), "status": b.status} for s, b in r.branches.items()},
-            "stats": self.stats,
+            "stats": {k: v for k, v in self.stats.items() if k != "wall"},  # the wall time: time_switch_* in stats
         }
 
 
