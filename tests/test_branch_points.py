@@ -219,3 +219,24 @@ def test_twist_branch_point_converges_in_N() -> None:
     p = np.array([out[N]["branch_point_phi0"] for N in (504, 1000, 2008)])
     d1, d2 = p[1] - p[0], p[2] - p[1]
     assert abs(d2) < abs(d1)  # the differences shrink
+
+
+def test_start_keeps_the_first_segment_when_it_holds_what_is_sought() -> None:
+    """``_start(until=...)``: the first segment alone (equal to the whole continuation's first, bit for bit) when
+    ``until`` holds on it, with the same primary branch point; the whole continuation when it does not."""
+    model = ring_chain(N=96, K=64.0, P=0.01, K_prime=64.0, twist=True)
+    sol = SteadySolver()
+    kw = dict(ds_max=0.05, labels=False)
+    whole, _, _ = bf._start(model, "phi0", sol, "quarter", 4.5, **kw)
+    seen = []
+    first, _, _ = bf._start(
+        model, "phi0", sol, "quarter", 4.5, until=lambda c: seen.append(len(c.segments)) or True, **kw
+    )
+    assert len(whole.segments) > 1 and len(first.segments) == 1 and seen == [1]
+    a, b = first.segments[0].branch, whole.segments[0].branch
+    assert np.array_equal(a.p, b.p) and np.array_equal(np.array(a.states), np.array(b.states))
+    assert first.folds and [f["phi0"] for f in first.folds] == [f["phi0"] for f in whole.folds[: len(first.folds)]]
+    p1, p2 = bf.primary(bf.branch_points(first, [(-1, 1)])), bf.primary(bf.branch_points(whole, [(-1, 1)]))
+    assert p1 is not None and p1.p == p2.p and np.array_equal(p1.y, p2.y)
+    again, _, _ = bf._start(model, "phi0", sol, "quarter", 4.5, until=lambda c: False, **kw)
+    assert len(again.segments) == len(whole.segments)

@@ -805,16 +805,19 @@ def _start(
     ds_max: float,
     labels: bool,
     full_space: bool = False,
+    until: Callable[[Continuation], bool] | None = None,
 ) -> tuple[Continuation, Constraints, float]:
-    """The continuation in ``parameter`` from 0 (the experiments' start state), as ``continuation_study``."""
+    """The continuation in ``parameter`` from 0 (the experiments' start state), as ``continuation_study``.
+
+    ``until``: the first segment alone is kept if ``until(it)`` holds, else all are continued.  A segment does
+    not depend on how many follow it, so what ``until`` found on the first is what the whole continuation
+    has first (its first fold, its first branch point: the held segment after the contact is then skipped).
+    """
     r0, c = start_state(model, solver, symmetry)
     m0 = model.with_(**{parameter: 0.0})
     st = solver.solve(m0, r0, c)
     hi = float(p_max or model.parameter_range(parameter)[1])
-    cont = continue_model(
-        m0,
-        parameter,
-        st,
+    kw = dict(
         p_range=(0.0, hi),
         ds_max=ds_max,
         labels=labels,
@@ -822,7 +825,11 @@ def _start(
         ftol=solver.options.tol,
         locate_onsets=False,
     )
-    return cont, c, hi
+    if until is not None:
+        first = continue_model(m0, parameter, st, max_segments=1, **kw)
+        if until(first):
+            return first, c, hi
+    return continue_model(m0, parameter, st, **kw), c, hi
 
 
 def _sector_key(s: Sequence[int]) -> str:
@@ -1034,7 +1041,20 @@ def fold_curve_study(
     wall0 = time.perf_counter()
     lo, hi2 = float(p2_range[0]), float(p2_range[1])
     m_lo = model.with_(**{second: lo})
-    cont, c, hi = _start(m_lo, parameter, solver, symmetry, p_max, ds_max=0.05, labels=False)
+    found: list[tuple[Continuation, Any, BranchPoint | None]] = []  # (continuation, sectors, its primary point)
+
+    def first_point(cv_: Continuation, sectors: Sequence[tuple[int, int]] | None = None) -> BranchPoint | None:
+        """``primary(branch_points(cv_, sectors))``, once per continuation."""
+        for cv2, s2, q in found:
+            if cv2 is cv_ and s2 == sectors:
+                return q
+        found.append((cv_, sectors, primary(branch_points(cv_, sectors))))
+        return found[-1][2]
+
+    def has_all(cv_: Continuation) -> bool:  # the fold and (if asked) the branch point on the first segment
+        return bool(cv_.folds) and (not branch_point or first_point(cv_) is not None)
+
+    cont, c, hi = _start(m_lo, parameter, solver, symmetry, p_max, ds_max=0.05, labels=False, until=has_all)
     if not cont.folds:
         raise SolverError("fold curve", None, f"no fold in {parameter} at {second} = {lo:g}")
     fold = cont.folds[0]
@@ -1095,7 +1115,7 @@ def fold_curve_study(
         out.stats["time_grid"] = time.perf_counter() - wall0 - out.stats["time_fold_curve"]
     if branch_point:
         t0 = time.perf_counter()
-        bp = primary(branch_points(cont))
+        bp = first_point(cont)
         if bp is None:
             raise SolverError("branch point curve", None, f"no branch point in {parameter} at {second} = {lo:g}")
         bc = branch_point_curve(fam, bp.y, bp.p, lo, bp.sector, **kw)
@@ -1119,9 +1139,16 @@ def fold_curve_study(
 
             def one_parameter_branch_point(v: float) -> tuple[float | None, str]:
                 cv_v, _, _ = _start(
-                    model.with_(**{second: v}), parameter, solver, symmetry, p_max, ds_max=0.05, labels=False
+                    model.with_(**{second: v}),
+                    parameter,
+                    solver,
+                    symmetry,
+                    p_max,
+                    ds_max=0.05,
+                    labels=False,
+                    until=lambda cv_: first_point(cv_, [bp.sector]) is not None,
                 )
-                q = primary(branch_points(cv_v, [bp.sector]))
+                q = first_point(cv_v, [bp.sector])
                 why = f"no branch point in sector {bp.sector} on the continuation in {parameter} at {second} = {v:g}"
                 return (q.p if q else None), why
 
