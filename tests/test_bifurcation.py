@@ -469,3 +469,18 @@ def test_linearisation_reused_at_the_same_point_with_other_rows() -> None:
     aug.test.set_borders(aug.test.b, aug.test.c)  # new borders: g's gradient is stale, so it is recomputed
     aug.linearize(u)
     assert calls["J"] > j1
+
+
+def test_bordered_row_sum_norm_from_the_csc_arrays() -> None:
+    """max row sum of |K| from M's CSC arrays: scipy's abs(M).sum(axis=1) bit for bit, and the dense norm."""
+    rng = np.random.default_rng(7)
+    n = 90
+    M = sp.random(n, n, density=0.05, random_state=3, format="csc") + _tridiag(n, 0.3, rng.uniform(1.0, 2.0, n), -0.2)
+    M = sp.csc_matrix(M)
+    M.data *= 10.0 ** rng.uniform(-6, 6, M.nnz) * np.sign(rng.standard_normal(M.nnz))
+    B, C = rng.standard_normal((n, 2)), rng.standard_normal((n, 2))
+    K = Bordered(M, B, C, rng.standard_normal((2, 2)), dense_max=0)
+    top = np.asarray(abs(M).sum(axis=1)).ravel() + np.abs(B).sum(axis=1)
+    bottom = np.abs(C).sum(axis=0) + np.abs(K.D).sum(axis=1)
+    assert K._row_sum_max() == max(top.max(), bottom.max())
+    assert K._row_sum_max() == pytest.approx(np.abs(K._dense()).sum(axis=1).max(), rel=1e-14)

@@ -139,7 +139,9 @@ class Bordered:
         return self._kn
 
     def _row_sum_max(self) -> float:
-        top = np.asarray(abs(self.M).sum(axis=1)).ravel() + np.abs(self.B).sum(axis=1)
+        # |M|'s row sums from the CSC arrays, summed column by column as scipy's abs(M).sum(axis=1) does
+        rows = np.bincount(self.M.indices, np.abs(self.M.data), minlength=self.m)
+        top = rows + np.abs(self.B).sum(axis=1)
         bottom = np.abs(self.C).sum(axis=0) + np.abs(self.D).sum(axis=1)
         return float(max(top.max(initial=0.0), bottom.max(initial=0.0)))
 
