@@ -471,6 +471,43 @@ def test_linearisation_reused_at_the_same_point_with_other_rows() -> None:
     assert calls["J"] > j1
 
 
+def test_curve_tangent_from_the_polishing_step_system() -> None:
+    """The tangent after a curve step reuses its solve's last polishing system: no linearisation, and the
+    same tangent (to the corrector's tolerance) as one factored at the point, on the analytic fold curve."""
+    G, J, Gp, _, T = _mixed(
+        lambda x, a, b: a - (x - b) ** 2 + b**3,
+        lambda x, a, b: -2 * (x - b),
+        lambda x, a, b: [1.0, 2 * (x - b) + 3 * b**2],
+    )
+    calls = {"J": 0}
+
+    def Jc(y, *p):
+        calls["J"] += 1
+        return J(y, *p)
+
+    from ringchain_ida.solvers.bifurcation import _augmented, _CurveCorrector
+
+    n = T.shape[0]
+    y0 = np.linalg.solve(T.toarray(), np.r_[0.31, np.zeros(n - 1)])  # x = 0.31: near (x, p1, p2) = (0.3, -0.027, 0.3)
+    kw = dict(grad=None, dependence=None, grad_p=None, f_scale=1.0, g_scale=None)
+    ys, psc, lo = np.ones(n), np.ones(2), np.full(2, -np.inf)
+    aug, _ = _augmented(G, Jc, Gp, None, y0, (-0.02, 0.3), ys, psc, lo, 1e-10, 10, 0, 1, **kw)
+    aug.test.initialize(y0, (-0.02, 0.3))
+    corr = _CurveCorrector(aug, 1.0 / n * np.ones(n), np.ones(2))
+    t = np.zeros(n + 2)
+    t[n + 1] = 1.0
+    z, info = corr.solve(np.concatenate([y0, [-0.02, 0.3]]), t / corr.norm(t), polish=1)
+    assert info["system"] is not None
+    j0 = calls["J"]
+    t_reused = corr.tangent(z, t, info["system"])
+    assert calls["J"] == j0  # nothing linearised
+    t_fresh = corr.tangent(z, t)
+    assert calls["J"] > j0
+    assert np.max(np.abs(t_reused - t_fresh)) < 1e-9
+    b = z[n + 1]
+    assert t_reused[n] / t_reused[n + 1] == pytest.approx(-3 * b**2, rel=1e-8)  # dp1/dp2 on p1 = -p2^3
+
+
 def test_bordered_row_sum_norm_from_the_csc_arrays() -> None:
     """max row sum of |K| from M's CSC arrays: scipy's abs(M).sum(axis=1) bit for bit, and the dense norm."""
     rng = np.random.default_rng(7)

@@ -141,7 +141,10 @@ class ExtendedNewton(KrylovNewton):
     def solve(
         self, u0: np.ndarray, residual: Callable, linearize: Callable, polish: int = 0
     ) -> tuple[np.ndarray, dict]:
-        """Newton from u0; ``polish`` extra exact Newton steps (kept while they lower the residual)."""
+        """Newton from u0; ``polish`` extra exact Newton steps (kept while they lower the residual).
+
+        The info's "system" is the last polishing step's factored Jacobian (None without polishing): at the
+        solution, or one polishing step (a residual's worth) from it."""
         self._residual_fn, self._linearize = residual, linearize
         u, flag, iters, lin = self._kinsol(np.asarray(u0, float))
         f = np.asarray(residual(u), float)
@@ -150,6 +153,7 @@ class ExtendedNewton(KrylovNewton):
             raise SolverError(
                 STAGE, flag, f"{kinsol.KINGetReturnFlagName(flag)}: residual {res:.2e} (asked {self.ftol:.0e})"
             )
+        sysm = None
         for _ in range(polish):
             sysm = self.linear_system(u)
             d_y, d_q = sysm.solve(f[: self.n], f[self.n :], refine=2)
@@ -159,7 +163,7 @@ class ExtendedNewton(KrylovNewton):
             if not res2 < res:
                 break
             u, f, res = u2, f2, res2
-        return u, {"iters": iters, "lin_iters": lin, "residual": res, "flag": flag}
+        return u, {"iters": iters, "lin_iters": lin, "residual": res, "flag": flag, "system": sysm}
 
 
 def _Gp_columns(
@@ -730,12 +734,17 @@ class _CurveCorrector:
         y, ps, info = aug.solve((z_pred if z0 is None else z0)[:n], (z_pred if z0 is None else z0)[n:], polish)
         return np.concatenate([y, ps]), info
 
-    def tangent(self, z: np.ndarray, t_prev: np.ndarray) -> np.ndarray:
-        """Null vector of [[J, G_p], [g_y, g_p]] at z, with <t_prev, t> > 0 (unit in the metric)."""
+    def tangent(self, z: np.ndarray, t_prev: np.ndarray, K: Bordered | None = None) -> np.ndarray:
+        """Null vector of [[J, G_p], [g_y, g_p]] at z, with <t_prev, t> > 0 (unit in the metric).
+
+        ``K``: the system of the solve along t_prev that gave z (its "system", factored at z or one polishing
+        step from it: the tangent then moves by O(that step), ~ the corrector's tolerance); else factored at z.
+        """
         aug, n = self.aug, self.n
         aug.rows_y = (self.wy2 * t_prev[:n])[:, None]
         aug.rows_p = (self.wp2 * t_prev[n:])[None, :]
-        K = aug.newton.linear_system(z)
+        if K is None:
+            K = aug.newton.linear_system(z)
         t_y, t_q = K.solve(np.zeros(n), np.array([0.0, 1.0]), refine=2)  # rows (g, <t_prev, .>); t_q = (dp1, dp2)
         t = np.concatenate([t_y, t_q])
         return t / self.norm(t)
@@ -872,11 +881,11 @@ def continue_singular_curve(
     h, s_total = float(ds), 0.0
     last_error = ""
     while stats["steps"] < max_steps:
-        cache: dict[float, np.ndarray] = {}
+        cache: dict[float, tuple[np.ndarray, Bordered | None]] = {}  # s -> (point, its solve's system)
         where = ""
         try:
             z_new, info = corr.solve(z + h * t, t, polish=1)
-            t_new = corr.tangent(z_new, t)
+            t_new = corr.tangent(z_new, t, info["system"])
             if corr.metric(t, t_new) < min_cos and h > ds_min:
                 stats["rejected"] += 1
                 h = max(0.5 * h, ds_min)
@@ -886,8 +895,9 @@ def continue_singular_curve(
 
             def point(s: float, z=z, t=t, zg=z_end_guess, hh=h, cache=cache) -> np.ndarray:
                 if s not in cache:
-                    cache[s] = corr.solve(z + s * t, t, (1 - s / hh) * z + (s / hh) * zg, polish=2)[0]
-                return cache[s]
+                    zs_, info_ = corr.solve(z + s * t, t, (1 - s / hh) * z + (s / hh) * zg, polish=2)
+                    cache[s] = (zs_, info_["system"])
+                return cache[s][0]
 
             g_new = evaluate(z_new)
             found = []
@@ -903,7 +913,7 @@ def continue_singular_curve(
                     break
             if end_k is not None:
                 z_end = point(s_end)
-                t_end = corr.tangent(z_end, t)
+                t_end = corr.tangent(z_end, t, cache[s_end][1])
             else:
                 z_end, t_end = z_new, t_new
             new_hits = []
