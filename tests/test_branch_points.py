@@ -240,3 +240,15 @@ def test_start_keeps_the_first_segment_when_it_holds_what_is_sought() -> None:
     assert p1 is not None and p1.p == p2.p and np.array_equal(p1.y, p2.y)
     again, _, _ = bf._start(model, "phi0", sol, "quarter", 4.5, until=lambda c: False, **kw)
     assert len(again.segments) == len(whole.segments)
+
+
+def test_confirm_point_later_is_the_confirmation_in_branch_points(twist) -> None:
+    """``branch_points(confirm=False)`` then ``confirm_point``: the same second method, number for number."""
+    _, cont, pts = twist
+    bare = bf.branch_points(cont, confirm=False)
+    assert [q.p for q in bare] == [q.p for q in pts] and all(not q.confirmed_by for q in bare)
+    for q, ref in zip(bare, pts, strict=True):
+        bf.confirm_point(q)
+        assert q.confirmed_by == ref.confirmed_by and q.confirmed_by["evaluations"] > 0
+    with pytest.raises(bf.SolverError, match="differ by"):
+        bf.confirm_point(bare[0], confirm_tol=0.0)

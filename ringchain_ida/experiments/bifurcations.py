@@ -225,6 +225,7 @@ class BranchPoint:
     g: float
     confirmed_by: dict = field(default_factory=dict)
     family: ModelFamily | None = field(default=None, repr=False)
+    bracket: tuple | None = field(default=None, repr=False)  # (ya, pa, yb, pb, sector block): for ``confirm``
 
     def summary(self) -> dict:
         p = self.parameter
@@ -379,6 +380,7 @@ def _segment_branch_points(
             q.residual,
             q.g,
             family=fam,
+            bracket=(states[q.index], ps[q.index], states[q.index + 1], ps[q.index + 1], block),
         )
         if sec not in vanish:
             raise SolverError(
@@ -388,24 +390,31 @@ def _segment_branch_points(
                 f"eigenvalue nearest 0 there is {lam[sec]:.3e} (rate scale {m.rate_scale:.3e})",
             )
         if confirm:
-            i = q.index
-            p_e, info = leading_eigenvalue_root(fam, block, states[i], ps[i], states[i + 1], ps[i + 1], k)
-            diff = p_e - bp.p
-            bp.confirmed_by = {
-                "method": f"Brent on the leading eigenvalue of sector {sec} along the branch",
-                parameter: p_e,
-                "difference": diff,
-                **info,
-            }
-            if not abs(diff) <= confirm_tol * scale:
-                raise SolverError(
-                    CONFIRM_STAGE,
-                    None,
-                    f"extended system {parameter} = {bp.p:.12g}, leading "
-                    f"eigenvalue {p_e:.12g}: they differ by {diff:.2e} > {confirm_tol:g} x {scale:g}",
-                )
+            confirm_point(bp, k, confirm_tol)
         out.append(bp)
     return out
+
+
+def confirm_point(bp: BranchPoint, k: int = 6, confirm_tol: float = 1e-6) -> None:
+    """``bp.confirmed_by``: ``leading_eigenvalue_root`` between the two branch points that bracket ``bp``;
+    SolverError if it and the extended system differ by more than ``confirm_tol`` x the parameter's scale."""
+    ya, pa, yb, pb, block = bp.bracket
+    parameter, scale = bp.parameter, bp.family.model.parameter_scale(bp.parameter)
+    p_e, info = leading_eigenvalue_root(bp.family, block, ya, pa, yb, pb, k)
+    diff = p_e - bp.p
+    bp.confirmed_by = {
+        "method": f"Brent on the leading eigenvalue of sector {bp.sector} along the branch",
+        parameter: p_e,
+        "difference": diff,
+        **info,
+    }
+    if not abs(diff) <= confirm_tol * scale:
+        raise SolverError(
+            CONFIRM_STAGE,
+            None,
+            f"extended system {parameter} = {bp.p:.12g}, leading "
+            f"eigenvalue {p_e:.12g}: they differ by {diff:.2e} > {confirm_tol:g} x {scale:g}",
+        )
 
 
 def primary(points: Sequence[BranchPoint]) -> BranchPoint | None:
@@ -1044,15 +1053,26 @@ def fold_curve_study(
     found: list[tuple[Continuation, Any, BranchPoint | None]] = []  # (continuation, sectors, its primary point)
 
     def first_point(cv_: Continuation, sectors: Sequence[tuple[int, int]] | None = None) -> BranchPoint | None:
-        """``primary(branch_points(cv_, sectors))``, once per continuation."""
+        """``primary(branch_points(cv_, sectors))`` (it alone confirmed: the others are not used), once per
+        continuation."""
         for cv2, s2, q in found:
             if cv2 is cv_ and s2 == sectors:
                 return q
-        found.append((cv_, sectors, primary(branch_points(cv_, sectors))))
-        return found[-1][2]
+        q = primary(branch_points(cv_, sectors, confirm=False))
+        if q is not None:
+            confirm_point(q)
+        found.append((cv_, sectors, q))
+        return q
+
+    t_lo = [0.0]  # the branch points at p2_range[0], found at the start: timed with the branch-point curve
 
     def has_all(cv_: Continuation) -> bool:  # the fold and (if asked) the branch point on the first segment
-        return bool(cv_.folds) and (not branch_point or first_point(cv_) is not None)
+        if not cv_.folds or not branch_point:
+            return bool(cv_.folds)
+        t = time.perf_counter()
+        q = first_point(cv_)
+        t_lo[0] += time.perf_counter() - t
+        return q is not None
 
     cont, c, hi = _start(m_lo, parameter, solver, symmetry, p_max, ds_max=0.05, labels=False, until=has_all)
     if not cont.folds:
@@ -1062,7 +1082,7 @@ def fold_curve_study(
     y0 = fam.family(lo).problem(fold[parameter]).free(fold["r"])
     kw = dict(p1_range=(0.0, hi), p2_range=(lo, hi2), ds=ds, ds_max=ds_max, max_steps=max_steps)
     cv = fold_curve(fam, y0, fold[parameter], lo, **kw)
-    out.stats["time_fold_curve"] = time.perf_counter() - wall0
+    out.stats["time_fold_curve"] = time.perf_counter() - wall0 - t_lo[0]
     u1, u2 = model.parameter_unit(parameter), model.parameter_unit(second)
     ft = Table("fold_curve", [second, parameter, "X", "s"], [u2, u1, "length", "1"])
     ft.extend(np.column_stack([cv.p2, cv.p1, cv.X(), cv.curve.s]))
@@ -1112,7 +1132,7 @@ def fold_curve_study(
                 "grid_consistent": bool(consistent),
             }
         )
-        out.stats["time_grid"] = time.perf_counter() - wall0 - out.stats["time_fold_curve"]
+        out.stats["time_grid"] = time.perf_counter() - wall0 - t_lo[0] - out.stats["time_fold_curve"]
     if branch_point:
         t0 = time.perf_counter()
         bp = first_point(cont)
@@ -1157,7 +1177,7 @@ def fold_curve_study(
             )
             out.tables.append(ct)
             res["branch_point_check_max_difference"] = max(diffs) if diffs else None
-        out.stats["time_branch_point_curve"] = time.perf_counter() - t0
+        out.stats["time_branch_point_curve"] = time.perf_counter() - t0 + t_lo[0]
     res["references_solved"] = fam.counts["references"]
     out.results = res
     out.stats["time_fold_curve_study"] = time.perf_counter() - wall0
@@ -1173,6 +1193,7 @@ __all__ = [
     "branch_point_curve",
     "branch_point_study",
     "branch_points",
+    "confirm_point",
     "curve_at",
     "fold_curve",
     "fold_curve_study",
