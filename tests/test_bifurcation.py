@@ -521,3 +521,24 @@ def test_bordered_row_sum_norm_from_the_csc_arrays() -> None:
     bottom = np.abs(C).sum(axis=0) + np.abs(K.D).sum(axis=1)
     assert K._row_sum_max() == max(top.max(), bottom.max())
     assert K._row_sum_max() == pytest.approx(np.abs(K._dense()).sum(axis=1).max(), rel=1e-14)
+
+
+def test_locate_singular_evaluates_M_once_per_branch_point() -> None:
+    """The scan evaluates M once at each branch point (its test value on both sides, det sign, new borders)."""
+    G, J, Gp, _, T = _mixed(lambda x, p: p - x**2, lambda x, p: -2 * x, lambda x, p: [1.0])
+    n = T.shape[0]
+    y0 = np.linalg.solve(T.toarray(), np.r_[1.0, np.zeros(n - 1)])
+    br = pseudo_arclength(
+        G, J, Gp, y0, 1.0, ds=0.1, ds_min=1e-6, ds_max=0.3, p_range=(-1.0, 2.0), max_steps=100, direction=-1
+    )
+    seen: dict[bytes, int] = {}
+
+    def M(y, p):
+        key = y.tobytes() + np.float64(p).tobytes()
+        seen[key] = seen.get(key, 0) + 1
+        return J(y, p)
+
+    pts = locate_singular(G, J, Gp, br.states, br.p, M=M)
+    assert len(pts) == 1 and abs(pts[0].p) < 1e-8
+    at_states = [seen.get(y.tobytes() + np.float64(p).tobytes(), 0) for y, p in zip(br.states, br.p, strict=True)]
+    assert at_states == [1] * len(br.states)

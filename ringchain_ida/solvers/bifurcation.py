@@ -389,19 +389,23 @@ def locate_singular(
     ys = np.broadcast_to(np.asarray(y_scale, float), (n,)).copy()
     psc = np.array([float(p_scale)])
     lo = np.array([float(p_min)])
+    Mb = (M if M is not None else J)(states[0], ps[0])  # M at each branch point is evaluated once (value, det sign)
+    if g_scale is None:
+        g_scale = float(abs(sp.csc_matrix(Mb)).max()) or 1.0  # as ``_augmented``'s default
     kw = dict(grad=grad, dependence=dependence, grad_p=grad_p, f_scale=f_scale, g_scale=g_scale)
     aug, Mf = _augmented(G, J, Gp, M, states[0], (ps[0],), ys, psc, lo, ftol, max_iters, dense_max, 0, **kw)
     test = aug.test
     kind = "fold" if M is None else "singular"
-    test.initialize(states[0], (ps[0],))
-    dets = [det_sign(Mf(states[0], ps[0]))] if use_det else None
+    test.initialize(states[0], (ps[0],), Mb)
+    dets = [det_sign(Mb)] if use_det else None
     out: list[SingularPoint] = []
     for i in range(len(states) - 1):
         ya, pa, yb, pb = states[i], ps[i], states[i + 1], ps[i + 1]
-        ta, tb = test.value(ya, (pa,)), test.value(yb, (pb,))
+        Ma, Mb = Mb, Mf(yb, pb)
+        ta, tb = test.value(ya, (pa,), Ma), test.value(yb, (pb,), Mb)
         det_flip = False
         if use_det:
-            dets.append(det_sign(Mf(yb, pb)))
+            dets.append(det_sign(Mb))
             det_flip = dets[-2] != 0 and dets[-2] * dets[-1] <= 0  # 0: exactly singular at b
         g_flip = ta.g * tb.g < 0 or tb.g == 0.0
         if g_flip and use_det and not det_flip:
@@ -450,10 +454,14 @@ def locate_singular(
                 info["iters"],
                 kind,
                 (ta.g, tb.g),
-                {**info, "newton": dict(aug.newton.counts), "det_bracket": det_flip},
+                {
+                    **{k: v for k, v in info.items() if k != "system"},
+                    "newton": dict(aug.newton.counts),
+                    "det_bracket": det_flip,
+                },
             )
         )
-        test.update(test.value(yb, (pb,)))
+        test.update(test.value(yb, (pb,), Mb))
     return out
 
 
