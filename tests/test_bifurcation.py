@@ -542,3 +542,18 @@ def test_locate_singular_evaluates_M_once_per_branch_point() -> None:
     assert len(pts) == 1 and abs(pts[0].p) < 1e-8
     at_states = [seen.get(y.tobytes() + np.float64(p).tobytes(), 0) for y, p in zip(br.states, br.p, strict=True)]
     assert at_states == [1] * len(br.states)
+
+
+def test_locate_singular_stops_after_the_point_asked() -> None:
+    """p = x^3/3 - x continued through both folds: ``stop`` ends the scan after the first, which is the whole
+    scan's first bit for bit."""
+    G, J, Gp, x_of, T = _mixed(lambda x, p: p - (x**3 / 3 - x), lambda x, p: 1 - x**2, lambda x, p: [1.0])
+    n = T.shape[0]
+    y0 = np.linalg.solve(T.toarray(), np.r_[-2.0, np.zeros(n - 1)])
+    br = pseudo_arclength(G, J, Gp, y0, -2.0 / 3.0, ds=0.1, ds_min=1e-6, ds_max=0.2, p_range=(-1.0, 1.0), max_steps=200)
+    whole = locate_singular(G, J, Gp, br.states, br.p)
+    assert [round(x_of(q.y), 6) for q in whole] == [-1.0, 1.0]
+    asked = []
+    one = locate_singular(G, J, Gp, br.states, br.p, stop=lambda q: asked.append(q.index) or True)
+    assert len(one) == 1 and asked == [whole[0].index]
+    assert one[0].p == whole[0].p and np.array_equal(one[0].y, whole[0].y)

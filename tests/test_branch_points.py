@@ -252,3 +252,24 @@ def test_confirm_point_later_is_the_confirmation_in_branch_points(twist) -> None
         assert q.confirmed_by == ref.confirmed_by and q.confirmed_by["evaluations"] > 0
     with pytest.raises(bf.SolverError, match="differ by"):
         bf.confirm_point(bare[0], confirm_tol=0.0)
+
+
+def test_branch_points_first_ends_at_the_primary_point(twist, monkeypatch) -> None:
+    """``first=True`` in one sector: the scan ends at the primary point, which is the whole scan's."""
+    _, cont, _ = twist
+    calls = {"M": 0}
+    block_call = bf.SectorBlock.__call__
+
+    def counted(self, y, p):
+        calls["M"] += 1
+        return block_call(self, y, p)
+
+    monkeypatch.setattr(bf.SectorBlock, "__call__", counted)
+    whole = bf.branch_points(cont, [(-1, 1)], confirm=False)
+    m_whole, calls["M"] = calls["M"], 0
+    first = bf.branch_points(cont, [(-1, 1)], confirm=False, first=True)
+    p_w, p_f = bf.primary(whole), bf.primary(first)
+    assert p_f is not None and p_f.p == p_w.p and np.array_equal(p_f.y, p_w.y) and p_f.index == p_w.index
+    assert first[-1] is p_f and len(first) <= len(whole)
+    n_states = len(cont.segments[0].branch.p)
+    assert p_f.index + 2 < n_states and calls["M"] <= m_whole - (n_states - p_f.index - 2)  # the rest not scanned

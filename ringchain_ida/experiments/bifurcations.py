@@ -297,22 +297,30 @@ def branch_points(
     k: int = 6,
     confirm: bool = True,
     confirm_tol: float = 1e-6,
+    first: bool = False,
 ) -> list[BranchPoint]:
     """Every symmetry-breaking singular point on the continuation's segments (``segments``: "free" or "all").
 
     ``sectors``: the sectors scanned (default every non-symmetric sector of the unknowns' symmetry).
     Sorted along the continuation.  With ``confirm`` each is checked by ``leading_eigenvalue_root``.
+    ``first``: the points up to ``primary``'s only: the scan of one sector ends at the first located point
+    not at a fold (several sectors are scanned whole, their points being merged by place), and the segments
+    after it are not scanned; the whole scan if that finds no primary point.
     """
     out: list[BranchPoint] = []
     for si, seg in enumerate(cont.segments):
         if segments == "free" and seg.kind != "free":
             continue
-        out += _segment_branch_points(cont.parameter, si, seg, sectors, k, confirm, confirm_tol)
+        out += _segment_branch_points(cont.parameter, si, seg, sectors, k, confirm, confirm_tol, first)
+        if first and primary(out) is not None:
+            return out
+    if first:
+        return branch_points(cont, sectors, segments=segments, k=k, confirm=confirm, confirm_tol=confirm_tol)
     return out
 
 
 def _segment_branch_points(
-    parameter: str, si: int, seg: Segment, sectors, k: int, confirm: bool, confirm_tol: float
+    parameter: str, si: int, seg: Segment, sectors, k: int, confirm: bool, confirm_tol: float, first: bool = False
 ) -> list[BranchPoint]:
     fam, b = seg.family, seg.branch
     m = fam.model
@@ -324,6 +332,15 @@ def _segment_branch_points(
     scan = [s for s in (sectors or all_sectors) if tuple(s) != (1, 1)]
     scale = m.parameter_scale(parameter)
     found: list[tuple[Any, tuple[int, int], SectorBlock]] = []
+    stop = None
+    if first and len(scan) == 1:  # a point whose symmetric eigenvalue does not vanish is not at a fold: primary
+
+        def stop(q) -> bool:
+            if not math.isfinite(q.p):
+                return False
+            sym = Problem(fam.problem(q.p).model, c.with_(sector=(1, 1)))
+            return not abs(_nearest_zero(sym, fam.full(q.y, q.p), k)) <= VANISH * m.rate_scale
+
     for sec in scan:
         block = SectorBlock(fam, tuple(sec))
         pts = locate_singular(
@@ -338,6 +355,7 @@ def _segment_branch_points(
             p_scale=scale,
             f_scale=m.force_scale,
             ftol=1e-10,
+            stop=stop,
         )
         for q in pts:
             if not math.isfinite(q.p):
@@ -1058,7 +1076,7 @@ def fold_curve_study(
         for cv2, s2, q in found:
             if cv2 is cv_ and s2 == sectors:
                 return q
-        q = primary(branch_points(cv_, sectors, confirm=False))
+        q = primary(branch_points(cv_, sectors, confirm=False, first=True))
         if q is not None:
             confirm_point(q)
         found.append((cv_, sectors, q))

@@ -370,6 +370,7 @@ def locate_singular(
     bisections: int = 30,
     p_min: float = -math.inf,
     dense_max: int = DENSE_MAX,
+    stop: Callable[[SingularPoint], bool] | None = None,
 ) -> list[SingularPoint]:
     """Where M(y, p) (default M = J: folds) is singular along the branch (states[i], ps[i]), each located to the
     corrector's accuracy by KINSOL on {G(y, p) = 0, g(M(y, p)) = 0}.
@@ -382,6 +383,8 @@ def locate_singular(
     max |M| at the first point) for the residual of the g row.  ``p_min``: a lower bound of p (one-sided
     differences there, e.g. for a stiffness >= 0).  A bracket whose solve fails is returned
     with p = nan and the error in ``stats["error"]``.  (A ``Branch`` needs ``keep_states=True``.)
+    ``stop``: the scan ends after a located point for which ``stop(point)`` holds (the points before it are
+    those of the whole scan: it runs along the branch).
     """
     states = [np.asarray(s, float) for s in states]
     ps = [float(p) for p in ps]
@@ -461,6 +464,8 @@ def locate_singular(
                 },
             )
         )
+        if stop is not None and stop(out[-1]):
+            break
         test.update(test.value(yb, (pb,), Mb))
     return out
 
