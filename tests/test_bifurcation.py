@@ -469,3 +469,91 @@ def test_linearisation_reused_at_the_same_point_with_other_rows() -> None:
     aug.test.set_borders(aug.test.b, aug.test.c)  # new borders: g's gradient is stale, so it is recomputed
     aug.linearize(u)
     assert calls["J"] > j1
+
+
+def test_curve_tangent_from_the_polishing_step_system() -> None:
+    """The tangent after a curve step reuses its solve's last polishing system: no linearisation, and the
+    same tangent (to the corrector's tolerance) as one factored at the point, on the analytic fold curve."""
+    G, J, Gp, _, T = _mixed(
+        lambda x, a, b: a - (x - b) ** 2 + b**3,
+        lambda x, a, b: -2 * (x - b),
+        lambda x, a, b: [1.0, 2 * (x - b) + 3 * b**2],
+    )
+    calls = {"J": 0}
+
+    def Jc(y, *p):
+        calls["J"] += 1
+        return J(y, *p)
+
+    from ringchain_ida.solvers.bifurcation import _augmented, _CurveCorrector
+
+    n = T.shape[0]
+    y0 = np.linalg.solve(T.toarray(), np.r_[0.31, np.zeros(n - 1)])  # x = 0.31: near (x, p1, p2) = (0.3, -0.027, 0.3)
+    kw = dict(grad=None, dependence=None, grad_p=None, f_scale=1.0, g_scale=None)
+    ys, psc, lo = np.ones(n), np.ones(2), np.full(2, -np.inf)
+    aug, _ = _augmented(G, Jc, Gp, None, y0, (-0.02, 0.3), ys, psc, lo, 1e-10, 10, 0, 1, **kw)
+    aug.test.initialize(y0, (-0.02, 0.3))
+    corr = _CurveCorrector(aug, 1.0 / n * np.ones(n), np.ones(2))
+    t = np.zeros(n + 2)
+    t[n + 1] = 1.0
+    z, info = corr.solve(np.concatenate([y0, [-0.02, 0.3]]), t / corr.norm(t), polish=1)
+    assert info["system"] is not None
+    j0 = calls["J"]
+    t_reused = corr.tangent(z, t, info["system"])
+    assert calls["J"] == j0  # nothing linearised
+    t_fresh = corr.tangent(z, t)
+    assert calls["J"] > j0
+    assert np.max(np.abs(t_reused - t_fresh)) < 1e-9
+    b = z[n + 1]
+    assert t_reused[n] / t_reused[n + 1] == pytest.approx(-3 * b**2, rel=1e-8)  # dp1/dp2 on p1 = -p2^3
+
+
+def test_bordered_row_sum_norm_from_the_csc_arrays() -> None:
+    """max row sum of |K| from M's CSC arrays: scipy's abs(M).sum(axis=1) bit for bit, and the dense norm."""
+    rng = np.random.default_rng(7)
+    n = 90
+    M = sp.random(n, n, density=0.05, random_state=3, format="csc") + _tridiag(n, 0.3, rng.uniform(1.0, 2.0, n), -0.2)
+    M = sp.csc_matrix(M)
+    M.data *= 10.0 ** rng.uniform(-6, 6, M.nnz) * np.sign(rng.standard_normal(M.nnz))
+    B, C = rng.standard_normal((n, 2)), rng.standard_normal((n, 2))
+    K = Bordered(M, B, C, rng.standard_normal((2, 2)), dense_max=0)
+    top = np.asarray(abs(M).sum(axis=1)).ravel() + np.abs(B).sum(axis=1)
+    bottom = np.abs(C).sum(axis=0) + np.abs(K.D).sum(axis=1)
+    assert K._row_sum_max() == max(top.max(), bottom.max())
+    assert K._row_sum_max() == pytest.approx(np.abs(K._dense()).sum(axis=1).max(), rel=1e-14)
+
+
+def test_locate_singular_evaluates_M_once_per_branch_point() -> None:
+    """The scan evaluates M once at each branch point (its test value on both sides, det sign, new borders)."""
+    G, J, Gp, _, T = _mixed(lambda x, p: p - x**2, lambda x, p: -2 * x, lambda x, p: [1.0])
+    n = T.shape[0]
+    y0 = np.linalg.solve(T.toarray(), np.r_[1.0, np.zeros(n - 1)])
+    br = pseudo_arclength(
+        G, J, Gp, y0, 1.0, ds=0.1, ds_min=1e-6, ds_max=0.3, p_range=(-1.0, 2.0), max_steps=100, direction=-1
+    )
+    seen: dict[bytes, int] = {}
+
+    def M(y, p):
+        key = y.tobytes() + np.float64(p).tobytes()
+        seen[key] = seen.get(key, 0) + 1
+        return J(y, p)
+
+    pts = locate_singular(G, J, Gp, br.states, br.p, M=M)
+    assert len(pts) == 1 and abs(pts[0].p) < 1e-8
+    at_states = [seen.get(y.tobytes() + np.float64(p).tobytes(), 0) for y, p in zip(br.states, br.p, strict=True)]
+    assert at_states == [1] * len(br.states)
+
+
+def test_locate_singular_stops_after_the_point_asked() -> None:
+    """p = x^3/3 - x continued through both folds: ``stop`` ends the scan after the first, which is the whole
+    scan's first bit for bit."""
+    G, J, Gp, x_of, T = _mixed(lambda x, p: p - (x**3 / 3 - x), lambda x, p: 1 - x**2, lambda x, p: [1.0])
+    n = T.shape[0]
+    y0 = np.linalg.solve(T.toarray(), np.r_[-2.0, np.zeros(n - 1)])
+    br = pseudo_arclength(G, J, Gp, y0, -2.0 / 3.0, ds=0.1, ds_min=1e-6, ds_max=0.2, p_range=(-1.0, 1.0), max_steps=200)
+    whole = locate_singular(G, J, Gp, br.states, br.p)
+    assert [round(x_of(q.y), 6) for q in whole] == [-1.0, 1.0]
+    asked = []
+    one = locate_singular(G, J, Gp, br.states, br.p, stop=lambda q: asked.append(q.index) or True)
+    assert len(one) == 1 and asked == [whole[0].index]
+    assert one[0].p == whole[0].p and np.array_equal(one[0].y, whole[0].y)

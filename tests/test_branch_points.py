@@ -219,3 +219,57 @@ def test_twist_branch_point_converges_in_N() -> None:
     p = np.array([out[N]["branch_point_phi0"] for N in (504, 1000, 2008)])
     d1, d2 = p[1] - p[0], p[2] - p[1]
     assert abs(d2) < abs(d1)  # the differences shrink
+
+
+def test_start_keeps_the_first_segment_when_it_holds_what_is_sought() -> None:
+    """``_start(until=...)``: the first segment alone (equal to the whole continuation's first, bit for bit) when
+    ``until`` holds on it, with the same primary branch point; the whole continuation when it does not."""
+    model = ring_chain(N=96, K=64.0, P=0.01, K_prime=64.0, twist=True)
+    sol = SteadySolver()
+    kw = dict(ds_max=0.05, labels=False)
+    whole, _, _ = bf._start(model, "phi0", sol, "quarter", 4.5, **kw)
+    seen = []
+    first, _, _ = bf._start(
+        model, "phi0", sol, "quarter", 4.5, until=lambda c: seen.append(len(c.segments)) or True, **kw
+    )
+    assert len(whole.segments) > 1 and len(first.segments) == 1 and seen == [1]
+    a, b = first.segments[0].branch, whole.segments[0].branch
+    assert np.array_equal(a.p, b.p) and np.array_equal(np.array(a.states), np.array(b.states))
+    assert first.folds and [f["phi0"] for f in first.folds] == [f["phi0"] for f in whole.folds[: len(first.folds)]]
+    p1, p2 = bf.primary(bf.branch_points(first, [(-1, 1)])), bf.primary(bf.branch_points(whole, [(-1, 1)]))
+    assert p1 is not None and p1.p == p2.p and np.array_equal(p1.y, p2.y)
+    again, _, _ = bf._start(model, "phi0", sol, "quarter", 4.5, until=lambda c: False, **kw)
+    assert len(again.segments) == len(whole.segments)
+
+
+def test_confirm_point_later_is_the_confirmation_in_branch_points(twist) -> None:
+    """``branch_points(confirm=False)`` then ``confirm_point``: the same second method, number for number."""
+    _, cont, pts = twist
+    bare = bf.branch_points(cont, confirm=False)
+    assert [q.p for q in bare] == [q.p for q in pts] and all(not q.confirmed_by for q in bare)
+    for q, ref in zip(bare, pts, strict=True):
+        bf.confirm_point(q)
+        assert q.confirmed_by == ref.confirmed_by and q.confirmed_by["evaluations"] > 0
+    with pytest.raises(bf.SolverError, match="differ by"):
+        bf.confirm_point(bare[0], confirm_tol=0.0)
+
+
+def test_branch_points_first_ends_at_the_primary_point(twist, monkeypatch) -> None:
+    """``first=True`` in one sector: the scan ends at the primary point, which is the whole scan's."""
+    _, cont, _ = twist
+    calls = {"M": 0}
+    block_call = bf.SectorBlock.__call__
+
+    def counted(self, y, p):
+        calls["M"] += 1
+        return block_call(self, y, p)
+
+    monkeypatch.setattr(bf.SectorBlock, "__call__", counted)
+    whole = bf.branch_points(cont, [(-1, 1)], confirm=False)
+    m_whole, calls["M"] = calls["M"], 0
+    first = bf.branch_points(cont, [(-1, 1)], confirm=False, first=True)
+    p_w, p_f = bf.primary(whole), bf.primary(first)
+    assert p_f is not None and p_f.p == p_w.p and np.array_equal(p_f.y, p_w.y) and p_f.index == p_w.index
+    assert first[-1] is p_f and len(first) <= len(whole)
+    n_states = len(cont.segments[0].branch.p)
+    assert p_f.index + 2 < n_states and calls["M"] <= m_whole - (n_states - p_f.index - 2)  # the rest not scanned

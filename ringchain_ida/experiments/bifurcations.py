@@ -225,6 +225,7 @@ class BranchPoint:
     g: float
     confirmed_by: dict = field(default_factory=dict)
     family: ModelFamily | None = field(default=None, repr=False)
+    bracket: tuple | None = field(default=None, repr=False)  # (ya, pa, yb, pb, sector block): for ``confirm``
 
     def summary(self) -> dict:
         p = self.parameter
@@ -296,22 +297,30 @@ def branch_points(
     k: int = 6,
     confirm: bool = True,
     confirm_tol: float = 1e-6,
+    first: bool = False,
 ) -> list[BranchPoint]:
     """Every symmetry-breaking singular point on the continuation's segments (``segments``: "free" or "all").
 
     ``sectors``: the sectors scanned (default every non-symmetric sector of the unknowns' symmetry).
     Sorted along the continuation.  With ``confirm`` each is checked by ``leading_eigenvalue_root``.
+    ``first``: the points up to ``primary``'s only: the scan of one sector ends at the first located point
+    not at a fold (several sectors are scanned whole, their points being merged by place), and the segments
+    after it are not scanned; the whole scan if that finds no primary point.
     """
     out: list[BranchPoint] = []
     for si, seg in enumerate(cont.segments):
         if segments == "free" and seg.kind != "free":
             continue
-        out += _segment_branch_points(cont.parameter, si, seg, sectors, k, confirm, confirm_tol)
+        out += _segment_branch_points(cont.parameter, si, seg, sectors, k, confirm, confirm_tol, first)
+        if first and primary(out) is not None:
+            return out
+    if first:
+        return branch_points(cont, sectors, segments=segments, k=k, confirm=confirm, confirm_tol=confirm_tol)
     return out
 
 
 def _segment_branch_points(
-    parameter: str, si: int, seg: Segment, sectors, k: int, confirm: bool, confirm_tol: float
+    parameter: str, si: int, seg: Segment, sectors, k: int, confirm: bool, confirm_tol: float, first: bool = False
 ) -> list[BranchPoint]:
     fam, b = seg.family, seg.branch
     m = fam.model
@@ -323,6 +332,15 @@ def _segment_branch_points(
     scan = [s for s in (sectors or all_sectors) if tuple(s) != (1, 1)]
     scale = m.parameter_scale(parameter)
     found: list[tuple[Any, tuple[int, int], SectorBlock]] = []
+    stop = None
+    if first and len(scan) == 1:  # a point whose symmetric eigenvalue does not vanish is not at a fold: primary
+
+        def stop(q) -> bool:
+            if not math.isfinite(q.p):
+                return False
+            sym = Problem(fam.problem(q.p).model, c.with_(sector=(1, 1)))
+            return not abs(_nearest_zero(sym, fam.full(q.y, q.p), k)) <= VANISH * m.rate_scale
+
     for sec in scan:
         block = SectorBlock(fam, tuple(sec))
         pts = locate_singular(
@@ -337,6 +355,7 @@ def _segment_branch_points(
             p_scale=scale,
             f_scale=m.force_scale,
             ftol=1e-10,
+            stop=stop,
         )
         for q in pts:
             if not math.isfinite(q.p):
@@ -379,6 +398,7 @@ def _segment_branch_points(
             q.residual,
             q.g,
             family=fam,
+            bracket=(states[q.index], ps[q.index], states[q.index + 1], ps[q.index + 1], block),
         )
         if sec not in vanish:
             raise SolverError(
@@ -388,24 +408,31 @@ def _segment_branch_points(
                 f"eigenvalue nearest 0 there is {lam[sec]:.3e} (rate scale {m.rate_scale:.3e})",
             )
         if confirm:
-            i = q.index
-            p_e, info = leading_eigenvalue_root(fam, block, states[i], ps[i], states[i + 1], ps[i + 1], k)
-            diff = p_e - bp.p
-            bp.confirmed_by = {
-                "method": f"Brent on the leading eigenvalue of sector {sec} along the branch",
-                parameter: p_e,
-                "difference": diff,
-                **info,
-            }
-            if not abs(diff) <= confirm_tol * scale:
-                raise SolverError(
-                    CONFIRM_STAGE,
-                    None,
-                    f"extended system {parameter} = {bp.p:.12g}, leading "
-                    f"eigenvalue {p_e:.12g}: they differ by {diff:.2e} > {confirm_tol:g} x {scale:g}",
-                )
+            confirm_point(bp, k, confirm_tol)
         out.append(bp)
     return out
+
+
+def confirm_point(bp: BranchPoint, k: int = 6, confirm_tol: float = 1e-6) -> None:
+    """``bp.confirmed_by``: ``leading_eigenvalue_root`` between the two branch points that bracket ``bp``;
+    SolverError if it and the extended system differ by more than ``confirm_tol`` x the parameter's scale."""
+    ya, pa, yb, pb, block = bp.bracket
+    parameter, scale = bp.parameter, bp.family.model.parameter_scale(bp.parameter)
+    p_e, info = leading_eigenvalue_root(bp.family, block, ya, pa, yb, pb, k)
+    diff = p_e - bp.p
+    bp.confirmed_by = {
+        "method": f"Brent on the leading eigenvalue of sector {bp.sector} along the branch",
+        parameter: p_e,
+        "difference": diff,
+        **info,
+    }
+    if not abs(diff) <= confirm_tol * scale:
+        raise SolverError(
+            CONFIRM_STAGE,
+            None,
+            f"extended system {parameter} = {bp.p:.12g}, leading "
+            f"eigenvalue {p_e:.12g}: they differ by {diff:.2e} > {confirm_tol:g} x {scale:g}",
+        )
 
 
 def primary(points: Sequence[BranchPoint]) -> BranchPoint | None:
@@ -457,7 +484,7 @@ class Switch:
             "contacts": self.contacts,
             "returns": self.returns,
             "branches": {str(s): {"points": len(b), "status": b.status} for s, b in r.branches.items()},
-            "stats": self.stats,
+            "stats": {k: v for k, v in self.stats.items() if k != "wall"},  # the wall time: time_switch_* in stats
         }
 
 
@@ -805,16 +832,19 @@ def _start(
     ds_max: float,
     labels: bool,
     full_space: bool = False,
+    until: Callable[[Continuation], bool] | None = None,
 ) -> tuple[Continuation, Constraints, float]:
-    """The continuation in ``parameter`` from 0 (the experiments' start state), as ``continuation_study``."""
+    """The continuation in ``parameter`` from 0 (the experiments' start state), as ``continuation_study``.
+
+    ``until``: the first segment alone is kept if ``until(it)`` holds, else all are continued.  A segment does
+    not depend on how many follow it, so what ``until`` found on the first is what the whole continuation
+    has first (its first fold, its first branch point: the held segment after the contact is then skipped).
+    """
     r0, c = start_state(model, solver, symmetry)
     m0 = model.with_(**{parameter: 0.0})
     st = solver.solve(m0, r0, c)
     hi = float(p_max or model.parameter_range(parameter)[1])
-    cont = continue_model(
-        m0,
-        parameter,
-        st,
+    kw = dict(
         p_range=(0.0, hi),
         ds_max=ds_max,
         labels=labels,
@@ -822,7 +852,11 @@ def _start(
         ftol=solver.options.tol,
         locate_onsets=False,
     )
-    return cont, c, hi
+    if until is not None:
+        first = continue_model(m0, parameter, st, max_segments=1, **kw)
+        if until(first):
+            return first, c, hi
+    return continue_model(m0, parameter, st, **kw), c, hi
 
 
 def _sector_key(s: Sequence[int]) -> str:
@@ -1034,7 +1068,31 @@ def fold_curve_study(
     wall0 = time.perf_counter()
     lo, hi2 = float(p2_range[0]), float(p2_range[1])
     m_lo = model.with_(**{second: lo})
-    cont, c, hi = _start(m_lo, parameter, solver, symmetry, p_max, ds_max=0.05, labels=False)
+    found: list[tuple[Continuation, Any, BranchPoint | None]] = []  # (continuation, sectors, its primary point)
+
+    def first_point(cv_: Continuation, sectors: Sequence[tuple[int, int]] | None = None) -> BranchPoint | None:
+        """``primary(branch_points(cv_, sectors))`` (it alone confirmed: the others are not used), once per
+        continuation."""
+        for cv2, s2, q in found:
+            if cv2 is cv_ and s2 == sectors:
+                return q
+        q = primary(branch_points(cv_, sectors, confirm=False, first=True))
+        if q is not None:
+            confirm_point(q)
+        found.append((cv_, sectors, q))
+        return q
+
+    t_lo = [0.0]  # the branch points at p2_range[0], found at the start: timed with the branch-point curve
+
+    def has_all(cv_: Continuation) -> bool:  # the fold and (if asked) the branch point on the first segment
+        if not cv_.folds or not branch_point:
+            return bool(cv_.folds)
+        t = time.perf_counter()
+        q = first_point(cv_)
+        t_lo[0] += time.perf_counter() - t
+        return q is not None
+
+    cont, c, hi = _start(m_lo, parameter, solver, symmetry, p_max, ds_max=0.05, labels=False, until=has_all)
     if not cont.folds:
         raise SolverError("fold curve", None, f"no fold in {parameter} at {second} = {lo:g}")
     fold = cont.folds[0]
@@ -1042,7 +1100,7 @@ def fold_curve_study(
     y0 = fam.family(lo).problem(fold[parameter]).free(fold["r"])
     kw = dict(p1_range=(0.0, hi), p2_range=(lo, hi2), ds=ds, ds_max=ds_max, max_steps=max_steps)
     cv = fold_curve(fam, y0, fold[parameter], lo, **kw)
-    out.stats["time_fold_curve"] = time.perf_counter() - wall0
+    out.stats["time_fold_curve"] = time.perf_counter() - wall0 - t_lo[0]
     u1, u2 = model.parameter_unit(parameter), model.parameter_unit(second)
     ft = Table("fold_curve", [second, parameter, "X", "s"], [u2, u1, "length", "1"])
     ft.extend(np.column_stack([cv.p2, cv.p1, cv.X(), cv.curve.s]))
@@ -1092,10 +1150,10 @@ def fold_curve_study(
                 "grid_consistent": bool(consistent),
             }
         )
-        out.stats["time_grid"] = time.perf_counter() - wall0 - out.stats["time_fold_curve"]
+        out.stats["time_grid"] = time.perf_counter() - wall0 - t_lo[0] - out.stats["time_fold_curve"]
     if branch_point:
         t0 = time.perf_counter()
-        bp = primary(branch_points(cont))
+        bp = first_point(cont)
         if bp is None:
             raise SolverError("branch point curve", None, f"no branch point in {parameter} at {second} = {lo:g}")
         bc = branch_point_curve(fam, bp.y, bp.p, lo, bp.sector, **kw)
@@ -1119,9 +1177,16 @@ def fold_curve_study(
 
             def one_parameter_branch_point(v: float) -> tuple[float | None, str]:
                 cv_v, _, _ = _start(
-                    model.with_(**{second: v}), parameter, solver, symmetry, p_max, ds_max=0.05, labels=False
+                    model.with_(**{second: v}),
+                    parameter,
+                    solver,
+                    symmetry,
+                    p_max,
+                    ds_max=0.05,
+                    labels=False,
+                    until=lambda cv_: first_point(cv_, [bp.sector]) is not None,
                 )
-                q = primary(branch_points(cv_v, [bp.sector]))
+                q = first_point(cv_v, [bp.sector])
                 why = f"no branch point in sector {bp.sector} on the continuation in {parameter} at {second} = {v:g}"
                 return (q.p if q else None), why
 
@@ -1130,7 +1195,7 @@ def fold_curve_study(
             )
             out.tables.append(ct)
             res["branch_point_check_max_difference"] = max(diffs) if diffs else None
-        out.stats["time_branch_point_curve"] = time.perf_counter() - t0
+        out.stats["time_branch_point_curve"] = time.perf_counter() - t0 + t_lo[0]
     res["references_solved"] = fam.counts["references"]
     out.results = res
     out.stats["time_fold_curve_study"] = time.perf_counter() - wall0
@@ -1146,6 +1211,7 @@ __all__ = [
     "branch_point_curve",
     "branch_point_study",
     "branch_points",
+    "confirm_point",
     "curve_at",
     "fold_curve",
     "fold_curve_study",
