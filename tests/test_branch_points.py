@@ -21,6 +21,7 @@ from ringchain_ida.experiments.states import start_state
 from ringchain_ida.experiments.studies import critical_study
 from ringchain_ida.model.chain import mirror_group
 from ringchain_ida.model.dofs import full_jacobian
+from ringchain_ida.solvers.stability import label as stability_label
 from ringchain_ida.solvers.testfunctions import SingularityTest, probe_dependence
 
 N_TWIST = 128
@@ -147,6 +148,13 @@ def test_branch_switching_gives_a_subcritical_closed_loop(twist) -> None:
         res = max(np.max(np.abs(fam.G(y, p))) for y, p in zip(b.states, b.p, strict=True))
         assert res < 1e-9 * fam.model.force_scale
         assert not np.all(b.stable == 1)  # the subcritical branch is unstable near the point
+        # each half's labels are warm (from the previous point): the verdicts of cold labels at every point
+        cold = [
+            stability_label(q, q.full(y), full_space=True).stable_full
+            for y, p in zip(b.states, b.p, strict=True)
+            for q in [fam.shape_problem(p)]
+        ]
+        np.testing.assert_array_equal(b.stable == 1, cold)
     # states off the symmetric space: not invariant under S1
     y, p = r.branches[1].states[5], r.branches[1].p[5]
     rr = fam.full(y, p)

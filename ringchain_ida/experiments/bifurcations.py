@@ -529,16 +529,25 @@ def switch(
     if zero:
         raise ValueError(f"the space {sym!r} keeps the zero mode(s) {zero}: pin them to switch branches there")
 
-    def lab(y: np.ndarray, p: float) -> dict:
-        q = big.shape_problem(p)
-        L = stability_label(q, q.full(y), full_space=True, k=k)
-        return {
-            "stable": bool(L.stable_full),
-            "leading": L.leading_full,
-            "stable_in_space": L.stable,
-            "leading_in_space": L.leading,
-            "sectors": [list(s) for s in L.sectors],
-        }
+    def labeller(warm: bool) -> Callable[[np.ndarray, float], dict]:
+        """The full-space label per point; ``warm``: each from the previous one (along a half, in order:
+        the same verdicts, eigen-solves only where a tracked determinant may have changed sign)."""
+        last: list = [None]
+
+        def lab(y: np.ndarray, p: float) -> dict:
+            q = big.shape_problem(p)
+            L = stability_label(q, q.full(y), full_space=True, k=k, warm=last[0])
+            if warm:
+                last[0] = L
+            return {
+                "stable": bool(L.stable_full),
+                "leading": L.leading_full,
+                "stable_in_space": L.stable,
+                "leading_in_space": L.leading,
+                "sectors": [list(s) for s in L.sectors],
+            }
+
+        return lab
 
     a = 1e-2 * m.length_scale  # the amplitude of the first points (switch_branch's default)
     lo, hi = p_range or m.parameter_range(parameter)
@@ -554,7 +563,7 @@ def switch(
         y_scale=m.length_scale,
         p_scale=m.parameter_scale(parameter),
         f_scale=m.force_scale,
-        stability=lab,
+        stability=labeller(warm=False),  # the symmetric branch on both sides: computed labels
     )
     v_unit = res.v
 
@@ -578,7 +587,7 @@ def switch(
             p_range=(lo, hi),
             max_steps=max_steps,
             events=events,
-            stability=lab,
+            stability=labeller(warm=True),
             observable=amplitude,
             corrector=corr,
             tangent0=(sgn * v_unit, 0.0),
