@@ -70,11 +70,21 @@ def part_configs(quick: bool, rounds: int) -> list[list]:
     from _common import CALIBRATION_QUIET
 
     names = list(all_configs.QUICK) if quick else sorted(p.stem for p in (all_configs.ROOT / "configs").glob("*.yaml"))
-    r = all_configs.run_all(names, all_configs.QUICK_SET if quick else [], 1)
-    print(all_configs.report(r), file=sys.stderr)
+    # The target's 14 configs first, alone in the process as the issue states it (before round 5 the sum was
+    # read off a run of all configs in alphabetical order, where the new studies ran between them), then the rest.
     issue = [n for n in names if quick or n in all_configs.ISSUE_SET]
+    rest = [n for n in names if n not in issue]
+    overrides = all_configs.QUICK_SET if quick else []
+    r = all_configs.run_all(issue, overrides, 1)
+    if rest:
+        r2 = all_configs.run_all(rest, overrides, 1)
+        for key in ("wall", "cpu"):
+            r[key] = {**r[key], **r2[key]}
+        r["calibration"] = 0.5 * (r["calibration"] + r2["calibration"])
     t14 = sum(r["wall"][n] for n in issue)
     c14 = sum(r["cpu"][n] for n in issue)
+    r["total"], r["total_cpu"] = sum(r["wall"].values()), sum(r["cpu"].values())
+    print(all_configs.report(r), file=sys.stderr)
 
     def slowest(ns: list[str]) -> str:
         return ", ".join(f"{n} {r['wall'][n]:.1f} s" for n in sorted(ns, key=lambda n: -r["wall"][n])[:3])
