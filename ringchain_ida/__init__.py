@@ -9,8 +9,10 @@ Models are classes with one interface (``ringchain_ida.model.base``): ``PlanarCh
 """
 
 import importlib
-from importlib.metadata import PackageNotFoundError, version
 from typing import Any
+
+__version__ = "0.1.0"
+"""The package's version: the one source (pyproject.toml reads it), so importing needs no importlib.metadata."""
 
 # The public names and their modules, imported on first use (PEP 562): ``import ringchain_ida`` loads no
 # numpy, so ``python -m ringchain_ida`` can set the BLAS thread defaults before numpy starts (``__main__``).
@@ -34,12 +36,6 @@ _API = {
     "SteadyState": ".solvers.steady",
     "steady_state": ".solvers.steady",
 }
-
-try:
-    __version__ = version("ringchain_ida")
-except PackageNotFoundError:  # pragma: no cover - source tree without install
-    __version__ = "0.0.0+src"
-
 
 def __getattr__(name: str) -> Any:
     if name not in _API:

@@ -36,7 +36,7 @@ from __future__ import annotations
 import csv
 import datetime as _dt
 import hashlib
-import importlib.metadata
+import importlib
 import io
 import json
 import math
@@ -205,10 +205,11 @@ def git_info(where: Path | None = None) -> dict[str, Any] | None:
     return {"commit": commit.strip(), "dirty": None if status is None else bool(status.strip())}
 
 
-def _version(dist: str) -> str | None:
+def _version(module: str) -> str | None:
+    """The version of an imported dependency (its ``__version__``; the run imported them all), else None."""
     try:
-        return importlib.metadata.version(dist)
-    except importlib.metadata.PackageNotFoundError:
+        return str(importlib.import_module(module).__version__)
+    except (ImportError, AttributeError):
         return None
 
 
@@ -265,7 +266,7 @@ def provenance(
         "python": platform.python_version(),
         "numpy": _version("numpy"),
         "scipy": _version("scipy"),
-        "scikit-sundae": _version("scikit-sundae"),
+        "scikit-sundae": _version("sksundae"),
         "sundials4py": _version("sundials4py"),
         "platform": platform.platform(),
         "machine": platform.machine(),
