@@ -37,6 +37,7 @@ _API = {
     "steady_state": ".solvers.steady",
 }
 
+
 def __getattr__(name: str) -> Any:
     if name not in _API:
         raise AttributeError(f"module 'ringchain_ida' has no attribute {name!r}")
