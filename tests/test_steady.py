@@ -339,3 +339,23 @@ def test_kinsol_failure_names_the_stage():
     assert "polish" in exc.value.stage
     assert "polish" in str(exc.value)
     assert isinstance(exc.value, RuntimeError)
+
+
+@pytest.mark.parametrize(
+    ("symmetry", "K_prime", "want"), [("none", 0.0, [0, 1]), ("none", 64.0, [1]), ("quarter", 0.0, [])]
+)
+def test_translation_modes_follow_the_unknowns_and_live_with_their_structure(symmetry, K_prime, want) -> None:
+    """The rigid translations Newton's result is re-centred along: x and y in the full planar ring at K'' = 0,
+    y alone with the squeeze, none in the mirror-symmetric unknowns; what the structure can represent is
+    kept in the structure's own cache (not under an id that a freed matrix could pass on)."""
+    from ringchain_ida.solvers.steady import _translation_modes
+
+    m = ring_chain(N=64, K=64.0, P=0.01, K_prime=K_prime)
+    pr = Problem(m, Constraints(symmetry=symmetry))
+    r = SteadySolver().solve(m, m.initial_state(), Constraints(symmetry=symmetry)).r
+    assert _translation_modes(pr, r) == want
+    fresh = Problem(m.with_(F=0.1), Constraints(symmetry=symmetry))  # another problem of the same structure
+    assert fresh.dofs.structure is pr.dofs.structure
+    assert _translation_modes(fresh, r) == want
+    if not pr.dofs.fixed_coordinates().all():
+        assert pr.dofs.structure["translations"] is bool(want)

@@ -322,6 +322,12 @@ class DofMap:
             self._st["A"] = A
         return A
 
+    @property
+    def structure(self) -> dict:
+        """The structure's cache, shared by every map of the same structure (``build``) and freed with it:
+        the place for facts that depend on the structure alone."""
+        return self._st
+
     def fixed_coordinates(self) -> np.ndarray:
         """(3,) bool: whether any site has its x, y, z fixed (then no rigid translation along it is
         representable); cached with the structure."""

@@ -209,9 +209,6 @@ def _recentred(problem: Problem, r: np.ndarray, ref: np.ndarray) -> np.ndarray:
     return problem.full(problem.free(out))
 
 
-_REPRESENTABLE: dict[int, bool] = {}
-
-
 def _translation_modes(problem: Problem, r: np.ndarray) -> list[int]:
     """The coordinates c whose rigid translation the unknowns represent and the Jacobian maps to ~0."""
     cache = getattr(problem, "_translations", None)
@@ -222,14 +219,12 @@ def _translation_modes(problem: Problem, r: np.ndarray) -> list[int]:
     if problem.dofs.fixed_coordinates().all():
         problem._translations = []  # type: ignore[attr-defined]
         return []
-    key = id(problem.dofs.A)  # the A of a cached DofMap structure: which translations it can represent
-    if _REPRESENTABLE.get(key) is False:
+    facts = problem.dofs.structure  # which translations the structure can represent, kept with it (an id of
+    if facts.get("translations") is False:  # its matrix A, the key before, could be reused once it was freed)
         problem._translations = []  # type: ignore[attr-defined]
         return []
     cand = {name: v for name, v in rigid_modes(problem, r).items() if name.startswith("translation")}
-    if len(_REPRESENTABLE) > 256:
-        _REPRESENTABLE.clear()
-    _REPRESENTABLE[key] = bool(cand) or (_REPRESENTABLE.get(key) or False)
+    facts["translations"] = bool(cand) or bool(facts.get("translations"))
     out = []
     if cand:
         out = ["xyz".index(name[-1]) for name in zero_modes(problem.jac_matrix_at(r), cand)]
