@@ -236,7 +236,7 @@ class DofMap:
     share_rows: np.ndarray = field(default_factory=lambda: np.zeros(0, int), repr=False)  # their 2nd rows
     share_local: np.ndarray = field(default_factory=lambda: np.zeros(0, int), repr=False)
     b_fixed: np.ndarray | None = field(default=None, repr=False)  # b at the fixed coordinates (``full``)
-    _st_b: np.ndarray | None = field(default=None, repr=False, compare=False)  # ``b``, once built
+    _b: np.ndarray | None = field(default=None, repr=False, compare=False)  # ``b``, once built
     _buf: np.ndarray | None = field(default=None, repr=False, compare=False)  # ``state``'s buffer
     _b_closure: np.ndarray | None = field(default=None, repr=False, compare=False)
     _targets: tuple | None = field(default=None, repr=False, compare=False)  # ``targets``' last
@@ -249,12 +249,12 @@ class DofMap:
     @property
     def b(self) -> np.ndarray:
         """r = A y + b: b (3N,) from the representatives' pins, mirrored (built on first use)."""
-        b = self._st_b
+        b = self._b
         if b is None:
             st = self._st
             b = np.zeros(3 * self.N)
             b[st["b_at"]] = st["b_at_sign"] * self._pins[st["b_flat"]]
-            self._st_b = b
+            self._b = b
         return b
 
     @classmethod

@@ -1,4 +1,5 @@
-"""Compiled kernels (numba, cached per machine) of the single chain's force field and Jacobian blocks.
+"""Compiled kernels (numba, cached per machine) of the single chain's force field and Jacobian blocks (and,
+at the end, the twist's contact gaps and clamp values of Eq. 7).
 
 One loop over the requested particles m does, for Eqs. (1), (4), (6) and (8),
 

@@ -289,6 +289,11 @@ class _Augmented:
         return y, ps, info
 
 
+def _g_scale(M0: sp.spmatrix) -> float:
+    """The default size of M's eigenvalues for the residual of the g row: max |M| at the first point (1 if 0)."""
+    return float(abs(sp.csc_matrix(M0)).max()) or 1.0
+
+
 def _augmented(
     G: Callable,
     J: Callable,
@@ -316,7 +321,7 @@ def _augmented(
     test = _make_test(M, J, n, grad, dependence, grad_p, ys, psc, lo, dense_max)
     Mf = M if M is not None else J
     if g_scale is None:
-        g_scale = float(abs(sp.csc_matrix(Mf(y0, *ps0))).max()) or 1.0
+        g_scale = _g_scale(Mf(y0, *ps0))
     opts = dict(f_scale=f_scale, g_scale=g_scale, ftol=ftol, max_iters=max_iters, dense_max=dense_max)
     aug = _Augmented(
         G, J, _Gp_columns(G, Gp, k, psc, lo), test, n, k, y_scale=ys, p_scale=psc, extra_rows=extra_rows, **opts
@@ -394,7 +399,7 @@ def locate_singular(
     lo = np.array([float(p_min)])
     Mb = (M if M is not None else J)(states[0], ps[0])  # M at each branch point is evaluated once (value, det sign)
     if g_scale is None:
-        g_scale = float(abs(sp.csc_matrix(Mb)).max()) or 1.0  # as ``_augmented``'s default
+        g_scale = _g_scale(Mb)
     kw = dict(grad=grad, dependence=dependence, grad_p=grad_p, f_scale=f_scale, g_scale=g_scale)
     aug, Mf = _augmented(G, J, Gp, M, states[0], (ps[0],), ys, psc, lo, ftol, max_iters, dense_max, 0, **kw)
     test = aug.test
