@@ -46,6 +46,7 @@ def run_quick(name: str) -> str:
             ["Exponent of time vs N", "Peak memory", "ru_maxrss", "One steady state from the circle", "peak RSS"],
         ),
         ("fig6", ["scipy / package", "Same numbers", "release_phi0"]),
+        ("cvode_band", ["sundials4py band analytic, alone", "scipy BDF / this", "max|y - relax y| (alone)"]),
         ("all_configs", ["TOTAL", "critical_vs_P", "load factor"]),
         ("continuation", ["natural / continuation", "continue_model"]),
         ("labels", ["label warm / Newton", "label cold"]),
