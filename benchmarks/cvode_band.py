@@ -30,6 +30,7 @@ from steady_state import STEADY_TOL, cvode_alone, scipy_bdf
 from sundials4py import core, cvodes
 
 from ringchain_ida import Problem
+from ringchain_ida.solvers.polish import band_index
 from ringchain_ida.solvers.relax import relax
 
 
@@ -48,11 +49,7 @@ class BandCVODE:
         ml, mu = problem.bandwidths()
         self.A = core.SUNBandMatrix(n, mu, ml, self.ctx)
         self.LS = core.SUNLinSol_Band(self.y, self.A, self.ctx)
-        ldim = core.SUNBandMatrix_LDim(self.A)
-        smu = core.SUNBandMatrix_StoredUpperBandwidth(self.A)
-        pat = problem.pattern
-        cols = np.repeat(np.arange(n), np.diff(pat.indptr))
-        self.band_index = cols * ldim + (pat.indices - cols + smu)  # as in NewtonPolisher
+        self.band_index = band_index(problem.pattern, self.A)  # as NewtonPolisher's
         self.scratch = np.empty(n)
         self.threshold = STEADY_TOL * problem.model.force_scale
         self.nfev = self.njev = 0

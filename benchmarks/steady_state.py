@@ -36,7 +36,7 @@ from sksundae.cvode import CVODE
 from sundials4py import core, kinsol
 
 from ringchain_ida import Constraints, Problem, SteadySolver
-from ringchain_ida.solvers.polish import NewtonPolisher
+from ringchain_ida.solvers.polish import NewtonPolisher, band_index
 from ringchain_ida.solvers.relax import cvode_setup, relax
 
 STEADY_TOL = 1e-7  # max|dy/dt| / force_scale, the relaxation criterion of every method
@@ -56,13 +56,9 @@ class BandLU:
         self.A = core.SUNBandMatrix(n, mu, ml, self.ctx)
         self.LS = core.SUNLinSol_Band(self.x, self.A, self.ctx)
         core.SUNLinSolInitialize(self.LS)
-        ldim = core.SUNBandMatrix_LDim(self.A)
-        smu = core.SUNBandMatrix_StoredUpperBandwidth(self.A)
-        pat = problem.dofs.pattern
-        cols = np.repeat(np.arange(n), np.diff(pat.indptr))
         self.data = core.SUNBandMatrix_Data(self.A)
         self.jac_band = np.zeros_like(self.data)
-        self.jac_band[cols * ldim + (pat.indices - cols + smu)] = problem.jac(y)
+        self.jac_band[band_index(problem.dofs.pattern, self.A)] = problem.jac(y)
         self.rhs = problem.rhs(y)
         self.J = problem.jac_matrix(y)
 

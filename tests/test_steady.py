@@ -359,3 +359,29 @@ def test_translation_modes_follow_the_unknowns_and_live_with_their_structure(sym
     assert _translation_modes(fresh, r) == want
     if not pr.dofs.fixed_coordinates().all():
         assert pr.dofs.structure["translations"] is bool(want)
+
+
+@pytest.mark.parametrize("symmetry", ["quarter", "none"])
+def test_band_index_writes_the_jacobian_into_band_storage(symmetry) -> None:
+    """``band_index`` (the polisher's and the bordered solver's fill of SUNDIALS band storage): the band
+    matrix filled through it multiplies like the CSC Jacobian, for the quarter unknowns and for the full
+    ring's interleaved (cyclic) ordering, at a perturbed constricted state."""
+    from sundials4py import core
+
+    from ringchain_ida.solvers.polish import band_index
+
+    model = ring_chain(N=64, K=64.0, P=0.1, K_prime=64.0, F=0.5)
+    problem = Problem(model, Constraints(symmetry=symmetry))
+    y = problem.free(model.initial_state()) + 1e-3 * np.sin(np.arange(problem.dofs.n))
+    J = problem.jac_matrix(y)
+    ml, mu = problem.bandwidths()
+    _, ctx = core.SUNContext_Create(core.SUN_COMM_NULL)
+    A = core.SUNBandMatrix(problem.dofs.n, mu, ml, ctx)
+    data = core.SUNBandMatrix_Data(A)
+    data[:] = 0.0
+    data[band_index(problem.pattern, A)] = J.data
+    x = np.cos(np.arange(problem.dofs.n))
+    xv, Ax = core.N_VNew_Serial(problem.dofs.n, ctx), core.N_VNew_Serial(problem.dofs.n, ctx)
+    core.N_VGetArrayPointer(xv)[:] = x
+    assert core.SUNMatMatvec(A, xv, Ax) == 0
+    np.testing.assert_allclose(core.N_VGetArrayPointer(Ax), J @ x, rtol=1e-13, atol=1e-13 * abs(J).max())

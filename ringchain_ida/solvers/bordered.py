@@ -40,6 +40,7 @@ import scipy.sparse.linalg as spla
 from sundials4py import core, kinsol
 
 from .errors import SolverError
+from .polish import band_index
 
 STAGE = "continuation corrector (KINSOL)"
 
@@ -84,10 +85,7 @@ class BandLU:
         flag = core.SUNLinSolInitialize(self.LS)
         if flag:
             raise SolverError(STAGE, flag, "SUNLinSolInitialize (band) failed")
-        ldim = core.SUNBandMatrix_LDim(self.A)
-        smu = core.SUNBandMatrix_StoredUpperBandwidth(self.A)
-        cols = np.repeat(np.arange(self.n), np.diff(J.indptr))
-        self._index = cols * ldim + (J.indices - cols + smu)
+        self._index = band_index(J, self.A)
         self.ml, self.mu = ml, mu
 
     def factor(self, J: sp.spmatrix) -> int:

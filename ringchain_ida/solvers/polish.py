@@ -18,6 +18,15 @@ from ..model.problem import Problem
 from .errors import SolverError
 
 
+def band_index(pattern, A) -> np.ndarray:
+    """Where each CSC entry of ``pattern`` lies in the storage of the SUNDIALS band matrix ``A``
+    (column j, row i -> j * ldim + i - j + smu), for writing a Jacobian straight into it."""
+    ldim = core.SUNBandMatrix_LDim(A)
+    smu = core.SUNBandMatrix_StoredUpperBandwidth(A)
+    cols = np.repeat(np.arange(pattern.shape[1]), np.diff(pattern.indptr))
+    return cols * ldim + (pattern.indices - cols + smu)
+
+
 @dataclass
 class PolishResult:
     y: np.ndarray
@@ -52,11 +61,7 @@ class NewtonPolisher:
         self.u = core.N_VNew_Serial(n, self.ctx)
         self.A = core.SUNBandMatrix(n, mu, ml, self.ctx)
         self.LS = core.SUNLinSol_Band(self.u, self.A, self.ctx)
-        ldim = core.SUNBandMatrix_LDim(self.A)
-        smu = core.SUNBandMatrix_StoredUpperBandwidth(self.A)
-        pat = problem.pattern
-        cols = np.repeat(np.arange(n), np.diff(pat.indptr))
-        self._band_index = cols * ldim + (pat.indices - cols + smu)
+        self._band_index = band_index(problem.pattern, self.A)
         self.njev = 0
         self.nfev = 0
 
