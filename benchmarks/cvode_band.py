@@ -8,6 +8,7 @@ LU, and ``Problem.jac_into`` writing the analytic Jacobian straight into band st
 from F = 0.98 and from the circle (N = 1000, quarter unknowns), medians of interleaved rounds:
 
 * CVODE alone (no root functions) to relax's end time: scikit-sundae sparse, scikit-sundae band DQ,
+  scikit-sundae band with the analytic Jacobian through its dense ``jacfn`` array (O(n^2): small n only),
   the prototype; against scipy's BDF at the same criterion (``steady_state.scipy_bdf``);
 * the prototype with one steady-state root function (max|dy/dt| / force_scale - tol, one
   right-hand side per call), beside ``relax`` itself.
@@ -22,16 +23,18 @@ from __future__ import annotations
 
 import argparse
 import sys
+import warnings
 
 import _common  # noqa: F401 - first: single-thread BLAS and OpenMP before numpy loads
 import numpy as np
 from _common import fmt_time, interleaved, machine_line, med, nearby_states, table
+from sksundae.cvode import CVODE
 from steady_state import STEADY_TOL, cvode_alone, scipy_bdf
 from sundials4py import core, cvodes
 
 from ringchain_ida import Problem
 from ringchain_ida.solvers.polish import band_index
-from ringchain_ida.solvers.relax import relax
+from ringchain_ida.solvers.relax import cvode_setup, relax
 
 
 class BandCVODE:
@@ -99,6 +102,25 @@ class BandCVODE:
         return int(steps), core.N_VGetArrayPointer(self.y).copy(), float(t)
 
 
+def sksundae_band_analytic(problem: Problem, y0: np.ndarray, t_end: float, t_max: float = 1e9):
+    """scikit-sundae's band solver with the analytic Jacobian: its ``jacfn`` gets the dense n x n array of
+    the trap (O(n^2) memory), filled here on the pattern; relax's settings otherwise, no root functions."""
+    pat, n = problem.pattern, problem.dofs.n
+    rows, cols = pat.indices, np.repeat(np.arange(n), np.diff(pat.indptr))
+    rhsfn, opts = cvode_setup(problem, rtol=1e-8, atol=None, linsolver="band", max_steps=200_000)
+
+    def jacfn(t, y, yp, JJ):
+        JJ[rows, cols] = problem.jac(y)
+
+    opts["jacfn"] = jacfn
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        solver = CVODE(rhsfn, **opts)
+    solver.init_step(0.0, y0)
+    solver.step(t_max, method="onestep")
+    return solver.step(t_end, method="normal")
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--N", type=int, default=1000)
@@ -129,6 +151,9 @@ def main(argv: list[str] | None = None) -> int:
         )
         cases[f"{s}|scikit-sundae sparse (SuperLU), alone"] = lambda y0=y0, t=rr.t: cvode_alone(p, y0, "sparse", t)
         cases[f"{s}|scikit-sundae band DQ, alone"] = lambda y0=y0, t=rr.t: cvode_alone(p, y0, "band", t)
+        cases[f"{s}|scikit-sundae band analytic (dense jacfn array), alone"] = lambda y0=y0, t=rr.t: (
+            sksundae_band_analytic(p, y0, t)
+        )
         cases[f"{s}|sundials4py band analytic, alone"] = lambda y0=y0, t=rr.t, c=alone: c.run(y0, t)
         cases[f"{s}|sundials4py band analytic + steady root fn"] = lambda y0=y0, c=stop: c.run(y0)
         cases[f"{s}|relax (as shipped: sparse, its root functions)"] = lambda y0=y0: relax(
