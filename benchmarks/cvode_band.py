@@ -23,18 +23,16 @@ from __future__ import annotations
 
 import argparse
 import sys
-import warnings
 
 import _common  # noqa: F401 - first: single-thread BLAS and OpenMP before numpy loads
 import numpy as np
 from _common import fmt_time, interleaved, machine_line, med, nearby_states, table
-from sksundae.cvode import CVODE
 from steady_state import STEADY_TOL, cvode_alone, scipy_bdf
 from sundials4py import core, cvodes
 
 from ringchain_ida import Problem
 from ringchain_ida.solvers.polish import band_index
-from ringchain_ida.solvers.relax import cvode_setup, relax
+from ringchain_ida.solvers.relax import relax
 
 
 class BandCVODE:
@@ -102,23 +100,16 @@ class BandCVODE:
         return int(steps), core.N_VGetArrayPointer(self.y).copy(), float(t)
 
 
-def sksundae_band_analytic(problem: Problem, y0: np.ndarray, t_end: float, t_max: float = 1e9):
+def sksundae_band_analytic(problem: Problem, y0: np.ndarray, t_end: float):
     """scikit-sundae's band solver with the analytic Jacobian: its ``jacfn`` gets the dense n x n array of
-    the trap (O(n^2) memory), filled here on the pattern; relax's settings otherwise, no root functions."""
+    the trap (O(n^2) memory), filled here on the pattern; otherwise ``cvode_alone`` (relax's settings)."""
     pat, n = problem.pattern, problem.dofs.n
     rows, cols = pat.indices, np.repeat(np.arange(n), np.diff(pat.indptr))
-    rhsfn, opts = cvode_setup(problem, rtol=1e-8, atol=None, linsolver="band", max_steps=200_000)
 
     def jacfn(t, y, yp, JJ):
         JJ[rows, cols] = problem.jac(y)
 
-    opts["jacfn"] = jacfn
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        solver = CVODE(rhsfn, **opts)
-    solver.init_step(0.0, y0)
-    solver.step(t_max, method="onestep")
-    return solver.step(t_end, method="normal")
+    return cvode_alone(problem, y0, "band", t_end, jacfn=jacfn)
 
 
 def main(argv: list[str] | None = None) -> int:

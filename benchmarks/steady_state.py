@@ -173,12 +173,17 @@ def scipy_bdf(problem: Problem, y0: np.ndarray, rtol: float = 1e-8):
     )
 
 
-def cvode_alone(problem: Problem, y0: np.ndarray, linsolver: str, t_end: float, t_max: float = 1e9):
+def cvode_alone(
+    problem: Problem, y0: np.ndarray, linsolver: str, t_end: float, t_max: float = 1e9, jacfn: Callable | None = None
+):
     """CVODE with relax's settings but no root functions, to relax's end time: relax's floor (C + rhs + jac).
 
     The same internal steps as ``relax(..., t_max=t_max)``: its first call is one step toward t_max.
+    ``jacfn``: a scikit-sundae Jacobian function to use instead of relax's (e.g. with the band solver).
     """
     rhsfn, opts = cvode_setup(problem, rtol=1e-8, atol=None, linsolver=linsolver, max_steps=200_000)
+    if jacfn is not None:
+        opts["jacfn"] = jacfn
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         solver = CVODE(rhsfn, **opts)
