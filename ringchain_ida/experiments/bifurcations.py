@@ -305,23 +305,27 @@ def branch_points(
     Sorted along the continuation.  With ``confirm`` each is checked by ``leading_eigenvalue_root``.
     ``first``: the points up to ``primary``'s only: the scan of one sector ends at the first located point
     not at a fold (several sectors are scanned whole, their points being merged by place), and the segments
-    after it are not scanned; the whole scan if that finds no primary point.
+    after it are not scanned; the whole scan if that finds no primary point (scanned again only if a sector's
+    scan was cut short: else it was the whole scan).
     """
     out: list[BranchPoint] = []
+    cut: list[bool] = []  # a sector's scan ended early (``_segment_branch_points``' stop)
     for si, seg in enumerate(cont.segments):
         if segments == "free" and seg.kind != "free":
             continue
-        out += _segment_branch_points(cont.parameter, si, seg, sectors, k, confirm, confirm_tol, first)
+        out += _segment_branch_points(cont.parameter, si, seg, sectors, k, confirm, confirm_tol, cut if first else None)
         if first and primary(out) is not None:
             return out
-    if first:
+    if cut:
         return branch_points(cont, sectors, segments=segments, k=k, confirm=confirm, confirm_tol=confirm_tol)
     return out
 
 
 def _segment_branch_points(
-    parameter: str, si: int, seg: Segment, sectors, k: int, confirm: bool, confirm_tol: float, first: bool = False
+    parameter: str, si: int, seg: Segment, sectors, k: int, confirm: bool, confirm_tol: float, cut: list | None = None
 ) -> list[BranchPoint]:
+    """The branch points of one segment; ``cut`` (a list): scan one sector only up to its first point not at
+    a fold (``branch_points(first=True)``), appending True to ``cut`` where that ended a scan early."""
     fam, b = seg.family, seg.branch
     m = fam.model
     states, ps = b.states, b.p
@@ -333,13 +337,16 @@ def _segment_branch_points(
     scale = m.parameter_scale(parameter)
     found: list[tuple[Any, tuple[int, int], SectorBlock]] = []
     stop = None
-    if first and len(scan) == 1:  # a point whose symmetric eigenvalue does not vanish is not at a fold: primary
+    if cut is not None and len(scan) == 1:  # a point whose symmetric eigenvalue does not vanish: not at a fold
 
         def stop(q) -> bool:
             if not math.isfinite(q.p):
                 return False
             sym = Problem(fam.problem(q.p).model, c.with_(sector=(1, 1)))
-            return not abs(_nearest_zero(sym, fam.full(q.y, q.p), k)) <= VANISH * m.rate_scale
+            ends = not abs(_nearest_zero(sym, fam.full(q.y, q.p), k)) <= VANISH * m.rate_scale
+            if ends:
+                cut.append(True)
+            return ends
 
     for sec in scan:
         block = SectorBlock(fam, tuple(sec))

@@ -429,9 +429,13 @@ class DofMap:
 
     def bandwidths(self) -> tuple[int, int]:
         """Lower and upper bandwidth (ml, mu) of S J A in this ordering."""
-        coo = self.pattern.tocoo()
-        d = coo.row - coo.col
-        return int(max(d.max(), 0)), int(max(-d.min(), 0))
+        return csc_bandwidths(self.pattern.indptr, self.pattern.indices)
+
+
+def csc_bandwidths(indptr: np.ndarray, indices: np.ndarray) -> tuple[int, int]:
+    """Lower and upper bandwidth (ml, mu) of a square CSC pattern (0, 0 if it has no entries)."""
+    d = indices - np.repeat(np.arange(indptr.size - 1), np.diff(indptr))
+    return (max(int(d.max()), 0), max(int(-d.min()), 0)) if d.size else (0, 0)
 
 
 def full_jacobian(model: Model, r: np.ndarray) -> sp.csr_matrix:

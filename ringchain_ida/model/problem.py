@@ -23,7 +23,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from .base import Model, ParameterError
-from .dofs import DofMap
+from .dofs import DofMap, csc_bandwidths
 
 LINK_RATE = 10.0
 """kappa / rate_scale of the Baumgarte term that holds a link's g at 0."""
@@ -132,11 +132,7 @@ class Problem:
 
     def bandwidths(self) -> tuple[int, int]:
         """Lower and upper bandwidth of ``jac`` in the unknowns' order."""
-        if self.links is None:
-            return self.dofs.bandwidths()
-        coo = self.pattern.tocoo()
-        d = coo.row - coo.col
-        return int(max(d.max(), 0)), int(max(-d.min(), 0))
+        return csc_bandwidths(self.pattern.indptr, self.pattern.indices)
 
     # --- the ODE ----------------------------------------------------------------
     def full(self, y: np.ndarray) -> np.ndarray:

@@ -39,6 +39,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from sundials4py import core, kinsol
 
+from ..model.dofs import csc_bandwidths
 from .errors import SolverError
 from .polish import band_index
 
@@ -76,10 +77,7 @@ class BandLU:
         self.factorizations = 0
 
     def _build(self, J: sp.csc_matrix) -> None:
-        coo = J.tocoo()
-        d = coo.row - coo.col
-        ml = int(max(d.max(), 0)) if d.size else 0
-        mu = int(max(-d.min(), 0)) if d.size else 0
+        ml, mu = csc_bandwidths(J.indptr, J.indices)
         self.A = core.SUNBandMatrix(self.n, mu, ml, self.ctx)  # mu first
         self.LS = core.SUNLinSol_Band(self.x, self.A, self.ctx)
         flag = core.SUNLinSolInitialize(self.LS)

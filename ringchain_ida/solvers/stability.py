@@ -33,6 +33,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from numba import njit
 
+from ..model.dofs import csc_bandwidths
 from ..model.problem import Problem, on_pattern
 
 
@@ -171,10 +172,8 @@ def _band_layout(indptr: np.ndarray, indices: np.ndarray) -> tuple[int, int] | N
     key = (indptr.tobytes(), indices.tobytes())
     got = _LAYOUTS.get(key, False)
     if got is False:
-        n = indptr.size - 1
-        d = indices - np.repeat(np.arange(n), np.diff(indptr))
-        ml, mu = (max(int(d.max()), 0), max(int(-d.min()), 0)) if d.size else (0, 0)
-        got = (ml, mu) if ml + mu < n // 4 else None
+        ml, mu = csc_bandwidths(indptr, indices)
+        got = (ml, mu) if ml + mu < (indptr.size - 1) // 4 else None
         if len(_LAYOUTS) >= 32:
             _LAYOUTS.pop(next(iter(_LAYOUTS)))
         _LAYOUTS[key] = got
